@@ -1,0 +1,271 @@
+"""``fspgen/MultiLegWalker-v0``: BipedalWalker-v3 generalised to 2…128 legs.
+
+Layout (DESIGN.md contract 1), for N legs::
+
+    obs[0]                 sin(omega * t), t = env steps since reset
+    obs[1:5]               hull angle, angular velocity, vx, vy (stock scaling)
+    obs[5+5i : 10+5i]      leg i: hip angle, hip speed, knee angle, knee speed, contact
+    obs[5+5N : 15+5N]      10 lidar fractions
+    action                 [hip_0, knee_0, hip_1, knee_1, ...] in [-1, 1]
+
+With ``legs=2`` every quantity except ``obs[0]`` is computed with the stock
+expressions, in the stock order, on a world built and destroyed in the stock
+order, so it equals gymnasium's BipedalWalker-v3 bit for bit.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from Box2D import b2World
+from Box2D.b2 import contactListener, edgeShape, fixtureDef
+from gymnasium import spaces
+
+from ..errors import FspgenError
+from . import terrain as T
+from .body import HULL_TAG, INITIAL_RANDOM, LEG_H, MOTORS_TORQUE, SPEED_HIP, SPEED_KNEE, body_length, build_body
+
+FPS = 50
+MAX_LEGS = 128
+DEFAULT_PERIOD = 60
+"""Gait clock period in steps: omega = 2*pi/period, so the clock is exact forever."""
+TORQUE_COSTS = ("sum", "per_pair")
+
+
+def check_legs(legs: Any) -> int:
+    """The leg count, or a FspgenError saying why it is impossible."""
+    if isinstance(legs, bool) or not isinstance(legs, (int, np.integer)):
+        raise FspgenError(f"legs must be an integer, got {legs!r}")
+    if legs < 2 or legs > MAX_LEGS or legs % 2:
+        raise FspgenError(f"legs must be an even number from 2 to {MAX_LEGS}, got {legs}")
+    return int(legs)
+
+
+def period_from_omega(omega: float) -> int:
+    """The integer period P with omega = 2*pi/P, or a FspgenError if there is none."""
+    if not (isinstance(omega, (int, float)) and math.isfinite(omega) and omega > 0):
+        raise FspgenError(f"omega must be a positive number, got {omega!r}")
+    period = round(2 * math.pi / omega)
+    if period < 2 or abs(2 * math.pi / period - omega) > 1e-9 * omega:
+        raise FspgenError(f"omega must be 2*pi/P for a whole number of steps P, got {omega!r}")
+    return period
+
+
+class _Contacts(contactListener):
+    """Hull contact ends the episode; lower legs flag ground contact (stock semantics)."""
+
+    def __init__(self, env: "MultiLegWalker") -> None:
+        contactListener.__init__(self)
+        self.env = env
+
+    def BeginContact(self, contact) -> None:  # noqa: N802 (Box2D's name)
+        for tag in (contact.fixtureA.body.userData, contact.fixtureB.body.userData):
+            if tag == HULL_TAG:
+                self.env.game_over = True
+            elif tag is not None:
+                self.env.ground_contact[tag] = 1.0
+
+    def EndContact(self, contact) -> None:  # noqa: N802
+        for tag in (contact.fixtureA.body.userData, contact.fixtureB.body.userData):
+            if tag is not None and tag != HULL_TAG:
+                self.env.ground_contact[tag] = 0.0
+
+
+class MultiLegWalker(gym.Env):
+    """An N-legged Box2D walker whose 2-leg member is BipedalWalker-v3.
+
+    Args:
+        legs: even number of legs, 2…128.
+        period: clock period in steps (omega = 2*pi/period).
+        torque_cost: "sum" charges the stock torque cost for every joint (paper
+            eq. 17); "per_pair" divides it by the number of leg pairs so that the
+            cost of moving stays comparable to the reward for progress on large
+            walkers. Both are identical at legs=2.
+        render_mode: None or "rgb_array".
+    """
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": FPS}
+
+    def __init__(self, legs: int = 2, period: int = DEFAULT_PERIOD, torque_cost: str = "sum",
+                 render_mode: str | None = None) -> None:
+        self.legs = check_legs(legs)
+        if isinstance(period, bool) or not isinstance(period, (int, np.integer)) or period < 2:
+            raise FspgenError(f"period must be a whole number of steps >= 2, got {period!r}")
+        if torque_cost not in TORQUE_COSTS:
+            raise FspgenError(f"torque_cost must be one of {TORQUE_COSTS}, got {torque_cost!r}")
+        if render_mode not in (None, "rgb_array"):
+            raise FspgenError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.period = int(period)
+        self.omega = 2 * math.pi / self.period
+        self.torque_cost = torque_cost
+        self.render_mode = render_mode
+        self.obs_dim = 15 + 5 * self.legs
+        self.act_dim = 2 * self.legs
+        pairs = self.legs // 2
+        self._cost_scale = 0.00035 * MOTORS_TORQUE / (pairs if torque_cost == "per_pair" else 1)
+        # Longer bodies need a longer flat start pad behind the front legs, same runway ahead.
+        extra = math.ceil(body_length(self.legs) / T.TERRAIN_STEP)
+        self.terrain_length = T.TERRAIN_LENGTH + extra
+        self.startpad = T.TERRAIN_STARTPAD + extra
+        self.init_x = T.TERRAIN_STEP * (T.TERRAIN_STARTPAD / 2 + extra)
+        self.init_y = T.TERRAIN_HEIGHT + 2 * LEG_H
+        self.finish_x = (self.terrain_length - T.TERRAIN_GRASS) * T.TERRAIN_STEP
+
+        inf = np.inf
+        low = np.array([-1.0] + [-inf] * 4 + [-inf, -inf, -inf, -inf, 0.0] * self.legs + [0.0] * 10, np.float32)
+        high = np.array([1.0] + [inf] * 4 + [inf, inf, inf, inf, 1.0] * self.legs + [1.0] * 10, np.float32)
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (self.act_dim,), dtype=np.float32)
+        self._speed_scale = np.tile([SPEED_HIP, SPEED_KNEE], self.legs).astype(np.float64)
+
+        self.world = b2World()
+        self._terrain_bodies: list = []
+        self._fd_edge = fixtureDef(shape=edgeShape(vertices=[(0, 0), (1, 1)]), friction=T.FRICTION,
+                                   categoryBits=0x0001)
+        self.body = None
+        self.terrain: T.Terrain | None = None
+        self.t = 0
+        self.ground_contact = np.zeros(self.legs)
+        self.game_over = False
+
+    # -- life cycle -------------------------------------------------------------------------------
+    def _destroy(self) -> None:
+        """Tear the world down in the stock order (it decides Box2D's proxy reuse)."""
+        if not self._terrain_bodies:
+            return
+        self.world.contactListener = None
+        for body in self._terrain_bodies:
+            self.world.DestroyBody(body)
+        self._terrain_bodies = []
+        self.world.DestroyBody(self.body.hull)
+        for body in self.body.legs:
+            self.world.DestroyBody(body)
+        self.body = None
+
+    def _build_terrain(self) -> None:
+        self.terrain = T.generate_terrain(self.np_random, self.terrain_length, self.startpad)
+        xs, ys = self.terrain.x, self.terrain.y
+        bodies = []
+        for i in range(len(xs) - 1):
+            self._fd_edge.shape.vertices = [(xs[i], ys[i]), (xs[i + 1], ys[i + 1])]
+            bodies.append(self.world.CreateStaticBody(fixtures=self._fd_edge))
+        bodies.reverse()
+        self._terrain_bodies = bodies
+
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
+        super().reset(seed=seed)
+        self._destroy()
+        self._listener = _Contacts(self)
+        self.world.contactListener = self._listener
+        self.game_over = False
+        self.ground_contact = np.zeros(self.legs)
+        self._prev_shaping = None
+        self._build_terrain()
+        push = self.np_random.uniform(-INITIAL_RANDOM, INITIAL_RANDOM)
+        self.body = build_body(self.world, self.legs, self.init_x, self.init_y, push)
+        self._hull = self.body.hull
+        self._joints = self.body.joints
+        self.t = 0
+        obs = self._advance(np.zeros(self.act_dim))[0]
+        return obs, {"distance": self.distance}
+
+    # -- dynamics ---------------------------------------------------------------------------------
+    @property
+    def distance(self) -> float:
+        """Hull x now minus hull x at reset, in metres (the paper's distance traversed)."""
+        return self._hull.position[0] - self.init_x
+
+    def step(self, action):
+        if self.body is None:
+            raise FspgenError("call reset() before step()")
+        self.t += 1
+        obs, reward, terminated = self._advance(action)
+        return obs, reward, terminated, False, {"distance": self.distance}
+
+    def _advance(self, action) -> tuple[np.ndarray, float, bool]:
+        a = np.asarray(action)
+        if a.shape != (self.act_dim,):
+            raise FspgenError(f"action must have shape ({self.act_dim},), got {a.shape}")
+        if a.dtype not in (np.float32, np.float64):
+            a = a.astype(np.float64)
+        magnitude = np.clip(np.abs(a), 0, 1)
+        speeds = (self._speed_scale * np.sign(a)).tolist()
+        torques = (MOTORS_TORQUE * magnitude).tolist()
+        for joint, speed, torque in zip(self._joints, speeds, torques):
+            joint.motorSpeed = speed
+            joint.maxMotorTorque = torque
+        self.world.Step(1.0 / FPS, 6 * 30, 2 * 30)
+
+        hull = self._hull
+        pos = hull.position
+        px, py = pos[0], pos[1]
+        vel = hull.linearVelocity
+        angle = hull.angle
+        joints = self._joints
+        n = self.legs
+        obs = np.empty(self.obs_dim, dtype=np.float32)
+        obs[0] = math.sin(self.omega * (self.t % self.period))
+        obs[1] = angle
+        obs[2] = 2.0 * hull.angularVelocity / FPS
+        obs[3] = 0.3 * vel.x * (T.VIEWPORT_W / T.SCALE) / FPS
+        obs[4] = 0.3 * vel.y * (T.VIEWPORT_H / T.SCALE) / FPS
+        legs = obs[5:5 + 5 * n].reshape(n, 5)
+        angles = np.array([j.angle for j in joints]).reshape(n, 2)
+        rates = np.array([j.speed for j in joints]).reshape(n, 2)
+        legs[:, 0] = angles[:, 0]
+        legs[:, 1] = rates[:, 0] / SPEED_HIP
+        legs[:, 2] = angles[:, 1] + 1.0
+        legs[:, 3] = rates[:, 1] / SPEED_KNEE
+        legs[:, 4] = self.ground_contact
+        obs[5 + 5 * n:] = self.terrain.lidar(px, py)
+
+        shaping = 130 * px / T.SCALE
+        shaping -= 5.0 * abs(angle)
+        reward = 0.0 if self._prev_shaping is None else shaping - self._prev_shaping
+        self._prev_shaping = shaping
+        # The stock env subtracts each joint's cost one by one in the action's precision.
+        costs = np.empty(self.act_dim + 1, dtype=np.result_type(a.dtype, magnitude.dtype))
+        costs[0] = reward
+        costs[1:] = self._cost_scale * magnitude
+        reward = float(np.subtract.accumulate(costs)[-1])
+        terminated = False
+        if self.game_over or px < 0:
+            reward = -100.0
+            terminated = True
+        if px > self.finish_x:
+            terminated = True
+        return obs, reward, terminated
+
+    # -- inspection -------------------------------------------------------------------------------
+    def describe(self) -> dict[str, Any]:
+        """Dimensions and body parameters, for ``fspgen env`` and policy provenance."""
+        from .body import PAIR_SPACING_PX, _SEGMENT_DENSITY
+
+        if self.body is None:
+            self.reset(seed=0)
+        hull = self._hull
+        leg_mass = sum(b.mass for b in self.body.legs)
+        return {
+            "legs": self.legs, "obs_dim": self.obs_dim, "act_dim": self.act_dim,
+            "period": self.period, "omega": self.omega, "torque_cost": self.torque_cost,
+            "hull_mass_kg": round(hull.mass, 4), "leg_mass_kg": round(leg_mass, 4),
+            "hull_length_m": round(body_length(self.legs) + 64 / T.SCALE, 4),
+            "pair_spacing_m": round(PAIR_SPACING_PX / T.SCALE, 4),
+            "segment_density": round(_SEGMENT_DENSITY, 4),
+            "motor_torque": MOTORS_TORQUE, "terrain_steps": self.terrain_length,
+            "terrain_length_m": round(self.terrain_length * T.TERRAIN_STEP, 2),
+        }
+
+    def render(self):
+        if self.render_mode != "rgb_array":
+            gym.logger.warn("MultiLegWalker.render() needs render_mode='rgb_array'")
+            return None
+        from .render import draw
+
+        return draw(self)
+
+    def close(self) -> None:
+        self._destroy()

@@ -1,0 +1,125 @@
+"""Terrain generation and the lidar, shared by every leg count.
+
+The terrain generator draws its random numbers in exactly the order of
+gymnasium's BipedalWalker-v3 (normal, non-hardcore mode) so that ``legs=2``
+reproduces that environment; longer bodies only get a longer flat start pad.
+
+The lidar is computed here in numpy instead of with ten ``world.RayCast`` calls
+and their Python callbacks (which cost about a third of a stock env step). The
+terrain is static and the lidar only ever reports terrain fixtures, so a ray
+cast against the terrain polyline is all it needs. The arithmetic mirrors
+Box2D 2.3's ``b2EdgeShape::RayCast`` operation by operation in float32, so the
+readings are bit-identical to the stock lidar (``tests/test_env_equivalence.py``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+SCALE = 30.0
+VIEWPORT_W = 600
+VIEWPORT_H = 400
+TERRAIN_STEP = 14 / SCALE
+TERRAIN_LENGTH = 200
+TERRAIN_HEIGHT = VIEWPORT_H / SCALE / 4
+TERRAIN_GRASS = 10
+TERRAIN_STARTPAD = 20
+FRICTION = 2.5
+LIDAR_RANGE = 160 / SCALE
+LIDAR_RAYS = 10
+_LIDAR_ANGLES = [1.5 * i / 10.0 for i in range(LIDAR_RAYS)]
+# Offsets in float64, as BipedalWalker-v3 computes them, before Box2D rounds the end point to float32.
+LIDAR_DX = np.array([math.sin(a) * LIDAR_RANGE for a in _LIDAR_ANGLES])
+LIDAR_DY = np.array([-math.cos(a) * LIDAR_RANGE for a in _LIDAR_ANGLES])
+
+
+@dataclass
+class Terrain:
+    """A generated ground polyline plus the per-edge constants the lidar needs."""
+
+    x: list[float]
+    y: list[float]
+    clouds: list[tuple[list[tuple[float, float]], float, float]]
+
+    def __post_init__(self) -> None:
+        f32 = np.float32
+        vx = np.asarray(self.x, dtype=f32)
+        vy = np.asarray(self.y, dtype=f32)
+        self.v1x, self.v1y = vx[:-1], vy[:-1]
+        self.ex = vx[1:] - self.v1x
+        self.ey = vy[1:] - self.v1y
+        inv_len = f32(1.0) / np.sqrt(self.ex * self.ex + self.ey * self.ey)
+        self.nx = self.ey * inv_len
+        self.ny = -self.ex * inv_len
+        self.rr = self.ex * self.ex + self.ey * self.ey
+
+    @property
+    def edges(self) -> int:
+        return len(self.x) - 1
+
+    def lidar(self, px: float, py: float) -> list[float]:
+        """Fraction of LIDAR_RANGE to the first terrain hit of each ray, 1.0 for none."""
+        f32 = np.float32
+        # Rays reach at most LIDAR_RANGE ahead; the two extra edges are a margin, never a miss.
+        lo = max(int(px / TERRAIN_STEP) - 2, 0)
+        hi = min(int((px + LIDAR_RANGE) / TERRAIN_STEP) + 3, self.edges)
+        if hi <= lo:
+            return [1.0] * LIDAR_RAYS
+        p1x, p1y = f32(px), f32(py)
+        dx = ((px + LIDAR_DX).astype(f32) - p1x)[:, None]
+        dy = ((py + LIDAR_DY).astype(f32) - p1y)[:, None]
+        v1x, v1y = self.v1x[lo:hi], self.v1y[lo:hi]
+        nx, ny = self.nx[lo:hi], self.ny[lo:hi]
+        numerator = nx * (v1x - p1x) + ny * (v1y - p1y)
+        denominator = nx * dx + ny * dy
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = numerator / denominator
+            qx = p1x + t * dx
+            qy = p1y + t * dy
+            s = ((qx - v1x) * self.ex[lo:hi] + (qy - v1y) * self.ey[lo:hi]) / self.rr[lo:hi]
+        hit = (denominator != 0) & (t >= 0) & (t <= 1) & (s >= 0) & (s <= 1)
+        frac = np.where(hit, t, f32(1.0)).min(axis=1)
+        return frac.tolist()
+
+
+def generate_terrain(rng: np.random.Generator, length: int = TERRAIN_LENGTH,
+                     startpad: int = TERRAIN_STARTPAD) -> Terrain:
+    """Grass terrain and clouds, drawing from ``rng`` in BipedalWalker-v3's order.
+
+    At the stock length and start pad this is exactly the stock terrain. Every time
+    the grass counter runs out, the stock code spends one step in a "oneshot"
+    state in which the height does not change; that quirk is kept on purpose.
+    """
+    velocity = 0.0
+    y = TERRAIN_HEIGHT
+    counter = startpad
+    oneshot = False
+    xs: list[float] = []
+    ys: list[float] = []
+    for i in range(length):
+        xs.append(i * TERRAIN_STEP)
+        if not oneshot:
+            velocity = 0.8 * velocity + 0.01 * np.sign(TERRAIN_HEIGHT - y)
+            if i > startpad:
+                velocity += rng.uniform(-1, 1) / SCALE
+            y += velocity
+        oneshot = False
+        ys.append(y)
+        counter -= 1
+        if counter == 0:
+            counter = rng.integers(TERRAIN_GRASS // 2, TERRAIN_GRASS)
+            oneshot = True
+    clouds = []
+    for _ in range(TERRAIN_LENGTH // 20):
+        cx = rng.uniform(0, length) * TERRAIN_STEP
+        cy = VIEWPORT_H / SCALE * 3 / 4
+        poly = [
+            (cx + 15 * TERRAIN_STEP * math.sin(3.14 * 2 * a / 5) + rng.uniform(0, 5 * TERRAIN_STEP),
+             cy + 5 * TERRAIN_STEP * math.cos(3.14 * 2 * a / 5) + rng.uniform(0, 5 * TERRAIN_STEP))
+            for a in range(5)
+        ]
+        clouds.append((poly, min(p[0] for p in poly), max(p[0] for p in poly)))
+    return Terrain([float(v) for v in xs], [float(v) for v in ys], clouds)

@@ -1,0 +1,184 @@
+"""``fspgen.Policy``: policy.json (DESIGN.md contract 3) read, validated, written and run.
+
+Every command that reads a policy goes through ``Policy.load``, so a malformed
+file is refused the same way everywhere: a FspgenError whose message names the
+field and the reason.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .dimx import LEG_ACT_DIM, LEG_OBS_DIM, DimX
+from .envs import ENV_ID, check_legs, period_from_omega
+from .envs.multileg_walker import TORQUE_COSTS, MultiLegWalker
+from .errors import FspgenError
+from .symbolic import Program, compile_program
+
+FORMAT = "fspgen-policy"
+VERSION = 1
+_FIELDS = {"format", "version", "env", "dimx", "expressions", "meta"}
+
+
+def obs_dim(legs: int) -> int:
+    return 15 + 5 * legs
+
+
+@dataclass
+class Policy:
+    """A multi-expression symbolic policy for one walker, with or without Dim-X."""
+
+    legs: int
+    expressions: list[list[str]]
+    dimx: bool = True
+    phases: Sequence[float] | None = None
+    period: int = 60
+    torque_cost: str = "sum"
+    meta: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.legs = check_legs(self.legs)
+        if self.dimx:
+            phases = np.zeros(self.legs) if self.phases is None else np.asarray(self.phases, dtype=float)
+            if phases.shape != (self.legs,):
+                raise FspgenError(f"dimx.phases: {phases.size} phases for {self.legs} legs, need one per leg")
+            if not np.all(np.isfinite(phases)):
+                raise FspgenError("dimx.phases: every phase must be a finite number")
+            self.phases = [float(p) for p in phases]
+        n_in, n_out = self.input_dim, self.output_dim
+        if len(self.expressions) != n_out:
+            what = "leg-level actions (hip, knee)" if self.dimx else f"actions of the {self.legs}-leg walker"
+            raise FspgenError(f"expressions: {len(self.expressions)} expressions, need {n_out} ({what})")
+        self.program = Program.from_lists(self.expressions, n_in)
+        self.expressions = [list(e) for e in self.program.expressions]
+        self._dimx = DimX(self.legs, self.omega, self.phases, self.period) if self.dimx else None
+        self._vector = compile_program(self.program, "numpy")
+
+    # -- shape ------------------------------------------------------------------------------------
+    @property
+    def omega(self) -> float:
+        return 2 * math.pi / self.period
+
+    @property
+    def input_dim(self) -> int:
+        return LEG_OBS_DIM if self.dimx else obs_dim(self.legs)
+
+    @property
+    def output_dim(self) -> int:
+        return LEG_ACT_DIM if self.dimx else 2 * self.legs
+
+    @property
+    def obs_dim(self) -> int:
+        return obs_dim(self.legs)
+
+    # -- behaviour --------------------------------------------------------------------------------
+    def act(self, obs: np.ndarray, t: int) -> np.ndarray:
+        """Global action (2N,) for the raw env observation at step t."""
+        obs = np.asarray(obs, dtype=np.float64)
+        if obs.shape != (self.obs_dim,):
+            raise FspgenError(f"observation must have shape ({self.obs_dim},), got {obs.shape}")
+        if self._dimx is None:
+            return self._vector(obs[None, :])[0]
+        return DimX.global_action(self._vector(self._dimx.leg_obs(obs, t)))
+
+    def make_env(self, **kwargs) -> MultiLegWalker:
+        return MultiLegWalker(legs=self.legs, period=self.period, torque_cost=self.torque_cost, **kwargs)
+
+    # -- policy.json ------------------------------------------------------------------------------
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "format": FORMAT, "version": VERSION,
+            "env": {"id": ENV_ID, "legs": self.legs, "omega": self.omega, "period": self.period,
+                    "torque_cost": self.torque_cost},
+            "dimx": {"enabled": self.dimx, "phases": list(self.phases) if self.dimx else []},
+            "expressions": self.expressions,
+            "meta": self.meta,
+        }
+
+    def save(self, path: str | Path) -> None:
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_suffix(path.suffix + ".tmp")
+        tmp.write_text(json.dumps(self.to_dict(), indent=2) + "\n")
+        tmp.replace(path)
+
+    @classmethod
+    def from_dict(cls, doc: Any) -> "Policy":
+        if not isinstance(doc, dict):
+            raise FspgenError("policy: top level must be a JSON object")
+        if doc.get("format") != FORMAT:
+            raise FspgenError(f"format: expected {FORMAT!r}, got {doc.get('format')!r}")
+        if doc.get("version") != VERSION:
+            raise FspgenError(f"version: unsupported version {doc.get('version')!r}, this fspgen reads {VERSION}")
+        missing = {"env", "dimx", "expressions"} - set(doc)
+        if missing:
+            raise FspgenError(f"{sorted(missing)[0]}: required field is missing")
+        unknown = set(doc) - _FIELDS
+        if unknown:
+            raise FspgenError(f"{sorted(unknown)[0]}: unknown field")
+        env = doc["env"]
+        if not isinstance(env, dict):
+            raise FspgenError("env: must be an object")
+        if env.get("id", ENV_ID) != ENV_ID:
+            raise FspgenError(f"env.id: unknown environment {env.get('id')!r}, expected {ENV_ID!r}")
+        try:
+            legs = check_legs(env.get("legs"))
+        except FspgenError as err:
+            raise FspgenError(f"env.legs: {err}") from None
+        if "omega" not in env and "period" not in env:
+            raise FspgenError("env.omega: required field is missing")
+        try:
+            period = period_from_omega(env["omega"]) if "omega" in env else None
+        except FspgenError as err:
+            raise FspgenError(f"env.omega: {err}") from None
+        if "period" in env:
+            p = env["period"]
+            if isinstance(p, bool) or not isinstance(p, int) or p < 2:
+                raise FspgenError(f"env.period: must be a whole number of steps >= 2, got {p!r}")
+            if period is not None and p != period:
+                raise FspgenError(f"env.period: {p} disagrees with env.omega (2*pi/omega = {2 * math.pi / env['omega']:g})")
+            period = p
+        torque_cost = env.get("torque_cost", "sum")
+        if torque_cost not in TORQUE_COSTS:
+            raise FspgenError(f"env.torque_cost: must be one of {TORQUE_COSTS}, got {torque_cost!r}")
+        dimx = doc["dimx"]
+        if not isinstance(dimx, dict) or not isinstance(dimx.get("enabled"), bool):
+            raise FspgenError("dimx.enabled: must be true or false")
+        phases = dimx.get("phases")
+        if dimx["enabled"]:
+            if not isinstance(phases, list) or not all(isinstance(p, (int, float)) and not isinstance(p, bool)
+                                                       for p in phases):
+                raise FspgenError("dimx.phases: must be a list of numbers (radians), one per leg")
+        meta = doc.get("meta", {})
+        if not isinstance(meta, dict):
+            raise FspgenError("meta: must be an object")
+        exprs = doc["expressions"]
+        if not isinstance(exprs, list) or not all(isinstance(e, list) for e in exprs):
+            raise FspgenError("expressions: must be a list of token lists")
+        return cls(legs=legs, expressions=exprs, dimx=dimx["enabled"], phases=phases if dimx["enabled"] else None,
+                   period=period, torque_cost=torque_cost, meta=meta)
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Policy":
+        path = Path(path)
+        try:
+            text = path.read_text()
+        except FileNotFoundError:
+            raise FspgenError(f"{path}: no such policy file") from None
+        except OSError as err:
+            raise FspgenError(f"{path}: cannot read ({err.strerror})") from None
+        try:
+            doc = json.loads(text)
+        except json.JSONDecodeError as err:
+            raise FspgenError(f"{path}: not valid JSON (line {err.lineno}, column {err.colno}: {err.msg})") from None
+        try:
+            return cls.from_dict(doc)
+        except FspgenError as err:
+            raise FspgenError(f"{path}: {err}") from None

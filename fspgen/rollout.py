@@ -1,0 +1,45 @@
+"""Running a policy in its environment: the one rollout loop behind eval, verify and tests."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .envs import MAX_EPISODE_STEPS
+
+Controller = Callable[[np.ndarray, int], np.ndarray]
+"""(raw observation, step counter t) -> global action."""
+
+
+@dataclass
+class Episode:
+    distance: float
+    ret: float
+    steps: int
+    fell: bool
+    observations: list[np.ndarray] = field(default_factory=list)
+    actions: list[np.ndarray] = field(default_factory=list)
+
+
+def rollout(env, controller: Controller, seed: int, steps: int = MAX_EPISODE_STEPS, record: bool = False,
+            frames: list | None = None, frame_every: int = 2) -> Episode:
+    """One episode of at most ``steps`` steps; ends early on a fall or at the terrain's end."""
+    obs, info = env.reset(seed=seed)
+    ep = Episode(distance=0.0, ret=0.0, steps=0, fell=False)
+    for t in range(steps):
+        act = controller(obs, env.t)
+        if record:
+            ep.observations.append(obs)
+            ep.actions.append(np.asarray(act, dtype=np.float64))
+        if frames is not None and t % frame_every == 0:
+            frames.append(env.render())
+        obs, reward, terminated, _, info = env.step(act)
+        ep.ret += reward
+        ep.steps = t + 1
+        if terminated:
+            ep.fell = env.game_over or info["distance"] < -env.init_x
+            break
+    ep.distance = info["distance"]
+    return ep

@@ -1,0 +1,155 @@
+"""Programs as sympy expressions, simplification, and the numeric guard that vets it.
+
+Protected operators become sympy Functions (``pdiv``, ``plog``, ``pexp``) rather
+than ``a/b``, ``log(a)``, ``exp(a)``, so no rewrite can silently drop a guard.
+They fold only when their guarded argument is a number, using the thresholds of
+``tokens.py``. A simplified form is accepted only if it reproduces the original
+actions on a few thousand sampled observations, including points on and next to
+every threshold; otherwise the original is kept.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import sympy as sp
+
+from .evaluate import _numpy_apply, evaluate, finish
+from .program import Node, Program
+from .tokens import DIV_EPS, EXP_MAX, LOG_EPS, OPERATORS
+
+
+class pdiv(sp.Function):  # noqa: N801 (printed name)
+    """Protected division (tokens.OPERATORS['div'])."""
+
+    nargs = 2
+
+    @classmethod
+    def eval(cls, a, b):
+        if b.is_Number:
+            return a / b if abs(float(b)) > DIV_EPS else sp.Float(OPERATORS["div"].fallback)
+        return None
+
+
+class plog(sp.Function):  # noqa: N801
+    """Protected log of the absolute value (tokens.OPERATORS['log'])."""
+
+    nargs = 1
+
+    @classmethod
+    def eval(cls, a):
+        if a.is_Number:
+            return sp.Float(math.log(abs(float(a)))) if abs(float(a)) > LOG_EPS else sp.Float(0.0)
+        return None
+
+
+class pexp(sp.Function):  # noqa: N801
+    """Saturating exp (tokens.OPERATORS['exp'])."""
+
+    nargs = 1
+
+    @classmethod
+    def eval(cls, a):
+        if a.is_Number:
+            return sp.Float(math.exp(float(a))) if float(a) <= EXP_MAX else sp.Float(OPERATORS["exp"].fallback)
+        return None
+
+
+PROTECTED_FUNCTIONS = {"div": pdiv, "log": plog, "exp": pexp}
+_PLAIN = {"add": lambda a, b: a + b, "sub": lambda a, b: a - b, "mul": lambda a, b: a * b,
+          "sin": sp.sin, "cos": sp.cos}
+assert set(_PLAIN) | set(PROTECTED_FUNCTIONS) == set(OPERATORS)
+
+
+def input_symbols(n: int) -> list[sp.Symbol]:
+    return [sp.Symbol(f"s{i}", real=True) for i in range(n)]
+
+
+def to_sympy(node: Node, symbols: list[sp.Symbol]) -> sp.Expr:
+    if node.kind == "input":
+        return symbols[node.index]
+    if node.kind == "const":
+        return sp.Float(node.value)
+    args = [to_sympy(c, symbols) for c in node.children]
+    fn = PROTECTED_FUNCTIONS.get(node.name) or _PLAIN[node.name]
+    return fn(*args)
+
+
+_NUMPY_MODULE = {
+    "pdiv": lambda a, b: _numpy_apply("div", [np.asarray(a, float), np.asarray(b, float)]),
+    "plog": lambda a: _numpy_apply("log", [np.asarray(a, float)]),
+    "pexp": lambda a: _numpy_apply("exp", [np.asarray(a, float)]),
+}
+
+
+def numeric(exprs: list[sp.Expr], n_inputs: int):
+    """Vectorised numpy function X (rows, inputs) -> finished (rows, n) for sympy forms."""
+    syms = input_symbols(n_inputs)
+    fns = [sp.lambdify([syms], e, modules=[_NUMPY_MODULE, "numpy"]) for e in exprs]
+
+    def run(X: np.ndarray) -> np.ndarray:
+        cols = X.T
+        with np.errstate(all="ignore"):
+            raw = [np.broadcast_to(np.asarray(f(cols), dtype=float), (X.shape[0],)) for f in fns]
+        return finish(np.stack(raw, axis=-1))
+
+    return run
+
+
+def probe_points(n_inputs: int, rows: int = 2000, seed: int = 0) -> np.ndarray:
+    """Observations for the numeric guard: typical values plus threshold neighbourhoods."""
+    rng = np.random.default_rng(seed)
+    X = rng.normal(0.0, 1.0, (rows, n_inputs))
+    X[: rows // 4] *= 5.0
+    edges = np.array([0.0, DIV_EPS, -DIV_EPS, DIV_EPS * (1 + 1e-6), DIV_EPS * (1 - 1e-6),
+                      LOG_EPS, -LOG_EPS, EXP_MAX, EXP_MAX + 1e-6, 25.0, -25.0, 1.0, -1.0])
+    k = rows // 4
+    X[k: 2 * k] = rng.choice(edges, size=(k, n_inputs))
+    return X
+
+
+def count_tokens(expr: sp.Expr) -> int:
+    """Size of a sympy expression in tree nodes (comparable with a prefix length)."""
+    return sum(1 for _ in sp.preorder_traversal(expr))
+
+
+@dataclass
+class Simplified:
+    original: list[sp.Expr]
+    simplified: list[sp.Expr]
+    accepted: list[bool]
+    tokens_before: list[int]
+    tokens_after: list[int]
+
+
+def _simplify_one(expr: sp.Expr) -> sp.Expr:
+    candidates = [expr]
+    for rewrite in (lambda e: sp.simplify(e, ratio=1.0), sp.expand, sp.factor_terms):
+        try:
+            candidates.append(rewrite(expr))
+        except Exception:  # noqa: BLE001 (a rewrite that fails is just not a candidate)
+            continue
+    return min(candidates, key=count_tokens)
+
+
+def simplify_program(program: Program, probes: int = 2000, tolerance: float = 1e-6) -> Simplified:
+    """Simplify every expression; keep the original where the numeric guard disagrees."""
+    syms = input_symbols(program.n_inputs)
+    original = [to_sympy(t, syms) for t in program.trees]
+    X = probe_points(program.n_inputs, probes)
+    reference = evaluate(program, X)
+    simplified, accepted = [], []
+    for j, expr in enumerate(original):
+        cand = _simplify_one(expr)
+        ok = cand != expr and np.allclose(numeric([cand], program.n_inputs)(X)[:, 0], reference[:, j],
+                                          rtol=tolerance, atol=tolerance)
+        simplified.append(cand if ok else expr)
+        accepted.append(bool(ok))
+    return Simplified(original, simplified, accepted,
+                      [len(e) for e in program.expressions], [count_tokens(e) for e in simplified])
+
+
+def to_latex(expr: sp.Expr) -> str:
+    return sp.latex(expr)

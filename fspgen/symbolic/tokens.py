@@ -1,0 +1,116 @@
+"""The token library and the protected operators: the one definition of the language.
+
+Every backend (numpy evaluator, compiled Python, sympy, C and Python exporters)
+derives its code from the tables here; ``tests/test_tokens.py`` checks that each
+backend covers exactly this token set.
+
+Protected operators are ``guard ? main : fallback``. The thresholds are powers of
+two and the saturation bound of ``exp`` is small, so that:
+
+* the threshold is the same number in float32 and float64 (``2**-10`` is exact
+  in both, ``1e-3`` is not), so both precisions take the same branch for the
+  same input;
+* no protected operator overflows float32 on its own (``exp`` stops at e**20 ≈
+  4.9e8; float32 would overflow past e**88.7);
+* a NaN argument fails every guard and yields the fallback in every backend
+  (comparisons with NaN are false in C, numpy and Python alike).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+DIV_EPS = 2.0 ** -10
+"""div(a, b) = a / b if |b| > DIV_EPS else 1.0"""
+LOG_EPS = 2.0 ** -10
+"""log(a) = log(|a|) if |a| > LOG_EPS else 0.0"""
+EXP_MAX = 20.0
+"""exp(a) = exp(a) if a <= EXP_MAX else exp(EXP_MAX)"""
+
+DEFAULT_CONSTANTS = ("0.1", "1.0", "5.0")
+
+
+@dataclass(frozen=True)
+class Guard:
+    """Condition under which a protected operator computes its main expression.
+
+    ``kind`` is "abs_gt" (|arg| > bound) or "le" (arg <= bound).
+    """
+
+    arg: int
+    kind: str
+    bound: float
+
+
+@dataclass(frozen=True)
+class Operator:
+    """A function token: name, arity, and for protected operators the guard and fallback."""
+
+    name: str
+    arity: int
+    guard: Guard | None = None
+    fallback: float | None = None
+
+    @property
+    def protected(self) -> bool:
+        return self.guard is not None
+
+
+OPERATORS: dict[str, Operator] = {op.name: op for op in (
+    Operator("add", 2),
+    Operator("sub", 2),
+    Operator("mul", 2),
+    Operator("div", 2, Guard(1, "abs_gt", DIV_EPS), 1.0),
+    Operator("sin", 1),
+    Operator("cos", 1),
+    Operator("exp", 1, Guard(0, "le", EXP_MAX), math.exp(EXP_MAX)),
+    Operator("log", 1, Guard(0, "abs_gt", LOG_EPS), 0.0),
+)}
+"""Main expressions: add a+b, sub a-b, mul a*b, div a/b, sin, cos, exp, log(|a|)."""
+
+TRIG = frozenset({"sin", "cos"})
+INVERSE_PAIRS = frozenset({("exp", "log"), ("log", "exp")})
+
+
+def input_name(i: int) -> str:
+    return f"s{i}"
+
+
+def parse_input(token: str) -> int | None:
+    """Index of an input token ``sK``, or None when the token is no input."""
+    if len(token) > 1 and token[0] == "s" and token[1:].isdigit() and (token[1] != "0" or len(token) == 2):
+        return int(token[1:])
+    return None
+
+
+def parse_constant(token: str) -> float | None:
+    """Value of a decimal constant token, or None when the token is no number."""
+    if not token or token[0] not in "0123456789.-+":
+        return None
+    try:
+        return float(token)
+    except ValueError:
+        return None
+
+
+def arity(token: str) -> int:
+    """Arity of any valid token (0 for inputs and constants)."""
+    op = OPERATORS.get(token)
+    return op.arity if op else 0
+
+
+@dataclass(frozen=True)
+class Library:
+    """The tokens a generator may sample: operators, ``n_inputs`` inputs, constants."""
+
+    n_inputs: int
+    operators: tuple[str, ...] = tuple(OPERATORS)
+    constants: tuple[str, ...] = DEFAULT_CONSTANTS
+
+    @property
+    def tokens(self) -> tuple[str, ...]:
+        return self.operators + tuple(input_name(i) for i in range(self.n_inputs)) + self.constants
+
+    def arities(self) -> list[int]:
+        return [arity(t) for t in self.tokens]
