@@ -1,0 +1,177 @@
+"""``fspgen`` command line (DESIGN.md contract 5).
+
+Each sub-command is a thin shell over a module that does the work; the only
+logic here is argument parsing and turning a FspgenError into one line on
+stderr with exit status 2.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from .errors import FspgenError
+
+
+def _cmd_env(args: argparse.Namespace) -> int:
+    from .envs import MultiLegWalker
+
+    env = MultiLegWalker(legs=args.legs, render_mode="rgb_array" if args.render else None)
+    info = env.describe()
+    for key, value in info.items():
+        print(f"{key:18s} {value}")
+    if args.render:
+        from .envs.render import save_gif
+        from .gaits import hand_gait
+        from .rollout import rollout
+
+        policy = hand_gait(args.legs)
+        frames: list = []
+        ep = rollout(env, policy.act, seed=args.seed, steps=args.steps, frames=frames)
+        Path(args.render).parent.mkdir(parents=True, exist_ok=True)
+        save_gif(frames, args.render)
+        print(f"rendered {len(frames)} frames of the hand-written gait to {args.render} "
+              f"(distance {ep.distance:.2f} m in {ep.steps} steps)")
+    return 0
+
+
+def _cmd_show(args: argparse.Namespace) -> int:
+    from .policy import Policy
+    from .show import show
+
+    print(show(Policy.load(args.policy), latex=args.latex))
+    return 0
+
+
+def _cmd_eval(args: argparse.Namespace) -> int:
+    from .evaluation import evaluate_policy
+    from .policy import Policy
+
+    policy = Policy.load(args.policy)
+    result = evaluate_policy(policy, episodes=args.episodes, seed=args.seed, progress=not args.json)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"distance in {result['steps']} steps over {result['episodes']} episodes: "
+              f"{result['distance_mean']:.2f} ± {result['distance_std']:.2f} m "
+              f"(return {result['return_mean']:.1f} ± {result['return_std']:.1f}, falls {result['falls']})")
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from .export import export
+    from .policy import Policy
+
+    for path in export(Policy.load(args.policy), args.lang, Path(args.output), args.prefix, source=args.policy):
+        print(path)
+    return 0
+
+
+def _cmd_verify(args: argparse.Namespace) -> int:
+    from .harness.verify import verify
+    from .policy import Policy
+
+    return verify(Policy.load(args.policy), args.lang, args.target, args.json, seeds=args.seeds)
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from .harness.bench import bench
+    from .policy import Policy
+
+    print(bench(Policy.load(args.policy), repeats=args.repeats, as_json=args.json))
+    return 0
+
+
+def _cmd_mcu(args: argparse.Namespace) -> int:
+    from .harness.mcu import make_project
+    from .policy import Policy
+
+    out = make_project(Policy.load(args.policy), args.target, Path(args.output))
+    print(f"wrote {out}; build and run it with: make -C {out} run")
+    return 0
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    from .train import run_training
+
+    return run_training(args)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from .harness.targets import TARGETS
+    from .train import add_train_arguments
+
+    parser = argparse.ArgumentParser(prog="fspgen", description="Train symbolic walking policies "
+                                     "(FSP + Dim-X) and export them as C99 / Python controllers.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    p = sub.add_parser("train", help="learn a policy (fsp, fsp-dimx, dsp, dsp-dimx, nn, nn-dimx)")
+    add_train_arguments(p)
+    p.set_defaults(func=_cmd_train)
+
+    p = sub.add_parser("eval", help="distance traversed in 1000 steps, mean ± std")
+    p.add_argument("policy")
+    p.add_argument("--episodes", type=int, default=100)
+    p.add_argument("--seed", type=int, default=1000, help="first episode seed")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_eval)
+
+    p = sub.add_parser("show", help="the policy as equations, raw and simplified")
+    p.add_argument("policy")
+    p.add_argument("--latex", action="store_true", help="also print LaTeX")
+    p.set_defaults(func=_cmd_show)
+
+    p = sub.add_parser("export", help="write a standalone C99 or Python controller")
+    p.add_argument("policy")
+    p.add_argument("--lang", choices=("c", "python"), required=True)
+    p.add_argument("-o", "--output", default="exports/policy")
+    p.add_argument("--prefix", default="fsp_policy")
+    p.set_defaults(func=_cmd_export)
+
+    p = sub.add_parser("verify", help="exported controller vs reference, open and closed loop")
+    p.add_argument("policy")
+    p.add_argument("--lang", choices=("c", "python", "all"), default="all")
+    p.add_argument("--target", choices=tuple(TARGETS), action="append", default=[],
+                   help="also run on an emulated microcontroller (repeatable)")
+    p.add_argument("--seeds", type=int, default=3, help="rollout seeds for the recorded observations")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_verify)
+
+    p = sub.add_parser("bench", help="nanoseconds per control step, per backend")
+    p.add_argument("policy")
+    p.add_argument("--repeats", type=int, default=7)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("mcu", help="a firmware project for an emulated microcontroller")
+    p.add_argument("policy")
+    p.add_argument("--target", choices=tuple(TARGETS), required=True)
+    p.add_argument("-o", "--output", required=True)
+    p.set_defaults(func=_cmd_mcu)
+
+    p = sub.add_parser("env", help="inspect an environment: dims, body, a rendered clip")
+    p.add_argument("--legs", type=int, default=2)
+    p.add_argument("--render", metavar="OUT.gif")
+    p.add_argument("--steps", type=int, default=300)
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=_cmd_env)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return args.func(args)
+    except FspgenError as err:
+        print(f"fspgen {args.command}: error: {err}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"fspgen {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())

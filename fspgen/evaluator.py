@@ -1,0 +1,159 @@
+"""The joint policy evaluator (paper §III-B): R(π) for a whole batch of sampled policies.
+
+It is the hot loop of training, so:
+
+* worker processes keep their environments alive between iterations (a
+  ``Backend`` maps tasks to results; ``ProcessBackend`` is the local pool, and a
+  cluster backend only needs the same ``map``);
+* episodes end on a fall, and, in training, when the walker has stalled
+  (``stall_steps`` steps without ``stall_distance`` of progress);
+* a policy sampled again is not simulated again: results are cached by the
+  canonical tokens, the phases and the evaluation seeds;
+* episode seeds are fixed per run, so returns compare across iterations.
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+import os
+import signal
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Protocol
+
+import numpy as np
+
+from .dimx import DimX
+from .envs import MultiLegWalker
+from .symbolic import Program, compile_program
+
+
+@dataclass(frozen=True)
+class EnvSpec:
+    legs: int
+    period: int = 60
+    torque_cost: str = "sum"
+
+
+@dataclass(frozen=True)
+class Task:
+    expressions: tuple[tuple[str, ...], ...]
+    phases: tuple[float, ...] | None     # None: global policy (no Dim-X)
+    env: EnvSpec
+    seeds: tuple[int, ...]
+    max_steps: int
+    stall_steps: int
+    stall_distance: float
+
+
+@dataclass
+class Result:
+    ret: float
+    distance: float
+    steps: int
+
+
+_ENVS: dict[EnvSpec, MultiLegWalker] = {}
+
+
+def _env(spec: EnvSpec) -> MultiLegWalker:
+    env = _ENVS.get(spec)
+    if env is None:
+        env = _ENVS[spec] = MultiLegWalker(legs=spec.legs, period=spec.period, torque_cost=spec.torque_cost)
+    return env
+
+
+def run_task(task: Task) -> Result:
+    """Simulate one policy for its episodes (runs inside a worker)."""
+    env = _env(task.env)
+    n_in = 20 if task.phases is not None else env.obs_dim
+    fn = compile_program(Program(task.expressions, n_in), "numpy")
+    dimx = DimX(env.legs, env.omega, np.array(task.phases), env.period) if task.phases is not None else None
+    total_ret = total_dist = 0.0
+    steps = 0
+    for seed in task.seeds:
+        obs, _ = env.reset(seed=seed)
+        best_x, best_at, ret = 0.0, 0, 0.0
+        for t in range(task.max_steps):
+            act = DimX.global_action(fn(dimx.leg_obs(obs, t))) if dimx else fn(obs[None, :])[0]
+            obs, r, terminated, _, info = env.step(act)
+            ret += r
+            steps += 1
+            d = info["distance"]
+            if d > best_x + task.stall_distance:
+                best_x, best_at = d, t
+            if terminated or (task.stall_steps and t - best_at >= task.stall_steps):
+                break
+        total_ret += ret
+        total_dist += info["distance"]
+    k = len(task.seeds)
+    return Result(total_ret / k, total_dist / k, steps)
+
+
+class Backend(Protocol):
+    def map(self, tasks: Sequence[Task]) -> list[Result]: ...
+    def close(self) -> None: ...
+
+
+class InlineBackend:
+    """Evaluate in this process (tests, one core)."""
+
+    def map(self, tasks: Sequence[Task]) -> list[Result]:
+        return [run_task(t) for t in tasks]
+
+    def close(self) -> None:
+        pass
+
+
+def _ignore_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the trainer's to handle
+
+
+class ProcessBackend:
+    """A pool of worker processes that keep their environments between iterations."""
+
+    def __init__(self, workers: int) -> None:
+        self.workers = workers
+        self._pool = mp.get_context("fork").Pool(workers, initializer=_ignore_sigint)
+
+    def map(self, tasks: Sequence[Task]) -> list[Result]:
+        chunk = max(1, len(tasks) // (self.workers * 8))
+        return self._pool.map(run_task, tasks, chunksize=chunk)
+
+    def close(self) -> None:
+        self._pool.terminate()
+        self._pool.join()
+
+
+def make_backend(workers: int | None) -> Backend:
+    workers = workers or os.cpu_count() or 1
+    return InlineBackend() if workers <= 1 else ProcessBackend(workers)
+
+
+@dataclass
+class JointEvaluator:
+    """Batch evaluation with a result cache; counts steps and cache hits for metrics."""
+
+    env: EnvSpec
+    seeds: tuple[int, ...]
+    max_steps: int = 1000
+    stall_steps: int = 0
+    stall_distance: float = 0.1
+    backend: Backend = field(default_factory=InlineBackend)
+    cache: dict = field(default_factory=dict)
+    env_steps: int = 0
+    cache_hits: int = 0
+
+    def evaluate(self, policies: Sequence[Sequence[Sequence[str]]],
+                 phases: Sequence[Sequence[float] | None]) -> tuple[np.ndarray, np.ndarray]:
+        """Mean return and mean distance of every policy, in order."""
+        tasks = [Task(tuple(tuple(e) for e in p), None if ph is None else tuple(float(x) for x in ph), self.env,
+                      self.seeds, self.max_steps, self.stall_steps, self.stall_distance)
+                 for p, ph in zip(policies, phases)]
+        todo = list(dict.fromkeys(t for t in tasks if t not in self.cache))
+        self.cache_hits += len(tasks) - len(todo)
+        for task, res in zip(todo, self.backend.map(todo)):
+            self.cache[task] = res
+            self.env_steps += res.steps
+        results = [self.cache[t] for t in tasks]
+        return np.array([r.ret for r in results]), np.array([r.distance for r in results])

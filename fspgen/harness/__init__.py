@@ -1,0 +1,1 @@
+"""The harness: exported controllers checked against the reference, timed, and run on MCUs."""

@@ -1,0 +1,131 @@
+"""``fspgen verify``: does the exported controller do what the trained policy did?
+
+Open loop: observations recorded from real rollouts of the reference
+(``Policy.act``, float64), several seeds, falls included, each replayed at its
+own step counter and again near t = 2^32 - 1 (where a float clock would have
+lost all precision). The max abs action error must stay within
+``OPEN_LOOP_TOLERANCE``: float32 rounding is ~1e-6, a larger error means a
+branch or a formula differs.
+
+Closed loop: 1000 steps with the exported controller in the loop next to the
+reference from the same seed. float32 and float64 trajectories separate slowly
+(contacts amplify 1e-7 differences), so the check is on the outcome: the
+distances must agree within ``CLOSED_LOOP_TOLERANCE`` (relative, with a 1 m
+floor); the first step where observations differ by more than 1e-4 is reported.
+"""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+import sys
+import tempfile
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+
+from ..export import export
+from ..policy import Policy
+from ..rollout import rollout
+from .toolchain import HostController, build_shared
+
+OPEN_LOOP_TOLERANCE = 1e-4
+CLOSED_LOOP_TOLERANCE = 0.10
+T_MAX = 2 ** 32 - 1
+PREFIX = "fsp_policy"
+
+
+def load_python_export(path: Path) -> Callable[[np.ndarray, int], np.ndarray]:
+    spec = importlib.util.spec_from_file_location(f"fspgen_export_{abs(hash(str(path)))}", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return lambda obs, t: np.asarray(module.step(t, [float(v) for v in obs]))
+
+
+def build_controller(policy: Policy, lang: str, workdir: Path) -> Callable[[np.ndarray, int], np.ndarray]:
+    """Export ``policy`` into ``workdir`` and load it as a callable (obs, t) -> action."""
+    paths = export(policy, lang, workdir, PREFIX)
+    if lang == "python":
+        return load_python_export(paths[0])
+    c_file = next(p for p in paths if p.suffix == ".c")
+    return HostController(build_shared(c_file, workdir / f"lib{PREFIX}.so"), PREFIX, 2 * policy.legs)
+
+
+def record(policy: Policy, seeds: int, steps: int = 1000) -> tuple[np.ndarray, np.ndarray]:
+    """Observations and step counters from reference rollouts (falls included)."""
+    env = policy.make_env()
+    obs, ts = [], []
+    for seed in range(seeds):
+        ep = rollout(env, policy.act, seed=seed, steps=steps, record=True)
+        obs.extend(ep.observations)
+        ts.extend(range(len(ep.observations)))
+    return np.array(obs), np.array(ts, dtype=np.int64)
+
+
+def open_loop(policy: Policy, controller, obs: np.ndarray, ts: np.ndarray) -> dict:
+    errors = []
+    for o, t in zip(obs, ts):
+        for tt in (int(t), T_MAX - int(t)):
+            errors.append(np.max(np.abs(controller(o, tt) - policy.act(o, tt))))
+    err = float(np.max(errors))
+    return {"samples": len(errors), "max_abs_error": err, "pass": err <= OPEN_LOOP_TOLERANCE}
+
+
+def closed_loop(policy: Policy, controller, seed: int = 0, steps: int = 1000) -> dict:
+    env_ref, env_exp = policy.make_env(), policy.make_env()
+    ref = rollout(env_ref, policy.act, seed=seed, steps=steps, record=True)
+    exp = rollout(env_exp, controller, seed=seed, steps=steps, record=True)
+    first = next((k for k, (a, b) in enumerate(zip(ref.observations, exp.observations))
+                  if np.max(np.abs(a - b)) > 1e-4), None)
+    if first is None and ref.steps != exp.steps:
+        first = min(ref.steps, exp.steps)
+    gap = abs(ref.distance - exp.distance)
+    ok = gap <= max(1.0, CLOSED_LOOP_TOLERANCE * abs(ref.distance)) and ref.fell == exp.fell
+    return {"ref_distance": ref.distance, "export_distance": exp.distance, "ref_return": ref.ret,
+            "export_return": exp.ret, "ref_steps": ref.steps, "export_steps": exp.steps,
+            "first_divergence_step": first, "pass": bool(ok)}
+
+
+def verify(policy: Policy, lang: str = "all", targets: list[str] | None = None, as_json: bool = False,
+           seeds: int = 3) -> int:
+    """Run every check; print a table (or JSON); exit status 0 only if all pass."""
+    langs = ["c", "python"] if lang == "all" else [lang]
+    obs, ts = record(policy, seeds)
+    report: dict = {"legs": policy.legs, "recorded_observations": len(obs), "checks": {}}
+    with tempfile.TemporaryDirectory(prefix="fspgen-verify-") as tmp:
+        for name in langs:
+            controller = build_controller(policy, name, Path(tmp) / name)
+            report["checks"][name] = {"open_loop": open_loop(policy, controller, obs, ts),
+                                      "closed_loop": closed_loop(policy, controller)}
+        for target in targets or []:
+            from .mcu import run_on_target
+
+            report["checks"][target] = {"on_target": run_on_target(policy, target, Path(tmp) / target)}
+    ok = all(c["pass"] for checks in report["checks"].values() for c in checks.values())
+    report["pass"] = ok
+    if as_json:
+        print(json.dumps(report, indent=2))
+    else:
+        print(_table(report))
+    sys.stdout.flush()
+    return 0 if ok else 1
+
+
+def _table(report: dict) -> str:
+    lines = [f"verify: {report['legs']} legs, {report['recorded_observations']} recorded observations",
+             f"{'backend':10s} {'check':12s} {'result':6s}  details"]
+    for name, checks in report["checks"].items():
+        for check, r in checks.items():
+            if check == "open_loop":
+                detail = f"max |Δa| = {r['max_abs_error']:.2e} over {r['samples']} (tolerance {OPEN_LOOP_TOLERANCE:g})"
+            elif check == "closed_loop":
+                detail = (f"distance ref {r['ref_distance']:.2f} m / export {r['export_distance']:.2f} m, "
+                          f"return {r['ref_return']:.1f} / {r['export_return']:.1f}, "
+                          f"first divergence (>1e-4) at step {r['first_divergence_step']}")
+            else:
+                detail = (f"max |Δa| = {r['max_abs_error']:.2e} on {r['vectors']} vectors, flash {r['flash']} B, "
+                          f"RAM {r['ram']} B" + (f", {r['cycles_per_step']} cycles/step" if r.get('cycles_per_step') else ""))
+            lines.append(f"{name:10s} {check:12s} {'PASS' if r['pass'] else 'FAIL':6s}  {detail}")
+    lines.append("all checks passed" if report["pass"] else "SOME CHECKS FAILED")
+    return "\n".join(lines)

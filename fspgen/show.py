@@ -1,0 +1,40 @@
+"""``fspgen show``: a policy as readable equations, raw and simplified, per leg."""
+
+from __future__ import annotations
+
+import math
+
+import sympy as sp
+
+from .policy import Policy
+from .symbolic.sympy_bridge import simplify_program, to_latex
+
+LEG_INPUTS = ["clock", "hull_angle", "hull_angvel", "hull_vx", "hull_vy", "hip_angle", "hip_speed",
+              "knee_angle", "knee_speed", "contact"] + [f"lidar{i}" for i in range(10)]
+
+
+def _action_names(policy: Policy) -> list[str]:
+    if policy.dimx:
+        return ["hip", "knee"]
+    return [f"{j}_{i}" for i in range(policy.legs) for j in ("hip", "knee")]
+
+
+def show(policy: Policy, latex: bool = False) -> str:
+    """Text block: the equations before/after simplification, token counts, phases."""
+    result = simplify_program(policy.program)
+    lines = [f"policy for {policy.legs} legs, {'Dim-X' if policy.dimx else 'global observation'}, "
+             f"clock omega = 2*pi/{policy.period}"]
+    if policy.dimx:
+        lines.append("inputs: " + ", ".join(f"s{i}={n}" for i, n in enumerate(LEG_INPUTS)))
+    for name, raw, simp, ok, n0, n1 in zip(_action_names(policy), result.original, result.simplified,
+                                            result.accepted, result.tokens_before, result.tokens_after):
+        lines.append(f"{name:>8s} = {sp.sstr(raw)}")
+        tag = "simplified" if ok else "kept (no smaller form passed the numeric guard)"
+        lines.append(f"{'':>8s} = {sp.sstr(simp)}    [{tag}; {n0} -> {n1} tokens]")
+        if latex:
+            lines.append(f"{'':>8s}   LaTeX: {to_latex(simp)}")
+    if policy.dimx:
+        lines.append("per-leg clock: s0 = sin(omega*t + phi_i)")
+        for i, phi in enumerate(policy.phases):
+            lines.append(f"  leg {i:3d}: phi = {phi:.6f} rad ({math.degrees(phi):7.2f} deg)")
+    return "\n".join(lines)
