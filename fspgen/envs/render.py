@@ -22,9 +22,14 @@ HULL_EDGE = (76, 76, 127)
 LEG_COLORS = ((178, 101, 152), (128, 51, 102))
 
 
+def view_width(legs: int) -> float:
+    """Width of the view in metres: the stock 20 m, or the whole body plus margins."""
+    return max(T.VIEWPORT_W / T.SCALE, body_length(legs) + 12.0)
+
+
 def _viewport(env) -> tuple[float, float]:
     """Left edge and width of the view in metres."""
-    width = max(T.VIEWPORT_W / T.SCALE, body_length(env.legs) + 12.0)
+    width = view_width(env.legs)
     front = env.body.hull.position[0]
     return front + 8.0 - width, width
 

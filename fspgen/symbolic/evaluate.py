@@ -107,9 +107,11 @@ def print_node(node: Node, syntax: Syntax, inputs: Callable[[int], str]) -> str:
 
 
 def _numpy_source(program: Program) -> str:
-    body = ", ".join(print_node(t, NUMPY, lambda i: f"X[:, {i}]") for t in program.trees)
+    # broadcast_to: an expression without inputs is a scalar, still one value per row
+    body = ", ".join(f"np.broadcast_to({print_node(t, NUMPY, lambda i: f'X[:, {i}]')}, rows)" for t in program.trees)
     return (
         "def policy(X):\n"
+        "    rows = (X.shape[0],)\n"
         "    with np.errstate(all='ignore'):\n"
         f"        raw = np.stack([{body}], axis=-1)\n"
         "    return finish(raw)\n"

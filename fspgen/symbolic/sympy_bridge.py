@@ -71,7 +71,9 @@ def to_sympy(node: Node, symbols: list[sp.Symbol]) -> sp.Expr:
     if node.kind == "input":
         return symbols[node.index]
     if node.kind == "const":
-        return sp.Float(node.value)
+        # whole numbers as Integers so that 1.0*x simplifies to x and 5.0 - 5.0 cancels exactly
+        v = node.value
+        return sp.Integer(int(v)) if v.is_integer() and abs(v) < 2 ** 53 else sp.Float(v)
     args = [to_sympy(c, symbols) for c in node.children]
     fn = PROTECTED_FUNCTIONS.get(node.name) or _PLAIN[node.name]
     return fn(*args)
@@ -143,8 +145,7 @@ def simplify_program(program: Program, probes: int = 2000, tolerance: float = 1e
     simplified, accepted = [], []
     for j, expr in enumerate(original):
         cand = _simplify_one(expr)
-        ok = cand != expr and np.allclose(numeric([cand], program.n_inputs)(X)[:, 0], reference[:, j],
-                                          rtol=tolerance, atol=tolerance)
+        ok = np.allclose(numeric([cand], program.n_inputs)(X)[:, 0], reference[:, j], rtol=tolerance, atol=tolerance)
         simplified.append(cand if ok else expr)
         accepted.append(bool(ok))
     return Simplified(original, simplified, accepted,

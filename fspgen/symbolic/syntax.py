@@ -67,7 +67,8 @@ NUMPY = Syntax(
            "sin": "np.sin({0})", "cos": "np.cos({0})", "exp": "np.exp({0})", "log": "np.log(np.abs({0}))"},
     abs_fmt="np.abs({0})",
     select_fmt="np.where({c}, {a}, {b})",
-    number=float64_literal,
+    # numpy scalars, not Python floats: np.where evaluates both branches, and 1.0 / 0.0 must give inf, not raise
+    number=lambda v: f"np.float64({float(v)!r})",
 )
 
 MATH = Syntax(

@@ -1,0 +1,47 @@
+"""Dim-X layout pinned with hand-computed values."""
+
+import math
+
+import numpy as np
+import pytest
+
+from fspgen import FspgenError
+from fspgen.dimx import DimX, phase_pattern
+
+
+def test_phase_patterns():
+    assert phase_pattern("alternating", 4).tolist() == [0.0, math.pi, 0.0, math.pi]
+    assert phase_pattern("wave", 4).tolist() == [0.0, math.pi / 2, math.pi, 3 * math.pi / 2]
+    assert phase_pattern([0.1, 0.2], 2).tolist() == [0.1, 0.2]
+    with pytest.raises(FspgenError, match="one value per leg"):
+        phase_pattern([0.1], 2)
+    with pytest.raises(FspgenError, match="unknown phase pattern"):
+        phase_pattern("gallop", 2)
+
+
+def test_leg_centric_observation_layout():
+    legs = 4
+    obs = np.arange(15 + 5 * legs, dtype=np.float64)  # obs[k] = k
+    d = DimX(legs, omega=0.5, phases=[0.0, 1.0, 2.0, 3.0])
+    L = d.leg_obs(obs, t=3)
+    assert L.shape == (4, 20)
+    # leg 2: clock, hull 1..4, its own joints 15..19, lidar 25..34
+    assert L[2, 0] == pytest.approx(math.sin(0.5 * 3 + 2.0))
+    assert L[2, 1:5].tolist() == [1, 2, 3, 4]
+    assert L[2, 5:10].tolist() == [15, 16, 17, 18, 19]
+    assert L[2, 10:20].tolist() == list(range(25, 35))
+    assert L[0, 5:10].tolist() == [5, 6, 7, 8, 9]
+
+
+def test_batched_observations_and_period():
+    d = DimX(2, omega=2 * math.pi / 10, phases="alternating", period=10)
+    obs = np.zeros((3, 25))
+    L = d.leg_obs(obs, np.array([0, 10, 10 ** 15 + 2]))
+    assert L.shape == (3, 2, 20)
+    assert L[1, 0, 0] == pytest.approx(0.0, abs=1e-12)
+    assert L[2, 1, 0] == pytest.approx(math.sin(2 * math.pi * 2 / 10 + math.pi))
+
+
+def test_global_action_order():
+    per_leg = np.array([[1, 2], [3, 4], [5, 6]])
+    assert DimX.global_action(per_leg).tolist() == [1, 2, 3, 4, 5, 6]

@@ -1,0 +1,93 @@
+"""One language, many faithful backends: property tests over random valid programs."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from fspgen.symbolic import OPERATORS, Program, compile_program, evaluate, finish, interpret
+from fspgen.symbolic.evaluate import finish_scalar
+from fspgen.symbolic.sympy_bridge import numeric, simplify_program, to_sympy, input_symbols
+from fspgen.symbolic.tokens import DIV_EPS, EXP_MAX, LOG_EPS
+
+N_IN = 4
+TERMINALS = [f"s{i}" for i in range(N_IN)] + ["0.1", "1.0", "5.0", "0.0"]
+# values that sit on, next to, and across every protected threshold, plus NaN/inf-free extremes
+SPECIAL = [0.0, DIV_EPS, -DIV_EPS, math.nextafter(DIV_EPS, 1), math.nextafter(DIV_EPS, 0), LOG_EPS,
+           EXP_MAX, math.nextafter(EXP_MAX, 100), -EXP_MAX, 30.0, -30.0, 1e-9, 1.0, -1.0, 1e6]
+
+
+@st.composite
+def expressions(draw, depth=0):
+    if depth >= 4 or draw(st.integers(0, 3)) == 0:
+        return [draw(st.sampled_from(TERMINALS))]
+    op = draw(st.sampled_from(sorted(OPERATORS)))
+    out = [op]
+    for _ in range(OPERATORS[op].arity):
+        out += draw(expressions(depth + 1))
+    return out
+
+
+@st.composite
+def programs(draw):
+    return Program.from_lists([draw(expressions()) for _ in range(draw(st.integers(1, 3)))], N_IN)
+
+
+inputs = st.lists(st.one_of(st.sampled_from(SPECIAL), st.floats(-50, 50)), min_size=N_IN, max_size=N_IN)
+
+
+@settings(max_examples=300, deadline=None)
+@given(programs(), st.lists(inputs, min_size=1, max_size=8))
+def test_all_evaluators_agree(program, rows):
+    X = np.array(rows, dtype=np.float64)
+    ref = evaluate(program, X)
+    assert np.array_equal(compile_program(program, "numpy")(X), ref)
+    for row, expected in zip(X, ref):
+        assert compile_program(program, "math")(list(row)) == pytest.approx(expected.tolist(), abs=1e-12)
+        naive = [finish_scalar(interpret(t, row)) for t in program.trees]
+        assert naive == pytest.approx(expected.tolist(), abs=1e-12)
+    syms = input_symbols(N_IN)
+    via_sympy = numeric([to_sympy(t, syms) for t in program.trees], N_IN)(X)
+    np.testing.assert_allclose(via_sympy, ref, atol=1e-9)
+
+
+@settings(max_examples=60, deadline=None)
+@given(programs())
+def test_simplified_form_agrees(program):
+    result = simplify_program(program, probes=400)
+    X = np.array([[a, b, c, d] for a in SPECIAL[:6] for b in SPECIAL[6:9] for c in (0.5,) for d in (-2.0,)])
+    X = np.vstack([X, np.random.default_rng(1).normal(0, 3, (200, N_IN))])
+    got = numeric(result.simplified, N_IN)(X)
+    np.testing.assert_allclose(got, evaluate(program, X), atol=1e-6)
+
+
+def test_protected_branches_exactly():
+    p = Program.from_lists([["div", "s0", "s1"], ["log", "s0"], ["exp", "s0"]], 2)
+    X = np.array([[1.0, DIV_EPS], [1.0, math.nextafter(DIV_EPS, 1)], [LOG_EPS, 1.0], [EXP_MAX, 0.0],
+                  [math.nextafter(EXP_MAX, 100), 0.0], [float("nan"), float("nan")]])
+    with np.errstate(all="ignore"):
+        raw = np.stack([
+            np.array([interpret(t, r) for r in X]) for t in p.trees], axis=-1)
+    assert raw[0, 0] == 1.0                                  # |b| == eps -> fallback
+    assert raw[1, 0] == pytest.approx(1 / DIV_EPS)           # just above -> real division
+    assert raw[2, 1] == 0.0                                  # |a| == eps -> fallback
+    assert raw[3, 2] == pytest.approx(math.exp(EXP_MAX))     # at the bound -> exp
+    assert raw[4, 2] == math.exp(EXP_MAX)                    # past it -> saturated
+    assert raw[5].tolist() == [1.0, 0.0, math.exp(EXP_MAX)]  # NaN fails every guard
+    assert finish(np.array([np.inf, -np.nan, 3.0, -0.5])).tolist() == [0.0, 0.0, 1.0, -0.5]
+
+
+def test_simplification_folds_and_reports_tokens():
+    p = Program.from_lists([["add", "mul", "1.0", "s0", "sub", "s1", "s1"], ["div", "s0", "5.0"]], 2)
+    r = simplify_program(p)
+    assert str(r.simplified[0]) == "s0"
+    assert r.tokens_before == [7, 3] and r.tokens_after[0] == 1
+    assert r.accepted == [True, True]
+
+
+def test_program_metrics_and_printing():
+    p = Program.from_lists([["add", "s0", "sin", "s1"]], 2)
+    assert p.length == 4 and p.depth == 3
+    assert p.infix() == ["(s0 + sin(s1))"]
