@@ -92,8 +92,12 @@ def _cos(x):
 
 C99 = Syntax(
     prims={"add": "({0} + {1})", "sub": "({0} - {1})", "mul": "({0} * {1})", "div": "({0} / {1})",
-           "sin": "sinf({0})", "cos": "cosf({0})", "exp": "expf({0})", "log": "logf(fabsf({0}))"},
-    abs_fmt="fabsf({0})",
+           "sin": "f32_sin({0})", "cos": "f32_cos({0})", "exp": "f32_exp({0})", "log": "f32_log(f32_abs({0}))"},
+    abs_fmt="f32_abs({0})",
     select_fmt="(({c}) ? ({a}) : {b})",
     number=float32_literal,
 )
+"""C99 float32. The f32_* math wrappers are defined in the generated file (templates/c/policy.c.j2):
+sinf & co. everywhere, explicit casts on avr-libc where the *f names are macros for double functions."""
+
+C_MATH_FUNCTIONS = ("sin", "cos", "exp", "log", "abs")
