@@ -54,12 +54,14 @@ class Result:
 
 
 _ENVS: dict[EnvSpec, MultiLegWalker] = {}
+MATH_ROWS = 16
 
 
 def _env(spec: EnvSpec) -> MultiLegWalker:
     env = _ENVS.get(spec)
     if env is None:
-        env = _ENVS[spec] = MultiLegWalker(legs=spec.legs, period=spec.period, torque_cost=spec.torque_cost)
+        env = _ENVS[spec] = MultiLegWalker(legs=spec.legs, period=spec.period, torque_cost=spec.torque_cost,
+                                           fresh_world=True)
     return env
 
 
@@ -67,8 +69,16 @@ def run_task(task: Task) -> Result:
     """Simulate one policy for its episodes (runs inside a worker)."""
     env = _env(task.env)
     n_in = 20 if task.phases is not None else env.obs_dim
-    fn = compile_program(Program(task.expressions, n_in), "numpy")
+    program = Program(task.expressions, n_in)
     dimx = DimX(env.legs, env.omega, np.array(task.phases), env.period) if task.phases is not None else None
+    if dimx is not None and env.legs <= MATH_ROWS:
+        # few rows: scalar Python per leg beats numpy's per-call overhead (bench/expr_speed.py)
+        row_fn = compile_program(program, "math")
+
+        def fn(rows: np.ndarray) -> np.ndarray:
+            return np.array([row_fn(r) for r in rows.tolist()])
+    else:
+        fn = compile_program(program, "numpy")
     total_ret = total_dist = 0.0
     steps = 0
     for seed in task.seeds:

@@ -52,3 +52,24 @@ def test_reward_precision_follows_the_action_dtype(dtype):
     a = np.array([0.3, -0.7, 0.91, 1.4], dtype=dtype)
     for _ in range(20):
         assert stock.step(a)[1] == mine.step(a)[1]
+
+
+def test_fresh_world_episodes_depend_only_on_the_seed():
+    gait = hand_gait(2)
+    env = MultiLegWalker(legs=2, fresh_world=True)
+    first = [_run(env, gait, s) for s in (5, 6, 5)]
+    assert first[0] == first[2]
+    stock_first = gym.make("BipedalWalker-v3").unwrapped
+    assert _compare(stock_first, MultiLegWalker(legs=2, fresh_world=True), 6,
+                    lambda t, o: np.full(4, 0.3, dtype=np.float32)) > 0
+
+
+def _run(env, gait, seed):
+    obs, _ = env.reset(seed=seed)
+    out = []
+    for _ in range(200):
+        obs, r, term, _, _ = env.step(gait.act(obs, env.t))
+        out.append(r)
+        if term:
+            break
+    return out

@@ -85,12 +85,17 @@ class MultiLegWalker(gym.Env):
             cost of moving stays comparable to the reward for progress on large
             walkers. Both are identical at legs=2.
         render_mode: None or "rgb_array".
+        fresh_world: build a new Box2D world at every reset. The stock env reuses one
+            world, and Box2D's broad-phase keeps traces of earlier episodes (proxy
+            reuse changes the contact order), so an episode's outcome depends slightly
+            on what ran before it. The evaluator needs outcomes that are a function of
+            (policy, seed) alone and sets this; the default keeps stock behaviour.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": FPS}
 
     def __init__(self, legs: int = 2, period: int = DEFAULT_PERIOD, torque_cost: str = "sum",
-                 render_mode: str | None = None) -> None:
+                 render_mode: str | None = None, fresh_world: bool = False) -> None:
         self.legs = check_legs(legs)
         if isinstance(period, bool) or not isinstance(period, (int, np.integer)) or period < 2:
             raise FspgenError(f"period must be a whole number of steps >= 2, got {period!r}")
@@ -102,6 +107,7 @@ class MultiLegWalker(gym.Env):
         self.omega = 2 * math.pi / self.period
         self.torque_cost = torque_cost
         self.render_mode = render_mode
+        self.fresh_world = fresh_world
         self.obs_dim = 15 + 5 * self.legs
         self.act_dim = 2 * self.legs
         pairs = self.legs // 2
@@ -157,7 +163,11 @@ class MultiLegWalker(gym.Env):
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        self._destroy()
+        if self.fresh_world:
+            self.world.contactListener = None
+            self.world, self._terrain_bodies, self.body = b2World(), [], None
+        else:
+            self._destroy()
         self._listener = _Contacts(self)
         self.world.contactListener = self._listener
         self.game_over = False

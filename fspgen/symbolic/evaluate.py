@@ -97,19 +97,39 @@ def interpret(node: Node, row: Sequence[float]) -> float:
     return {"sin": math.sin, "cos": math.cos, "exp": math.exp, "log": lambda v: math.log(abs(v))}[node.name](a)
 
 
-def print_node(node: Node, syntax: Syntax, inputs: Callable[[int], str]) -> str:
-    """Source text of one tree in ``syntax``; ``inputs(i)`` spells input i."""
+def print_node(node: Node, syntax: Syntax, inputs: Callable[[int], str],
+               helper: Callable[[str], str] | None = None) -> str:
+    """Source text of one tree in ``syntax``; ``inputs(i)`` spells input i.
+
+    With ``helper``, protected operators become calls of named helper functions, so
+    their arguments are evaluated once (an inline guard repeats its argument, which
+    grows exponentially with nested protected operators).
+    """
     if node.kind == "input":
         return inputs(node.index)
     if node.kind == "const":
         return syntax.number(node.value)
-    return syntax.render_op(node.name, [print_node(c, syntax, inputs) for c in node.children])
+    args = [print_node(c, syntax, inputs, helper) for c in node.children]
+    if helper is not None and OPERATORS[node.name].protected:
+        return f"{helper(node.name)}({', '.join(args)})"
+    return syntax.render_op(node.name, args)
+
+
+def helper_source(syntax: Syntax, name_of: Callable[[str], str] = lambda op: f"_{op}") -> str:
+    """Python definitions of the protected-operator helpers for ``syntax``."""
+    out = []
+    for name, op in OPERATORS.items():
+        if op.protected:
+            params = ["a", "b"][: op.arity]
+            out.append(f"def {name_of(name)}({', '.join(params)}):\n    return {syntax.render_op(name, params)}\n")
+    return "\n".join(out)
 
 
 def _numpy_source(program: Program) -> str:
     # broadcast_to: an expression without inputs is a scalar, still one value per row
-    body = ", ".join(f"np.broadcast_to({print_node(t, NUMPY, lambda i: f'X[:, {i}]')}, rows)" for t in program.trees)
-    return (
+    body = ", ".join(f"np.broadcast_to({print_node(t, NUMPY, lambda i: f'X[:, {i}]', _helper)}, rows)"
+                     for t in program.trees)
+    return helper_source(NUMPY) + (
         "def policy(X):\n"
         "    rows = (X.shape[0],)\n"
         "    with np.errstate(all='ignore'):\n"
@@ -118,12 +138,16 @@ def _numpy_source(program: Program) -> str:
     )
 
 
+def _helper(op: str) -> str:
+    return f"_{op}"
+
+
 def _math_source(program: Program) -> str:
     lines = ["def policy(s):"]
     for j, t in enumerate(program.trees):
-        lines.append(f"    v{j} = {print_node(t, MATH, lambda i: f's[{i}]')}")
+        lines.append(f"    v{j} = {print_node(t, MATH, lambda i: f's[{i}]', _helper)}")
     lines.append("    return [" + ", ".join(f"finish_scalar(v{j})" for j in range(program.n_outputs)) + "]")
-    return MATH_PRELUDE + "\n\n" + "\n".join(lines) + "\n"
+    return MATH_PRELUDE + "\n\n" + helper_source(MATH) + "\n" + "\n".join(lines) + "\n"
 
 
 def compile_program(program: Program, flavour: str = "numpy") -> Callable:

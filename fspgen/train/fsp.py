@@ -47,7 +47,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("FSP")
     g.add_argument("--iterations", type=int, default=40)
     g.add_argument("--batch-size", type=int, default=128)
-    g.add_argument("--episodes", type=int, default=1, help="episodes per policy (N_E)")
+    g.add_argument("--episodes", type=int, default=2, help="episodes per policy (N_E)")
     g.add_argument("--episode-steps", type=int, default=500, help="training episode length (eval uses 1000)")
     g.add_argument("--stall-steps", type=int, default=100, help="end a training episode after this many steps "
                    "without 0.1 m of progress (0: never)")
