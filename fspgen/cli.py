@@ -73,7 +73,7 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     from .harness.verify import verify
     from .policy import Policy
 
-    return verify(Policy.load(args.policy), args.lang, args.target, args.json, seeds=args.seeds)
+    return verify(Policy.load(args.policy), args.lang, args.json, seeds=args.seeds)
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -84,15 +84,6 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
-def _cmd_mcu(args: argparse.Namespace) -> int:
-    from .harness.mcu import make_project
-    from .policy import Policy
-
-    out = make_project(Policy.load(args.policy), args.target, Path(args.output))
-    print(f"wrote {out}; build and run it with: make -C {out} run")
-    return 0
-
-
 def _cmd_train(args: argparse.Namespace) -> int:
     from .train import run_training
 
@@ -100,7 +91,6 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .harness.targets import TARGETS
     from .train import add_train_arguments
 
     parser = argparse.ArgumentParser(prog="fspgen", description="Train symbolic walking policies "
@@ -133,8 +123,6 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("verify", help="exported controller vs reference, open and closed loop")
     p.add_argument("policy")
     p.add_argument("--lang", choices=("c", "python", "all"), default="all")
-    p.add_argument("--target", choices=tuple(TARGETS), action="append", default=[],
-                   help="also run on an emulated microcontroller (repeatable)")
     p.add_argument("--seeds", type=int, default=3, help="rollout seeds for the recorded observations")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_verify)
@@ -144,12 +132,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--repeats", type=int, default=7)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_bench)
-
-    p = sub.add_parser("mcu", help="a firmware project for an emulated microcontroller")
-    p.add_argument("policy")
-    p.add_argument("--target", choices=tuple(TARGETS), required=True)
-    p.add_argument("-o", "--output", required=True)
-    p.set_defaults(func=_cmd_mcu)
 
     p = sub.add_parser("env", help="inspect an environment: dims, body, a rendered clip")
     p.add_argument("--legs", type=int, default=2)

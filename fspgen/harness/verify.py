@@ -87,8 +87,7 @@ def closed_loop(policy: Policy, controller, seed: int = 0, steps: int = 1000) ->
             "first_divergence_step": first, "pass": bool(ok)}
 
 
-def verify(policy: Policy, lang: str = "all", targets: list[str] | None = None, as_json: bool = False,
-           seeds: int = 3) -> int:
+def verify(policy: Policy, lang: str = "all", as_json: bool = False, seeds: int = 3) -> int:
     """Run every check; print a table (or JSON); exit status 0 only if all pass."""
     langs = ["c", "python"] if lang == "all" else [lang]
     obs, ts = record(policy, seeds)
@@ -98,10 +97,6 @@ def verify(policy: Policy, lang: str = "all", targets: list[str] | None = None, 
             controller = build_controller(policy, name, Path(tmp) / name)
             report["checks"][name] = {"open_loop": open_loop(policy, controller, obs, ts),
                                       "closed_loop": closed_loop(policy, controller)}
-        for target in targets or []:
-            from .mcu import run_on_target
-
-            report["checks"][target] = {"on_target": run_on_target(policy, target, Path(tmp) / target)}
     ok = all(c["pass"] for checks in report["checks"].values() for c in checks.values())
     report["pass"] = ok
     if as_json:
@@ -124,8 +119,7 @@ def _table(report: dict) -> str:
                           f"return {r['ref_return']:.1f} / {r['export_return']:.1f}, "
                           f"first divergence (>1e-4) at step {r['first_divergence_step']}")
             else:
-                detail = (f"max |Δa| = {r['max_abs_error']:.2e} on {r['vectors']} vectors, flash {r['flash']} B, "
-                          f"RAM {r['ram']} B" + (f", {r['cycles_per_step']} cycles/step" if r.get('cycles_per_step') else ""))
+                detail = ""
             lines.append(f"{name:10s} {check:12s} {'PASS' if r['pass'] else 'FAIL':6s}  {detail}")
     lines.append("all checks passed" if report["pass"] else "SOME CHECKS FAILED")
     return "\n".join(lines)
