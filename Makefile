@@ -33,6 +33,7 @@ test: apt setup
 	$(PY) -m pytest
 
 demo: apt setup
+	rm -rf $(DEMO_DIR)
 	$(VENV)/bin/fspgen env --legs 8 --render $(DEMO_DIR)/walker8.gif --steps 200
 	$(VENV)/bin/fspgen train --method fsp-dimx --legs $(DEMO_LEGS) -o $(DEMO_DIR)/train
 	$(VENV)/bin/fspgen show $(DEMO_DIR)/train/policy.json
