@@ -18,7 +18,7 @@ import sympy as sp
 from .. import __version__
 from ..errors import FspgenError
 from ..policy import Policy
-from ..symbolic.syntax import C99, MATH, MATH_PRELUDE, Syntax, float32_literal, float64_literal
+from ..symbolic.syntax import C99, MATH, MATH_PRELUDE, Syntax
 from ..symbolic.tokens import OPERATORS
 from .lowering import LEG_LOCAL_INPUTS, Lowered, lower
 from .printer import ExprPrinter
@@ -33,7 +33,6 @@ class Language:
 
     name: str
     syntax: Syntax
-    number: callable
     files: tuple[tuple[str, str], ...]          # (template, output suffix)
     decl: str                                   # "const float {n} = {v};" / "{n} = {v}"
     helper_name: str                            # "{prefix}_{op}" / "_{op}"
@@ -44,10 +43,10 @@ class Language:
     leg_obs: str                                # obs[5u + 5u * leg + {k}u]
 
 
-C = Language("c", C99, float32_literal, (("c/policy.h.j2", ".h"), ("c/policy.c.j2", ".c")),
+C = Language("c", C99, (("c/policy.h.j2", ".h"), ("c/policy.c.j2", ".c")),
              "const float {n} = {v};", "{prefix}_{op}", "float {a}", "f32_sin(theta + {P}_PHASE[leg])",
              "obs[0]", "obs[{i}]", "obs[5u + 5u * leg + {k}u]")
-PYTHON = Language("python", MATH, float64_literal, (("python/policy.py.j2", ".py"),),
+PYTHON = Language("python", MATH, (("python/policy.py.j2", ".py"),),
                   "{n} = {v}", "_{op}", "{a}", "math.sin(theta + PHASE[leg])", "obs[0]",
                   "obs[{i}]", "obs[5 + 5 * leg + {k}]")
 LANGUAGES = {"c": C, "python": PYTHON}
@@ -81,7 +80,7 @@ def _helpers(lang: Language, prefix: str) -> list[dict[str, str]]:
 
 
 def _phase_rows(lang: Language, phases: list[float], per_row: int = 6) -> list[str]:
-    items = [lang.number(p) for p in phases]
+    items = [lang.syntax.number(p) for p in phases]
     return [", ".join(items[k:k + per_row]) + "," for k in range(0, len(items), per_row)]
 
 
@@ -109,7 +108,7 @@ def render(policy: Policy, lang_name: str, prefix: str = "fsp_policy", source: s
     ctx = {
         "prefix": prefix, "PREFIX": prefix.upper(), "version": __version__, "source": Path(source).name,
         "digest": low.digest, "legs": policy.legs, "obs_dim": policy.obs_dim, "act_dim": 2 * policy.legs,
-        "period": policy.period, "omega": lang.number(policy.omega), "dimx": policy.dimx,
+        "period": policy.period, "omega": lang.syntax.number(policy.omega), "dimx": policy.dimx,
         "phase_rows": _phase_rows(lang, policy.phases) if policy.dimx else [],
         "raw_equations": low.raw_equations, "simplified_equations": low.simplified_equations,
         "tokens_before": low.tokens_before, "tokens_after": low.tokens_after,

@@ -114,12 +114,10 @@ def _table(report: dict) -> str:
         for check, r in checks.items():
             if check == "open_loop":
                 detail = f"max |Δa| = {r['max_abs_error']:.2e} over {r['samples']} (tolerance {OPEN_LOOP_TOLERANCE:g})"
-            elif check == "closed_loop":
+            else:
                 detail = (f"distance ref {r['ref_distance']:.2f} m / export {r['export_distance']:.2f} m, "
                           f"return {r['ref_return']:.1f} / {r['export_return']:.1f}, "
                           f"first divergence (>1e-4) at step {r['first_divergence_step']}")
-            else:
-                detail = ""
             lines.append(f"{name:10s} {check:12s} {'PASS' if r['pass'] else 'FAIL':6s}  {detail}")
     lines.append("all checks passed" if report["pass"] else "SOME CHECKS FAILED")
     return "\n".join(lines)
