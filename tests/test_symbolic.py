@@ -38,19 +38,74 @@ def programs(draw):
 inputs = st.lists(st.one_of(st.sampled_from(SPECIAL), st.floats(-50, 50)), min_size=N_IN, max_size=N_IN)
 
 
+ULP = 2.0 ** -52
+
+
+def forward_error(node, row) -> tuple[float, float]:
+    """(value, first-order bound on its absolute rounding error) of one tree at one row.
+
+    Two correct backends differ only where libm rounds a transcendental differently (a few ulps), and an
+    ill-conditioned program (cos of exp(exp(x)), a cancelling subtraction) amplifies that without bound.
+    Propagating the error like a numerical analyst lets the test be strict where agreement is meaningful
+    instead of flaky where it is not. A guard whose argument lies within the error of its threshold could
+    take either branch, so its bound is infinite.
+    """
+    if node.kind == "input":
+        return float(row[node.index]), 0.0
+    if node.kind == "const":
+        return node.value, 0.0
+    kids = [forward_error(c, row) for c in node.children]
+    args = [v for v, _ in kids]
+    errs = [e for _, e in kids]
+    op = OPERATORS[node.name]
+    if op.protected:
+        x, ex = args[op.guard.arg], errs[op.guard.arg]
+        margin = abs(x) - op.guard.bound if op.guard.kind == "abs_gt" else op.guard.bound - x
+        if not margin > ex:
+            return (interpret(node, row), math.inf) if margin == margin else (op.fallback, 0.0)
+    with np.errstate(all="ignore"):
+        value = interpret(node, row)
+    a, ea = args[0], errs[0]
+    b, eb = (args[1], errs[1]) if len(args) > 1 else (0.0, 0.0)
+    own = 4 * ULP * abs(value)  # each backend rounds the result; libm may be off by a couple of ulps
+    propagated = {
+        "add": ea + eb, "sub": ea + eb, "mul": abs(b) * ea + abs(a) * eb,
+        "div": (ea + abs(value) * eb) / abs(b) if b else math.inf,
+        "sin": ea, "cos": ea, "exp": abs(value) * ea, "log": ea / abs(a) if a else math.inf,
+    }[node.name]
+    bound = own + propagated
+    return value, bound if math.isfinite(value) and bound == bound else math.inf
+
+
+def assert_agree(got: list[float], want: list[float], trees, row, slack: float = 8.0, floor: float = 1e-14):
+    """Backends agree on every output whose forward error bound says agreement is meaningful."""
+    for out, (g, w, tree) in enumerate(zip(got, want, trees)):
+        _, bound = forward_error(tree, row)
+        if bound < 1e-3:
+            assert abs(g - w) <= slack * bound + floor, (out, g, w, bound)
+
+
 @settings(max_examples=300, deadline=None)
 @given(programs(), st.lists(inputs, min_size=1, max_size=8))
 def test_all_evaluators_agree(program, rows):
     X = np.array(rows, dtype=np.float64)
     ref = evaluate(program, X)
-    assert np.array_equal(compile_program(program, "numpy")(X), ref)
-    for row, expected in zip(X, ref):
-        assert compile_program(program, "math")(list(row)) == pytest.approx(expected.tolist(), abs=1e-12)
-        naive = [finish_scalar(interpret(t, row)) for t in program.trees]
-        assert naive == pytest.approx(expected.tolist(), abs=1e-12)
+    assert np.array_equal(compile_program(program, "numpy")(X), ref)  # same library, same operations
+    scalar = compile_program(program, "math")
     syms = input_symbols(N_IN)
     via_sympy = numeric([to_sympy(t, syms) for t in program.trees], N_IN)(X)
-    np.testing.assert_allclose(via_sympy, ref, atol=1e-9)
+    for i, row in enumerate(X):
+        naive = [finish_scalar(interpret(t, row)) for t in program.trees]
+        assert scalar(list(row)) == naive  # both libm, same operations: bit-identical
+        assert_agree(naive, ref[i].tolist(), program.trees, row)  # libm vs numpy's own kernels
+        assert_agree(via_sympy[i].tolist(), ref[i].tolist(), program.trees, row)  # sympy may reorder sums
+
+
+def test_error_bound_tells_ill_conditioned_from_meaningful():
+    """The CI case that motivated the bound: cos(exp(exp(2.64))) differs by 7e-10 between libm and numpy."""
+    tree = Program.from_lists([["add", "s0", "cos", "exp", "exp", "s3"]], 4).trees[0]
+    assert forward_error(tree, [0.0, 0.0, 0.0, 2.6420057700252784])[1] > 1e-10
+    assert forward_error(tree, [0.0, 0.0, 0.0, -1.0])[1] < 1e-14
 
 
 @settings(max_examples=60, deadline=None)
@@ -60,7 +115,10 @@ def test_simplified_form_agrees(program):
     X = np.array([[a, b, c, d] for a in SPECIAL[:6] for b in SPECIAL[6:9] for c in (0.5,) for d in (-2.0,)])
     X = np.vstack([X, np.random.default_rng(1).normal(0, 3, (200, N_IN))])
     got = numeric(result.simplified, N_IN)(X)
-    np.testing.assert_allclose(got, evaluate(program, X), atol=1e-6)
+    want = evaluate(program, X)
+    for i, row in enumerate(X):
+        # simplification may re-associate, so allow the rounding of a differently ordered program too
+        assert_agree(got[i].tolist(), want[i].tolist(), program.trees, row, slack=64.0, floor=1e-6)
 
 
 def test_protected_branches_exactly():
