@@ -73,7 +73,26 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     from .harness.verify import verify
     from .policy import Policy
 
-    return verify(Policy.load(args.policy), args.lang, args.json, seeds=args.seeds)
+    return verify(Policy.load(args.policy), args.lang, args.json, seeds=args.seeds, targets=tuple(args.target))
+
+
+def _cmd_mcu(args: argparse.Namespace) -> int:
+    from .harness.mcu import describe, project, run_project
+    from .policy import Policy
+
+    out = Path(args.output)
+    paths = project(Policy.load(args.policy), args.target, out, source=args.policy, count=args.vectors)
+    if not args.run:
+        for path in paths:
+            print(path)
+        print(f"build and check on the emulator: make -C {out} run")
+        return 0
+    result = run_project(out, args.target)
+    if args.json:
+        print(json.dumps(result))
+    else:
+        print(f"{args.target}: {'PASS' if result['pass'] else 'FAIL'}  {describe(result)}")
+    return 0 if result["pass"] else 1
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
@@ -91,6 +110,7 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
+    from .harness.mcu import TARGETS
     from .train import add_train_arguments
 
     parser = argparse.ArgumentParser(prog="fspgen", description="Train symbolic walking policies "
@@ -124,8 +144,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("policy")
     p.add_argument("--lang", choices=("c", "python", "all"), default="all")
     p.add_argument("--seeds", type=int, default=3, help="rollout seeds for the recorded observations")
+    p.add_argument("--target", action="append", default=[], choices=sorted(TARGETS),
+                   help="also run the test vectors on this emulated microcontroller (repeatable)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_verify)
+
+    p = sub.add_parser("mcu", help="a microcontroller project that checks the controller on an emulator")
+    p.add_argument("policy")
+    p.add_argument("--target", required=True, choices=sorted(TARGETS))
+    p.add_argument("-o", "--output", required=True, help="project folder")
+    p.add_argument("--vectors", type=int, default=32, help="test vectors to embed (capped by the target's flash)")
+    p.add_argument("--run", action="store_true", help="build it and run it on the emulator now")
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_mcu)
 
     p = sub.add_parser("bench", help="nanoseconds per control step, per backend")
     p.add_argument("policy")

@@ -17,6 +17,9 @@
 /* float32 math. avr-libc spells sinf & co. as macros for its (32-bit) double functions, so the
  * casts there keep -Wdouble-promotion quiet without changing a bit. */
 #if defined(__AVR__)
+#include <avr/pgmspace.h>
+#define FSP_POLICY_ROM PROGMEM                       /* constant tables stay in flash, not in 2 KB of RAM */
+#define FSP_POLICY_ROM_FLOAT(p) pgm_read_float(p)
 static inline float f32_sin(float x) { return (float)sin((double)x); }
 static inline float f32_cos(float x) { return (float)cos((double)x); }
 static inline float f32_exp(float x) { return (float)exp((double)x); }
@@ -28,6 +31,8 @@ static inline float f32_cos(float x) { return cosf(x); }
 static inline float f32_exp(float x) { return expf(x); }
 static inline float f32_log(float x) { return logf(x); }
 static inline float f32_abs(float x) { return fabsf(x); }
+#define FSP_POLICY_ROM
+#define FSP_POLICY_ROM_FLOAT(p) (*(p))
 #endif
 
 /* Protected operators: exactly fspgen's semantics (see README, "The expression language"). */
@@ -44,7 +49,7 @@ static inline float fsp_policy_finish(float v)
 }
 
 static const float FSP_POLICY_OMEGA = 0.10471976F;  /* 2*pi/period */
-static const float FSP_POLICY_PHASE[2] = {
+static const float FSP_POLICY_PHASE[2] FSP_POLICY_ROM = {
     0.0F, 3.1415927F,
 };
 
@@ -54,7 +59,7 @@ void fsp_policy_step(uint32_t t, const float obs[FSP_POLICY_OBS_DIM], float act[
     uint32_t leg;
     (void)theta;
     for (leg = 0; leg < FSP_POLICY_NUM_LEGS; ++leg) {
-        const float s0 = f32_sin(theta + FSP_POLICY_PHASE[leg]);
+        const float s0 = f32_sin(theta + FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE[leg]));
         const float s5 = obs[5u + 5u * leg + 0u];
         const float s7 = obs[5u + 5u * leg + 2u];
         const float c0 = (1.5F * s0);

@@ -37,14 +37,14 @@ class Language:
     decl: str                                   # "const float {n} = {v};" / "{n} = {v}"
     helper_name: str                            # "{prefix}_{op}" / "_{op}"
     param: str                                  # "float {a}" / "{a}"
-    clock: str                                  # "f32_sin(theta + {P}_PHASE[leg])"
+    clock: str                                  # the phase table may live in flash (AVR)
     clock_global: str                           # a global policy reads the env's own clock, obs[0]
     obs: str                                    # obs[{i}]
     leg_obs: str                                # obs[5u + 5u * leg + {k}u]
 
 
 C = Language("c", C99, (("c/policy.h.j2", ".h"), ("c/policy.c.j2", ".c")),
-             "const float {n} = {v};", "{prefix}_{op}", "float {a}", "f32_sin(theta + {P}_PHASE[leg])",
+             "const float {n} = {v};", "{prefix}_{op}", "float {a}", "f32_sin(theta + {P}_ROM_FLOAT(&{P}_PHASE[leg]))",
              "obs[0]", "obs[{i}]", "obs[5u + 5u * leg + {k}u]")
 PYTHON = Language("python", MATH, (("python/policy.py.j2", ".py"),),
                   "{n} = {v}", "_{op}", "{a}", "math.sin(theta + PHASE[leg])", "obs[0]",

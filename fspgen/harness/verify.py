@@ -8,10 +8,11 @@ lost all precision). The max abs action error must stay within
 branch or a formula differs.
 
 Closed loop: 1000 steps with the exported controller in the loop next to the
-reference from the same seed. float32 and float64 trajectories separate slowly
-(contacts amplify 1e-7 differences), so the check is on the outcome: the
-distances must agree within ``CLOSED_LOOP_TOLERANCE`` (relative, with a 1 m
-floor); the first step where observations differ by more than 1e-4 is reported.
+reference from the same seed. float32 and float64 trajectories separate (contacts
+amplify 1e-7 differences; a falling gait is chaotic), so the check is on the
+outcome, against the reference's own spread under 1e-6 action noise: see
+``closed_loop``. The first step where observations differ by more than 1e-4 is
+reported.
 """
 
 from __future__ import annotations
@@ -72,23 +73,47 @@ def open_loop(policy: Policy, controller, obs: np.ndarray, ts: np.ndarray) -> di
     return {"samples": len(errors), "max_abs_error": err, "pass": err <= OPEN_LOOP_TOLERANCE}
 
 
-def closed_loop(policy: Policy, controller, seed: int = 0, steps: int = 1000) -> dict:
+def closed_loop(policy: Policy, controller, seed: int = 0, steps: int = 1000, probes: int = 4) -> dict:
+    """Export in the loop vs reference in the loop, judged against the reference's own sensitivity.
+
+    A walker's contacts amplify any difference, so a float32 controller may end metres away from
+    the float64 reference without a single wrong formula. The reference is therefore also run
+    ``probes`` times with uniform action noise of 1e-6 (float32's rounding at 1); the export passes
+    when its distance lies in that envelope widened by ``CLOSED_LOOP_TOLERANCE`` (1 m floor) and it
+    falls only if some perturbed reference fell too.
+    """
     env_ref, env_exp = policy.make_env(), policy.make_env()
     ref = rollout(env_ref, policy.act, seed=seed, steps=steps, record=True)
     exp = rollout(env_exp, controller, seed=seed, steps=steps, record=True)
+    rng = np.random.default_rng(seed)
+
+    def noisy(obs, t):
+        act = policy.act(obs, t)
+        return act + rng.uniform(-1e-6, 1e-6, size=act.shape)
+
+    envelope = [ref] + [rollout(env_ref, noisy, seed=seed, steps=steps) for _ in range(probes)]
+    lo, hi = min(e.distance for e in envelope), max(e.distance for e in envelope)
     first = next((k for k, (a, b) in enumerate(zip(ref.observations, exp.observations))
                   if np.max(np.abs(a - b)) > 1e-4), None)
     if first is None and ref.steps != exp.steps:
         first = min(ref.steps, exp.steps)
-    gap = abs(ref.distance - exp.distance)
-    ok = gap <= max(1.0, CLOSED_LOOP_TOLERANCE * abs(ref.distance)) and ref.fell == exp.fell
+    slack = max(1.0, CLOSED_LOOP_TOLERANCE * abs(ref.distance))
+    ok = lo - slack <= exp.distance <= hi + slack and (not exp.fell or any(e.fell for e in envelope))
     return {"ref_distance": ref.distance, "export_distance": exp.distance, "ref_return": ref.ret,
             "export_return": exp.ret, "ref_steps": ref.steps, "export_steps": exp.steps,
-            "first_divergence_step": first, "pass": bool(ok)}
+            "ref_envelope": [lo, hi], "first_divergence_step": first, "pass": bool(ok)}
 
 
-def verify(policy: Policy, lang: str = "all", as_json: bool = False, seeds: int = 3) -> int:
-    """Run every check; print a table (or JSON); exit status 0 only if all pass."""
+def verify(policy: Policy, lang: str = "all", as_json: bool = False, seeds: int = 3,
+           targets: tuple[str, ...] = ()) -> int:
+    """Run every check; print a table (or JSON); exit status 0 only if all pass.
+
+    ``targets`` adds the on-target check of ``fspgen mcu`` for each named microcontroller.
+    """
+    from .mcu import describe, project, run_project, target  # mcu builds on this module's recorder
+
+    for name in targets:
+        target(name)  # unknown names fail before any work
     langs = ["c", "python"] if lang == "all" else [lang]
     obs, ts = record(policy, seeds)
     report: dict = {"legs": policy.legs, "recorded_observations": len(obs), "checks": {}}
@@ -97,6 +122,12 @@ def verify(policy: Policy, lang: str = "all", as_json: bool = False, seeds: int 
             controller = build_controller(policy, name, Path(tmp) / name)
             report["checks"][name] = {"open_loop": open_loop(policy, controller, obs, ts),
                                       "closed_loop": closed_loop(policy, controller)}
+        for name in targets:
+            folder = Path(tmp) / name
+            project(policy, name, folder)
+            result = run_project(folder, name)
+            result["details"] = describe(result)
+            report["checks"][f"mcu:{name}"] = {"on_target": result}
     ok = all(c["pass"] for checks in report["checks"].values() for c in checks.values())
     report["pass"] = ok
     if as_json:
@@ -109,15 +140,19 @@ def verify(policy: Policy, lang: str = "all", as_json: bool = False, seeds: int 
 
 def _table(report: dict) -> str:
     lines = [f"verify: {report['legs']} legs, {report['recorded_observations']} recorded observations",
-             f"{'backend':10s} {'check':12s} {'result':6s}  details"]
+             f"{'backend':16s} {'check':12s} {'result':6s}  details"]
     for name, checks in report["checks"].items():
         for check, r in checks.items():
-            if check == "open_loop":
+            if check == "on_target":
+                detail = r["details"]
+            elif check == "open_loop":
                 detail = f"max |Δa| = {r['max_abs_error']:.2e} over {r['samples']} (tolerance {OPEN_LOOP_TOLERANCE:g})"
             else:
-                detail = (f"distance ref {r['ref_distance']:.2f} m / export {r['export_distance']:.2f} m, "
+                lo, hi = r["ref_envelope"]
+                detail = (f"distance ref {r['ref_distance']:.2f} m (noise envelope {lo:.2f}..{hi:.2f}) / "
+                          f"export {r['export_distance']:.2f} m, "
                           f"return {r['ref_return']:.1f} / {r['export_return']:.1f}, "
-                          f"first divergence (>1e-4) at step {r['first_divergence_step']}")
-            lines.append(f"{name:10s} {check:12s} {'PASS' if r['pass'] else 'FAIL':6s}  {detail}")
+                          f"first divergence (>1e-4) at step {r['first_divergence_step'] or 'none'}")
+            lines.append(f"{name:16s} {check:12s} {'PASS' if r['pass'] else 'FAIL':6s}  {detail}")
     lines.append("all checks passed" if report["pass"] else "SOME CHECKS FAILED")
     return "\n".join(lines)

@@ -1,0 +1,226 @@
+"""``fspgen mcu``: a microcontroller test project around the exported C controller.
+
+The project (shape in ``templates/mcu/``) holds the controller files, a test-vector
+runner (``main.c``), the board's start-up and console (``platform.c``, plus a vector
+table and linker script on Cortex-M) and ``vectors.h``: observations recorded from the
+reference policy, each with its step counter and the reference's action. ``make run``
+builds it with Debian's cross toolchain and runs it on an emulator (QEMU's MPS2 boards,
+simavr's ATmega328P), which checks every vector on target and prints PASS/FAIL;
+``run_project`` also reads flash/RAM from ``size -A`` and, on AVR, cycles per step.
+"""
+
+from __future__ import annotations
+
+import re
+import shutil
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .. import __version__
+from ..errors import FspgenError
+from ..export import TEMPLATE_DIR, _environment, export
+from ..export.lowering import lower
+from ..policy import Policy
+from ..symbolic.syntax import C99
+from .toolchain import STRICT_FLAGS, require, run
+from .verify import OPEN_LOOP_TOLERANCE, PREFIX, T_MAX, record
+
+MCU_DIR = TEMPLATE_DIR / "mcu"
+
+
+@dataclass(frozen=True)
+class Target:
+    """One microcontroller the project can be generated for."""
+
+    name: str
+    family: str                      # templates/mcu/<family>/
+    description: str
+    tools: tuple[tuple[str, str], ...]  # (executable, Debian package)
+    static_files: tuple[str, ...]    # copied verbatim from the family folder
+    ram_bytes: int                   # of the real part, for the fit check
+    vector_budget_bytes: int         # flash spent on embedded test vectors
+    settings: tuple[tuple[str, str], ...] = ()
+
+    @property
+    def context(self) -> dict[str, str]:
+        return dict(self.settings)
+
+
+ARM_TOOLS = (("arm-none-eabi-gcc", "gcc-arm-none-eabi"), ("arm-none-eabi-size", "binutils-arm-none-eabi"),
+             ("qemu-system-arm", "qemu-system-arm"), ("make", "make"))
+TARGETS = {
+    "cortex-m4": Target("cortex-m4", "cortex-m", "Cortex-M4F (QEMU mps2-an386, hardware float32)", ARM_TOOLS,
+                        ("platform.c", "startup.c", "mps2.ld"), 4 << 20, 256 << 10,
+                        (("machine", "mps2-an386"),
+                         ("cpu_flags", "-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16"))),
+    "cortex-m3": Target("cortex-m3", "cortex-m", "Cortex-M3 (QEMU mps2-an385, software float)", ARM_TOOLS,
+                        ("platform.c", "startup.c", "mps2.ld"), 4 << 20, 256 << 10,
+                        (("machine", "mps2-an385"), ("cpu_flags", "-mcpu=cortex-m3 -mthumb"))),
+    "atmega328p": Target("atmega328p", "avr", "ATmega328P at 16 MHz (simavr, 32 KB flash, 2 KB RAM)",
+                         (("avr-gcc", "gcc-avr"), ("avr-size", "binutils-avr"), ("simavr", "simavr"),
+                          ("make", "make")),
+                         ("platform.c",), 2048, 16 << 10, (("f_cpu", "16000000"),)),
+}
+AVR_STACK_RESERVE = 384  # bytes of the 2 KB kept for the stack, printf and the controller's locals
+RUN_TIMEOUT_S = 300
+
+
+def target(name: str) -> Target:
+    try:
+        return TARGETS[name]
+    except KeyError:
+        raise FspgenError(f"unknown --target {name!r}; choose one of: {', '.join(TARGETS)}") from None
+
+
+def _io_bytes(policy: Policy) -> int:
+    return 4 * (policy.obs_dim + 2 * policy.legs)
+
+
+def check_fits(policy: Policy, tgt: Target) -> None:
+    """Refuse, with the numbers, a controller whose I/O buffers alone cannot fit the part's RAM."""
+    need = _io_bytes(policy)
+    if tgt.ram_bytes - AVR_STACK_RESERVE < need:
+        raise FspgenError(f"{policy.legs} legs need {need} B of RAM for the observation and action buffers; "
+                          f"the {tgt.name} has {tgt.ram_bytes} B ({AVR_STACK_RESERVE} B kept for the stack)")
+
+
+def make_vectors(policy: Policy, tgt: Target, count: int = 32, obs: np.ndarray | None = None,
+                 ts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(t, observations, reference actions) to embed, as uint32/float32.
+
+    Default cases come from reference rollouts (falls included), spread over the recording,
+    every second one replayed at ``2^32-1-t`` so the on-target clock is checked where a float
+    clock would have failed. The flash budget of the target caps the count. Given ``obs``/``ts``
+    are used as they are (e.g. crafted to hit every protected branch).
+    """
+    per_case = 4 * (policy.obs_dim + 2 * policy.legs + 1)
+    count = max(1, min(count, tgt.vector_budget_bytes // per_case))
+    if obs is None:
+        rec_obs, rec_t = record(policy, seeds=2)
+        pick = np.unique(np.linspace(0, len(rec_obs) - 1, count).round().astype(int))
+        obs, ts = rec_obs[pick], rec_t[pick].copy()
+        ts[1::2] = T_MAX - ts[1::2]
+    else:
+        obs, ts = np.asarray(obs, dtype=np.float64)[:count], np.asarray(ts, dtype=np.int64)[:count]
+    obs32 = obs.astype(np.float32)
+    # the reference sees exactly the float32 inputs the target sees
+    act = np.array([policy.act(o.astype(np.float64), int(t)) for o, t in zip(obs32, ts)], dtype=np.float32)
+    return ts.astype(np.uint32), obs32, act
+
+
+def _rows(values: np.ndarray, fmt, per_row: int = 6) -> list[str]:
+    items = [fmt(v) for v in values]
+    return [", ".join(items[k:k + per_row]) + "," for k in range(0, len(items), per_row)]
+
+
+def _float_row(values: np.ndarray) -> str:
+    return ", ".join(C99.number(float(v)) for v in values)
+
+
+def project(policy: Policy, target_name: str, out_dir: Path, source: str = "policy.json", count: int = 32,
+            obs: np.ndarray | None = None, ts: np.ndarray | None = None) -> list[Path]:
+    """Write the complete project for ``target_name`` into ``out_dir``; returns the files written."""
+    tgt = target(target_name)
+    check_fits(policy, tgt)
+    paths = export(policy, "c", out_dir, PREFIX, source)
+    t, o, a = make_vectors(policy, tgt, count, obs, ts)
+    env = _environment()
+    ctx = {"prefix": PREFIX, "PREFIX": PREFIX.upper(), "version": __version__, "target": tgt.name,
+           "source": Path(source).name, "digest": lower(policy).digest, "count": len(t),
+           "tolerance": C99.number(OPEN_LOOP_TOLERANCE), "obs_dim": policy.obs_dim, "act_dim": 2 * policy.legs,
+           "t_rows": _rows(t, lambda v: f"{int(v)}UL"), "obs_rows": [_float_row(r) for r in o],
+           "act_rows": [_float_row(r) for r in a], "strict_flags": " ".join(STRICT_FLAGS),
+           "timeout": RUN_TIMEOUT_S, **tgt.context}
+    rendered = {"main.c": "mcu/common/main.c.j2", "vectors.h": "mcu/common/vectors.h.j2",
+                "Makefile": f"mcu/{tgt.family}/Makefile.j2"}
+    for name, tpl in rendered.items():
+        (out_dir / name).write_text(env.get_template(tpl).render(**ctx))
+        paths.append(out_dir / name)
+    for name in ("platform.h",):
+        shutil.copyfile(MCU_DIR / "common" / name, out_dir / name)
+        paths.append(out_dir / name)
+    for name in tgt.static_files:
+        shutil.copyfile(MCU_DIR / tgt.family / name, out_dir / name)
+        paths.append(out_dir / name)
+    return paths
+
+
+_SUMMARY = re.compile(r"fspgen-mcu .*")
+_FIELD = re.compile(r"(\w+)=(\S+)")
+
+
+def _sizes(size_output: str) -> dict[str, dict[str, int]]:
+    """Per file (controller object, firmware): flash and static RAM from ``size -A``."""
+    out: dict[str, dict[str, int]] = {}
+    current = None
+    for line in size_output.splitlines():
+        if line.rstrip().endswith(":") and "section" not in line:
+            current = line.split()[0]
+            out[current] = {"flash": 0, "ram": 0}
+            continue
+        parts = line.split()
+        if current is None or len(parts) < 2 or not parts[1].isdigit():
+            continue
+        name, size = parts[0], int(parts[1])
+        if name.startswith((".text", ".rodata", ".isr_vector", ".ARM", ".init_array", ".fini_array", ".progmem")):
+            out[current]["flash"] += size
+        elif name.startswith(".data"):
+            out[current]["flash"] += size  # initial values are stored in flash and copied to RAM
+            out[current]["ram"] += size
+        elif name.startswith((".bss", "COMMON", ".noinit")):
+            out[current]["ram"] += size
+    return out
+
+
+def run_project(project_dir: Path, target_name: str) -> dict:
+    """``make run`` and ``make size`` in a generated project; the on-target verdict and the figures."""
+    tgt = target(target_name)
+    for tool, package in tgt.tools:
+        require(tool, package)
+    run(["make", "-s", "-C", str(project_dir), "firmware.elf"], f"building the {tgt.name} project",
+        timeout=RUN_TIMEOUT_S)
+    sizes = _sizes(run(["make", "-s", "-C", str(project_dir), "size"], "size -A", timeout=60))
+    try:  # the run's own exit code is the verdict, so it is not an error here
+        proc = subprocess.run(["make", "-s", "-C", str(project_dir), "run"], capture_output=True, text=True,
+                              timeout=RUN_TIMEOUT_S + 30)
+    except subprocess.TimeoutExpired:
+        raise FspgenError(f"the {tgt.name} emulator did not finish within {RUN_TIMEOUT_S} s") from None
+    text = proc.stdout + proc.stderr
+    summary = _SUMMARY.search(text)
+    if summary is None:
+        first = next((ln for ln in text.splitlines() if ln.strip()), "no output")
+        raise FspgenError(f"the {tgt.name} run printed no result (exit {proc.returncode}): {first}")
+    fields = dict(_FIELD.findall(summary.group(0)))
+    controller = sizes.get(f"{PREFIX}.o", {"flash": 0, "ram": 0})
+    firmware = sizes.get("firmware.elf", {"flash": 0, "ram": 0})
+    result = {"target": tgt.name, "description": tgt.description, "legs": int(fields["legs"]),
+              "vectors": int(fields["vectors"]), "max_abs_error": int(fields["max_err_e9"]) * 1e-9,
+              "controller_flash": controller["flash"], "controller_ram": controller["ram"],
+              "firmware_flash": firmware["flash"], "firmware_ram": firmware["ram"],
+              "pass": proc.returncode == 0 and "RESULT PASS" in text}
+    if "cycles_mean" in fields:
+        result["cycles_per_step"] = int(fields["cycles_mean"])
+        result["cycles_max"] = int(fields["cycles_max"])
+        hz = float(tgt.context.get("f_cpu", 0))
+        result["control_rate_hz"] = hz / max(1, int(fields["cycles_max"])) if hz else None
+    if tgt.family == "avr" and firmware["ram"] > tgt.ram_bytes - AVR_STACK_RESERVE:
+        result["pass"] = False
+        result["note"] = (f"static RAM {firmware['ram']} B leaves less than {AVR_STACK_RESERVE} B of the "
+                          f"{tgt.ram_bytes} B for the stack")
+    return result
+
+
+def describe(result: dict) -> str:
+    """One human line per target run."""
+    parts = [f"{result['vectors']} vectors, max |Δa| = {result['max_abs_error']:.1e}",
+             f"controller {result['controller_flash']} B flash / {result['controller_ram']} B RAM",
+             f"firmware {result['firmware_flash']} B / {result['firmware_ram']} B"]
+    if "cycles_per_step" in result:
+        parts.append(f"{result['cycles_per_step']} cycles/step (max {result['cycles_max']}, "
+                     f"{result['control_rate_hz']:.0f} Hz at 16 MHz)")
+    if "note" in result:
+        parts.append(result["note"])
+    return ", ".join(parts)
