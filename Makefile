@@ -40,12 +40,14 @@ demo: apt setup
 	$(VENV)/bin/fspgen eval $(DEMO_DIR)/train/policy.json --episodes 5
 	$(VENV)/bin/fspgen export --lang c $(DEMO_DIR)/train/policy.json -o $(DEMO_DIR)/export
 	$(VENV)/bin/fspgen export --lang python $(DEMO_DIR)/train/policy.json -o $(DEMO_DIR)/export
-	$(VENV)/bin/fspgen verify $(DEMO_DIR)/train/policy.json --lang all
+	$(VENV)/bin/fspgen verify $(DEMO_DIR)/train/policy.json --lang all --target cortex-m4 --target atmega328p
+	$(VENV)/bin/fspgen mcu $(DEMO_DIR)/train/policy.json --target atmega328p -o $(DEMO_DIR)/atmega328p
 	$(VENV)/bin/fspgen bench $(DEMO_DIR)/train/policy.json
 
 bench: apt setup
 	$(PY) bench/env_speed.py
 	$(PY) bench/expr_speed.py
+	$(PY) bench/controller_table.py
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache
