@@ -21,6 +21,26 @@ from .errors import FspgenError
 LEG_OBS_DIM = 20
 LEG_ACT_DIM = 2
 PATTERNS = ("alternating", "wave", "zero")
+HULL_NAMES = ("hull_angle", "hull_angvel", "hull_vx", "hull_vy")
+LEG_NAMES = ("hip_angle", "hip_speed", "knee_angle", "knee_speed", "contact")
+LIDAR_NAMES = tuple(f"lidar{i}" for i in range(10))
+LEG_INPUT_NAMES = ("clock", *HULL_NAMES, *LEG_NAMES, *LIDAR_NAMES)
+
+
+def input_names(dimx: bool, legs: int) -> list[str]:
+    """Readable name of every policy input s0, s1, ... (leg-centric with Dim-X, else the global obs)."""
+    if dimx:
+        return list(LEG_INPUT_NAMES)
+    return ["clock", *HULL_NAMES, *(f"{n}_{i}" for i in range(legs) for n in LEG_NAMES), *LIDAR_NAMES]
+
+
+def input_group(name: str) -> str:
+    """clock / hull / leg / lidar: the sensor an input comes from."""
+    if name == "clock":
+        return "clock"
+    if name.startswith("hull"):
+        return "hull"
+    return "lidar" if name.startswith("lidar") else "leg"
 
 
 def phase_pattern(pattern: str | Sequence[float], legs: int) -> np.ndarray:

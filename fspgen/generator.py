@@ -39,6 +39,7 @@ class GeneratorConfig:
     max_len: int = 30
     soft_len: float = 10.0
     soft_scale: float = 5.0
+    token_log_prior: tuple[float, ...] = ()  # per library token, added to the logits (empty: none)
 
 
 @dataclass
@@ -110,6 +111,8 @@ class _Grammar:
         par_unary = np.where(parent < self.L, self.arity[np.minimum(parent, self.L - 1)] == 1, False)
         forbid |= (sib_const | par_unary)[..., None] & self.is_const[None, None, :]
         prior[forbid] = NEG
+        if cfg.token_log_prior:
+            prior += np.asarray(cfg.token_log_prior)[None, None, :]
         if cfg.soft_scale > 0:
             over = max(0.0, t - cfg.soft_len) ** 2 / (2 * cfg.soft_scale ** 2)
             under = max(0.0, cfg.soft_len - t) ** 2 / (2 * cfg.soft_scale ** 2)
@@ -157,6 +160,8 @@ class PolicyGenerator(nn.Module):
         super().__init__()
         self.lib, self.n, self.cfg = lib, n_expressions, cfg or GeneratorConfig()
         self.L = len(lib.tokens)
+        if self.cfg.token_log_prior and len(self.cfg.token_log_prior) != self.L:
+            raise ValueError(f"token_log_prior has {len(self.cfg.token_log_prior)} entries for {self.L} tokens")
         self.in_dim = n_expressions * (3 * (self.L + 1) + 1)
         rnn = {"lstm": nn.LSTMCell, "gru": nn.GRUCell}[self.cfg.cell]
         self.rnn = rnn(self.in_dim, self.cfg.hidden)

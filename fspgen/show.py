@@ -6,11 +6,10 @@ import math
 
 import sympy as sp
 
+from .dimx import LEG_INPUT_NAMES
 from .policy import Policy
 from .symbolic.sympy_bridge import simplify_program, to_latex
 
-LEG_INPUTS = ["clock", "hull_angle", "hull_angvel", "hull_vx", "hull_vy", "hip_angle", "hip_speed",
-              "knee_angle", "knee_speed", "contact"] + [f"lidar{i}" for i in range(10)]
 
 
 def _action_names(policy: Policy) -> list[str]:
@@ -25,7 +24,7 @@ def show(policy: Policy, latex: bool = False) -> str:
     lines = [f"policy for {policy.legs} legs, {'Dim-X' if policy.dimx else 'global observation'}, "
              f"clock omega = 2*pi/{policy.period}"]
     if policy.dimx:
-        lines.append("inputs: " + ", ".join(f"s{i}={n}" for i, n in enumerate(LEG_INPUTS)))
+        lines.append("inputs: " + ", ".join(f"s{i}={n}" for i, n in enumerate(LEG_INPUT_NAMES)))
     for name, raw, simp, ok, n0, n1 in zip(_action_names(policy), result.original, result.simplified,
                                             result.accepted, result.tokens_before, result.tokens_after):
         lines.append(f"{name:>8s} = {sp.sstr(raw)}")

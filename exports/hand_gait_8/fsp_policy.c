@@ -5,7 +5,7 @@
  * Equations as trained:
  *   a0 = (3.0 * ((0.5 * s0) - s5))
  *   a1 = (3.0 * ((0.5 - (0.5 * s0)) - s7))
- * Simplified (7+9 -> 7+8 tokens):
+ * Simplified (7+9 -> 7+9 tokens):
  *   a0 = 1.5*s0 - 3*s5
  *   a1 = -1.5*s0 - 3*s7 + 1.5
  */

@@ -113,8 +113,27 @@ def probe_points(n_inputs: int, rows: int = 2000, seed: int = 0) -> np.ndarray:
 
 
 def count_tokens(expr: sp.Expr) -> int:
-    """Size of a sympy expression in tree nodes (comparable with a prefix length)."""
-    return sum(1 for _ in sp.preorder_traversal(expr))
+    """Size of a sympy expression in the prefix language's tokens, so before/after counts compare.
+
+    sympy stores ``a - b`` as ``Add(a, Mul(-1, b))`` and ``a / b`` as ``Mul(a, Pow(b, -1))``; counted
+    node by node those would look bigger than the ``sub``/``div`` they are. Here an n-ary sum or
+    product costs n-1 binary operators, a subtracted term or a divisor costs what it holds, a
+    leading minus one token, and ``x**k`` (k a small positive integer) the k-1 ``mul`` it means.
+    """
+    if not expr.args:
+        return 1
+    if isinstance(expr, sp.Add):
+        return len(expr.args) - 1 + sum(count_tokens(-a if a.could_extract_minus_sign() else a) for a in expr.args)
+    if isinstance(expr, sp.Mul):
+        coeff, rest = expr.as_coeff_Mul()
+        if coeff == -1:
+            return 1 + count_tokens(rest)
+        factors = expr.args
+        return len(factors) - 1 + sum(count_tokens(f.base) if f.is_Pow and f.exp == -1 else count_tokens(f)
+                                      for f in factors)
+    if expr.is_Pow and expr.exp.is_Integer and 1 < expr.exp <= 8:
+        return int(expr.exp) - 1 + int(expr.exp) * count_tokens(expr.base)
+    return 1 + sum(count_tokens(a) for a in expr.args)
 
 
 @dataclass

@@ -10,6 +10,13 @@ input whatever the leg count; phases are a fixed pattern/list, or, with
 ``--phases learn``, a categorical over the named patterns trained by the same
 gradient. Without Dim-X it samples 2N expressions over the global observation.
 
+Which sampled policy is "the best" is decided on held-out seeds: the top of
+each batch (when it beats the candidates validated so far on the training
+episodes) is re-run on ``--validate-episodes`` full 1000-step episodes of other
+seeds, and policy.json holds the best by that validation return. A policy that
+only fits the training episodes (a gait that falls at step 501, or on the next
+seed) is then not what the user gets.
+
 The run directory holds metrics.csv (one row per iteration), policy.json (best
 so far, rewritten whenever it improves), and checkpoint.pt (everything needed to
 resume exactly: generator, optimiser, RNG states, evaluation cache, best).
@@ -29,7 +36,7 @@ import torch
 from tqdm import tqdm
 
 from .. import __version__
-from ..dimx import LEG_ACT_DIM, LEG_OBS_DIM, PATTERNS, phase_pattern
+from ..dimx import LEG_ACT_DIM, LEG_OBS_DIM, PATTERNS, input_group, input_names, phase_pattern
 from ..envs import check_legs
 from ..errors import FspgenError
 from ..evaluator import EnvSpec, JointEvaluator, make_backend
@@ -37,7 +44,8 @@ from ..generator import GeneratorConfig, PolicyGenerator
 from ..policy import Policy, obs_dim
 from ..symbolic import Library
 
-METRICS = ["iteration", "best_return", "best_distance", "batch_best_return", "batch_mean_return",
+METRICS = ["iteration", "best_return", "best_distance", "best_validation_return", "best_validation_distance",
+           "validated", "batch_best_return", "batch_mean_return",
            "batch_mean_distance", "quantile_return", "entropy", "loss", "seconds", "env_steps", "cache_hits",
            "phase_pattern"]
 LEARNABLE = list(PATTERNS)
@@ -52,6 +60,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--stall-steps", type=int, default=100, help="end a training episode after this many steps "
                    "without 0.1 m of progress (0: never)")
     g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--validate-episodes", type=int, default=4, help="held-out 1000-step episodes that pick the "
+                   "best policy (0: pick by training return)")
+    g.add_argument("--validate-top", type=int, default=2, help="batch leaders validated per iteration")
     g.add_argument("--epsilon", type=float, default=0.1, help="risk-seeking quantile")
     g.add_argument("--entropy-weight", type=float, default=0.01, help="beta")
     g.add_argument("--entropy-gamma", type=float, default=0.7, help="per-position entropy discount")
@@ -62,6 +73,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--max-len", type=int, default=30)
     g.add_argument("--soft-len", type=float, default=10.0)
     g.add_argument("--constants", default="0.1,1.0,5.0", help="comma-separated constant tokens")
+    g.add_argument("--input-prior", choices=("grouped", "uniform"), default="grouped",
+                   help="grouped: each sensor (clock, hull, leg joints, lidar) gets the same share of input "
+                   "samples; uniform: each input does (the 10 lidar rays then take half)")
     g.add_argument("--phases", default="alternating",
                    help=f"Dim-X phases: a pattern ({', '.join(PATTERNS)}), 'learn', or comma-separated radians")
     g.add_argument("--period", type=int, default=60, help="clock period in steps")
@@ -86,10 +100,30 @@ def _check(args: argparse.Namespace) -> None:
     for name in ("iterations", "batch_size", "episodes", "episode_steps", "hidden", "min_len", "max_len", "period"):
         if getattr(args, name) < 1:
             raise FspgenError(f"--{name.replace('_', '-')} must be at least 1, got {getattr(args, name)}")
+    for name in ("validate_episodes", "validate_top"):
+        if getattr(args, name) < 0 or (name == "validate_top" and args.validate_top < 1):
+            raise FspgenError(f"--{name.replace('_', '-')} must be at least {int(name == 'validate_top')}, "
+                              f"got {getattr(args, name)}")
     if not 0 < args.epsilon <= 1:
         raise FspgenError(f"--epsilon must be in (0, 1], got {args.epsilon}")
     if args.min_len > args.max_len:
         raise FspgenError(f"--min-len {args.min_len} exceeds --max-len {args.max_len}")
+
+
+def input_prior(library: Library, names: list[str], kind: str) -> tuple[float, ...]:
+    """Log-weights per token that give every sensor group the same share of the input samples.
+
+    The total probability of "some input" is unchanged (the weights average to 1 over inputs);
+    operators and constants get 0. Without it the 10 lidar rays, which matter little on this
+    terrain, take half of all input draws and the one clock input a twentieth.
+    """
+    if kind == "uniform":
+        return ()
+    groups = [input_group(n) for n in names]
+    size = {g: groups.count(g) for g in groups}
+    weight = {g: len(names) / (len(size) * size[g]) for g in size}
+    by_input = {f"s{i}": float(np.log(weight[g])) for i, g in enumerate(groups)}
+    return tuple(by_input.get(tok, 0.0) for tok in library.tokens)
 
 
 class FSPTrainer:
@@ -109,15 +143,20 @@ class FSPTrainer:
         torch.manual_seed(args.seed)
         self.torch_gen = torch.Generator().manual_seed(args.seed)
         self.generator = PolicyGenerator(self.library, n_out, GeneratorConfig(
-            hidden=args.hidden, cell=args.cell, min_len=args.min_len, max_len=args.max_len, soft_len=args.soft_len))
+            hidden=args.hidden, cell=args.cell, min_len=args.min_len, max_len=args.max_len, soft_len=args.soft_len,
+            token_log_prior=input_prior(self.library, input_names(self.dimx, args.legs), args.input_prior)))
         self.phase_logits = torch.zeros(len(LEARNABLE), requires_grad=True)
         params = list(self.generator.parameters()) + ([self.phase_logits] if self.phases_mode == "learn" else [])
         self.optim = torch.optim.Adam(params, lr=args.lr)
         seeds = tuple(int(s) for s in np.random.SeedSequence(args.seed).generate_state(args.episodes) % (2 ** 31))
-        self.evaluator = JointEvaluator(EnvSpec(args.legs, args.period, args.torque_cost), seeds,
-                                        max_steps=args.episode_steps, stall_steps=args.stall_steps)
+        spec = EnvSpec(args.legs, args.period, args.torque_cost)
+        self.evaluator = JointEvaluator(spec, seeds, max_steps=args.episode_steps, stall_steps=args.stall_steps)
+        held_out = np.random.SeedSequence([args.seed, 1]).generate_state(args.validate_episodes) % (2 ** 31)
+        self.validator = JointEvaluator(spec, tuple(int(s) for s in held_out), max_steps=1000,
+                                        stall_steps=args.stall_steps)
         self.iteration = 0
         self.best: dict | None = None
+        self.validated_train_returns: list[float] = []  # training returns of every validated candidate
 
     # -- phases -----------------------------------------------------------------------------------
     def _sample_phases(self, batch: int) -> tuple[list, torch.Tensor, torch.Tensor, list[str]]:
@@ -139,7 +178,7 @@ class FSPTrainer:
     def step(self) -> dict:
         a = self.args
         t0 = time.perf_counter()
-        steps0, hits0 = self.evaluator.env_steps, self.evaluator.cache_hits
+        steps0, hits0 = self.evaluator.env_steps + self.validator.env_steps, self.evaluator.cache_hits
         samples = self.generator.sample(a.batch_size, a.entropy_gamma, self.torch_gen)
         phases, ph_logp, ph_ent, ph_names = self._sample_phases(a.batch_size)
         R, D = self.evaluator.evaluate(samples.tokens, phases)
@@ -154,17 +193,55 @@ class FSPTrainer:
         self.optim.step()
         self.iteration += 1
         b = int(np.argmax(R))
-        if self.best is None or R[b] > self.best["return"]:
-            self.best = {"return": float(R[b]), "distance": float(D[b]), "expressions": samples.tokens[b],
-                         "phases": phases[b], "iteration": self.iteration, "pattern": ph_names[b]}
-            self.save_policy()
-        return {"iteration": self.iteration, "best_return": self.best["return"], "best_distance": self.best["distance"],
+        validated = self._select(samples.tokens, phases, ph_names, R, D)
+        best = self.best
+        return {"iteration": self.iteration, "best_return": best["return"], "best_distance": best["distance"],
+                "best_validation_return": best.get("validation_return", ""),
+                "best_validation_distance": best.get("validation_distance", ""), "validated": validated,
                 "batch_best_return": float(R[b]), "batch_mean_return": float(R.mean()),
                 "batch_mean_distance": float(D.mean()), "quantile_return": r_eps,
                 "entropy": float(samples.entropy.detach().mean()), "loss": float(loss.detach()),
-                "seconds": time.perf_counter() - t0, "env_steps": self.evaluator.env_steps - steps0,
+                "seconds": time.perf_counter() - t0,
+                "env_steps": self.evaluator.env_steps + self.validator.env_steps - steps0,
                 "cache_hits": self.evaluator.cache_hits - hits0,
                 "phase_pattern": max(set(ph_names), key=ph_names.count)}
+
+    def _select(self, tokens: list, phases: list, names: list[str], R: np.ndarray, D: np.ndarray) -> int:
+        """Update the best policy from this batch; returns how many candidates were validated."""
+        a = self.args
+        order = [int(i) for i in np.argsort(-R, kind="stable")]
+        if a.validate_episodes == 0:
+            b = order[0]
+            if self.best is None or R[b] > self.best["return"]:
+                self._set_best(tokens[b], phases[b], names[b], R[b], D[b])
+            return 0
+        # a candidate is worth 1000-step episodes only if it is among the best seen on the training ones
+        floor = sorted(self.validated_train_returns, reverse=True)[4 * a.validate_top - 1] \
+            if len(self.validated_train_returns) >= 4 * a.validate_top else -np.inf
+        seen, chosen = set(), []
+        for i in order:
+            key = (tuple(map(tuple, tokens[i])), None if phases[i] is None else tuple(phases[i]))
+            if R[i] <= floor or len(chosen) == a.validate_top:
+                break
+            if key not in seen:
+                seen.add(key)
+                chosen.append(i)
+        if not chosen:
+            return 0
+        VR, VD = self.validator.evaluate([tokens[i] for i in chosen], [phases[i] for i in chosen])
+        self.validated_train_returns.extend(float(R[i]) for i in chosen)
+        k = int(np.argmax(VR))
+        if self.best is None or VR[k] > self.best["validation_return"]:
+            i = chosen[k]
+            self._set_best(tokens[i], phases[i], names[i], R[i], D[i], VR[k], VD[k])
+        return len(chosen)
+
+    def _set_best(self, tokens, phases, name, ret, dist, val_ret=None, val_dist=None) -> None:
+        self.best = {"return": float(ret), "distance": float(dist), "expressions": tokens, "phases": phases,
+                     "iteration": self.iteration, "pattern": name}
+        if val_ret is not None:
+            self.best |= {"validation_return": float(val_ret), "validation_distance": float(val_dist)}
+        self.save_policy()
 
     # -- persistence ------------------------------------------------------------------------------
     def best_policy(self) -> Policy:
@@ -172,6 +249,9 @@ class FSPTrainer:
         meta = {"method": a.method, "seed": a.seed, "iterations": self.iteration, "best_iteration": best["iteration"],
                 "train_return": best["return"], "train_distance": best["distance"],
                 "train_episode_steps": a.episode_steps, "phase_pattern": best["pattern"],
+                "validation_return": best.get("validation_return"),
+                "validation_distance": best.get("validation_distance"),
+                "validation_episodes": a.validate_episodes,
                 "fspgen_version": __version__,
                 "args": {k: v for k, v in vars(a).items() if k != "func" and isinstance(v, (int, float, str, bool))}}
         return Policy(legs=a.legs, expressions=best["expressions"], dimx=self.dimx, phases=best["phases"],
@@ -181,10 +261,14 @@ class FSPTrainer:
         self.best_policy().save(self.dir / "policy.json")
 
     def save_checkpoint(self) -> None:
+        """Everything needed to resume exactly; policy.json is refreshed so its meta counts every iteration."""
+        if self.best is not None:
+            self.save_policy()
         state = {"iteration": self.iteration, "best": self.best, "generator": self.generator.state_dict(),
                  "phase_logits": self.phase_logits.detach().clone(), "optim": self.optim.state_dict(),
                  "torch_rng": torch.get_rng_state(), "sample_rng": self.torch_gen.get_state(),
-                 "cache": pickle.dumps(self.evaluator.cache), "args": vars(self.args) | {"func": None}}
+                 "cache": pickle.dumps(self.evaluator.cache), "validation_cache": pickle.dumps(self.validator.cache),
+                 "validated_train_returns": self.validated_train_returns, "args": vars(self.args) | {"func": None}}
         tmp = self.dir / "checkpoint.pt.tmp"
         torch.save(state, tmp)
         tmp.replace(self.dir / "checkpoint.pt")
@@ -202,6 +286,8 @@ class FSPTrainer:
         torch.set_rng_state(state["torch_rng"])
         self.torch_gen.set_state(state["sample_rng"])
         self.evaluator.cache = pickle.loads(state["cache"])
+        self.validator.cache = pickle.loads(state["validation_cache"])
+        self.validated_train_returns = list(state["validated_train_returns"])
 
 
 def _write_metrics_row(path: Path, row: dict) -> None:
@@ -220,7 +306,8 @@ def train(args: argparse.Namespace) -> int:
         if saved.exists():
             old = torch.load(saved, weights_only=False)["args"]
             for k in ("method", "legs", "seed", "batch_size", "episodes", "phases", "period", "torque_cost",
-                      "constants", "max_len", "min_len", "hidden", "cell", "episode_steps"):
+                      "constants", "max_len", "min_len", "hidden", "cell", "episode_steps", "validate_episodes",
+                      "validate_top", "input_prior"):
                 setattr(args, k, old[k])
     elif (out / "checkpoint.pt").exists():
         raise FspgenError(f"{out} already holds a run; use --resume to continue it or pick another -o")
@@ -228,7 +315,7 @@ def train(args: argparse.Namespace) -> int:
     trainer = FSPTrainer(args)
     if args.resume:
         trainer.load_checkpoint()
-    trainer.evaluator.backend = make_backend(args.workers)
+    trainer.evaluator.backend = trainer.validator.backend = make_backend(args.workers)
     (out / "config.json").write_text(json.dumps({k: v for k, v in vars(args).items() if k != "func"}, indent=2))
     bar = tqdm(total=args.iterations, initial=trainer.iteration, desc=f"{args.method} {args.legs} legs",
                unit="it", dynamic_ncols=True)
@@ -237,7 +324,9 @@ def train(args: argparse.Namespace) -> int:
             row = trainer.step()
             _write_metrics_row(out / "metrics.csv", row)
             bar.update(1)
+            held_out = row["best_validation_distance"]
             bar.set_postfix(best=f"{row['best_return']:.1f}", dist=f"{row['best_distance']:.1f}m",
+                            held_out=f"{held_out:.1f}m" if held_out != "" else "-",
                             mean=f"{row['batch_mean_return']:.1f}", s_it=f"{row['seconds']:.1f}")
             if trainer.iteration % args.checkpoint_every == 0:
                 trainer.save_checkpoint()
@@ -252,6 +341,8 @@ def train(args: argparse.Namespace) -> int:
     trainer.save_checkpoint()
     trainer.evaluator.backend.close()
     best = trainer.best
+    held_out = (f"; held-out {args.validate_episodes}×1000 steps: return {best['validation_return']:.1f}, "
+                f"distance {best['validation_distance']:.2f} m" if "validation_return" in best else "")
     print(f"best: return {best['return']:.1f}, distance {best['distance']:.2f} m "
-          f"(training episodes of {args.episode_steps} steps) -> {out / 'policy.json'}")
+          f"(training episodes of {args.episode_steps} steps){held_out} -> {out / 'policy.json'}")
     return 0
