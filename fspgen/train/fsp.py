@@ -53,7 +53,7 @@ LEARNABLE = list(PATTERNS)
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("FSP")
-    g.add_argument("--iterations", type=int, default=40)
+    g.add_argument("--iterations", type=int, default=60)
     g.add_argument("--batch-size", type=int, default=128)
     g.add_argument("--episodes", type=int, default=2, help="episodes per policy (N_E)")
     g.add_argument("--episode-steps", type=int, default=500, help="training episode length (eval uses 1000)")
@@ -66,7 +66,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--epsilon", type=float, default=0.1, help="risk-seeking quantile")
     g.add_argument("--entropy-weight", type=float, default=0.01, help="beta")
     g.add_argument("--entropy-gamma", type=float, default=0.7, help="per-position entropy discount")
-    g.add_argument("--lr", type=float, default=1e-3)
+    g.add_argument("--lr", type=float, default=5e-3)
     g.add_argument("--hidden", type=int, default=32)
     g.add_argument("--cell", choices=("lstm", "gru"), default="lstm")
     g.add_argument("--min-len", type=int, default=4)
