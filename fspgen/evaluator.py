@@ -26,6 +26,7 @@ import numpy as np
 from .dimx import DimX
 from .envs import MultiLegWalker
 from .symbolic import Program, compile_program
+from .symbolic.program import canonical_tokens
 
 
 @dataclass(frozen=True)
@@ -156,8 +157,12 @@ class JointEvaluator:
 
     def evaluate(self, policies: Sequence[Sequence[Sequence[str]]],
                  phases: Sequence[Sequence[float] | None]) -> tuple[np.ndarray, np.ndarray]:
-        """Mean return and mean distance of every policy, in order."""
-        tasks = [Task(tuple(tuple(e) for e in p), None if ph is None else tuple(float(x) for x in ph), self.env,
+        """Mean return and mean distance of every policy, in order.
+
+        Policies are simulated in their canonical spelling (``canonical_tokens``), which gives the
+        same actions bit for bit, so a reordered duplicate is a cache hit and never a different result.
+        """
+        tasks = [Task(tuple(canonical_tokens(e) for e in p), None if ph is None else tuple(float(x) for x in ph), self.env,
                       self.seeds, self.max_steps, self.stall_steps, self.stall_distance)
                  for p, ph in zip(policies, phases)]
         todo = list(dict.fromkeys(t for t in tasks if t not in self.cache))

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from fspgen.symbolic import OPERATORS, Program, compile_program, evaluate, finish, interpret
 from fspgen.symbolic.evaluate import finish_scalar
+from fspgen.symbolic.program import canonical_tokens
 from fspgen.symbolic.sympy_bridge import numeric, simplify_program, to_sympy, input_symbols
 from fspgen.symbolic.tokens import DIV_EPS, EXP_MAX, LOG_EPS
 
@@ -99,6 +100,16 @@ def test_all_evaluators_agree(program, rows):
         assert scalar(list(row)) == naive  # both libm, same operations: bit-identical
         assert_agree(naive, ref[i].tolist(), program.trees, row)  # libm vs numpy's own kernels
         assert_agree(via_sympy[i].tolist(), ref[i].tolist(), program.trees, row)  # sympy may reorder sums
+
+
+@settings(max_examples=100, deadline=None)
+@given(programs(), st.lists(inputs, min_size=1, max_size=8))
+def test_canonical_spelling_is_bit_identical(program, rows):
+    """The evaluator's cache key (commutative operands sorted) never changes an action."""
+    canon = Program.from_lists([list(canonical_tokens(e)) for e in program.expressions], N_IN)
+    X = np.array(rows, dtype=np.float64)
+    assert np.array_equal(evaluate(canon, X), evaluate(program, X), equal_nan=True)
+    assert canonical_tokens(["add", "s1", "mul", "s3", "s0"]) == ("add", "mul", "s0", "s3", "s1")
 
 
 def test_error_bound_tells_ill_conditioned_from_meaningful():

@@ -6,12 +6,14 @@ import json
 import numpy as np
 import pytest
 
-from fspgen.evaluator import EnvSpec, InlineBackend, JointEvaluator, ProcessBackend
+from fspgen.cli import build_parser
+from fspgen.evaluator import EnvSpec, InlineBackend, JointEvaluator, ProcessBackend, Task, run_task
+from fspgen.train.fsp import FSPTrainer
 from fspgen.gaits import HIP, KNEE
 from fspgen.policy import Policy
 
 TINY = ["--legs", "2", "--iterations", "2", "--batch-size", "8", "--episode-steps", "60", "--episodes", "1",
-        "--workers", "1", "--checkpoint-every", "1", "--max-len", "12"]
+        "--workers", "1", "--checkpoint-every", "1", "--max-len", "12", "--validate-episodes", "1"]
 
 
 @pytest.mark.parametrize("method", ["fsp-dimx", "fsp"])
@@ -51,16 +53,17 @@ def test_existing_run_is_not_overwritten(tmp_path, cli):
 
 def test_cache_never_changes_a_result():
     spec = EnvSpec(legs=2)
-    pols = [[HIP, KNEE], [["s5"], ["mul", "5.0", "s0"]], [HIP, KNEE]]
-    phases = [[0.0, np.pi]] * 3
+    pols = [[HIP, KNEE], [["s5"], ["mul", "5.0", "s0"]], [HIP, KNEE], [["s5"], ["mul", "s0", "5.0"]]]
+    phases = [[0.0, np.pi]] * 4
     cached = JointEvaluator(spec, (1, 2), max_steps=150)
     r1, d1 = cached.evaluate(pols, phases)
     r2, d2 = cached.evaluate(pols, phases)
-    assert cached.cache_hits == 1 + 3
+    assert cached.cache_hits == 2 + 4  # the repeat and the reordered product; then all four
     fresh = JointEvaluator(spec, (1, 2), max_steps=150)
     for k, p in enumerate(pols):
-        fr, fd = JointEvaluator(spec, (1, 2), max_steps=150).evaluate([p], [phases[k]])
-        assert fr[0] == r1[k] == r2[k] and fd[0] == d1[k] == d2[k]
+        fr, fd = JointEvaluator(spec, (1, 2), max_steps=150).evaluate([p], [phases[k]])  # alone, fresh
+        own = run_task(Task(tuple(map(tuple, p)), tuple(phases[k]), spec, (1, 2), 150, 0, 0.1))  # its own spelling
+        assert fr[0] == r1[k] == r2[k] == own.ret and fd[0] == d1[k] == d2[k] == own.distance
     pool = JointEvaluator(spec, (1, 2), max_steps=150, backend=ProcessBackend(2))
     try:
         rp, dp = pool.evaluate(pols, phases)
@@ -74,3 +77,20 @@ def test_bad_training_arguments(tmp_path, cli):
     for args, reason in ((["--legs", "5"], "legs"), (["--epsilon", "0"], "epsilon"), (["--phases", "gallop"], "phases")):
         r = cli("train", *TINY, *args, "-o", str(tmp_path / "x"))
         assert r.returncode == 2 and reason in r.stderr and "Traceback" not in r.stderr
+
+
+def test_best_policy_is_chosen_on_held_out_episodes(tmp_path):
+    args = build_parser().parse_args(["train", *TINY, "--iterations", "3", "--validate-episodes", "2", "-o", str(tmp_path)])
+    trainer = FSPTrainer(args)
+    rows = [trainer.step() for _ in range(3)]
+    assert sum(r["validated"] for r in rows) >= 1
+    assert not set(trainer.validator.seeds) & set(trainer.evaluator.seeds)  # held out from training
+    best = trainer.best
+    again = JointEvaluator(trainer.validator.env, trainer.validator.seeds, max_steps=1000,
+                           stall_steps=args.stall_steps)
+    ret, dist = again.evaluate([best["expressions"]], [best["phases"]])
+    assert (ret[0], dist[0]) == (best["validation_return"], best["validation_distance"])
+    # every validated candidate's held-out score is in the validator's cache; none beats the chosen one
+    assert max(r.ret for r in trainer.validator.cache.values()) == best["validation_return"]
+    saved = Policy.load(tmp_path / "policy.json")
+    assert saved.meta["validation_return"] == best["validation_return"] and saved.meta["validation_episodes"] == 2

@@ -52,7 +52,8 @@ PYTHON = Language("python", MATH, (("python/policy.py.j2", ".py"),),
 LANGUAGES = {"c": C, "python": PYTHON}
 
 
-def _environment() -> jinja2.Environment:
+def template_environment() -> jinja2.Environment:
+    """The jinja2 environment over templates/: strict (a missing variable is an error), byte-stable."""
     return jinja2.Environment(loader=jinja2.FileSystemLoader(str(TEMPLATE_DIR)), undefined=jinja2.StrictUndefined,
                               keep_trailing_newline=True, trim_blocks=False, lstrip_blocks=False)
 
@@ -79,8 +80,8 @@ def _helpers(lang: Language, prefix: str) -> list[dict[str, str]]:
     return out
 
 
-def _phase_rows(lang: Language, phases: list[float], per_row: int = 6) -> list[str]:
-    items = [lang.syntax.number(p) for p in phases]
+def table_rows(items: list[str], per_row: int = 6) -> list[str]:
+    """Items of a generated array initialiser, ``per_row`` to a line, each line ending in a comma."""
     return [", ".join(items[k:k + per_row]) + "," for k in range(0, len(items), per_row)]
 
 
@@ -109,14 +110,14 @@ def render(policy: Policy, lang_name: str, prefix: str = "fsp_policy", source: s
         "prefix": prefix, "PREFIX": prefix.upper(), "version": __version__, "source": Path(source).name,
         "digest": low.digest, "legs": policy.legs, "obs_dim": policy.obs_dim, "act_dim": 2 * policy.legs,
         "period": policy.period, "omega": lang.syntax.number(policy.omega), "dimx": policy.dimx,
-        "phase_rows": _phase_rows(lang, policy.phases) if policy.dimx else [],
+        "phase_rows": table_rows([lang.syntax.number(p) for p in policy.phases]) if policy.dimx else [],
         "raw_equations": low.raw_equations, "simplified_equations": low.simplified_equations,
         "tokens_before": low.tokens_before, "tokens_after": low.tokens_after,
         "helpers": _helpers(lang, prefix), "prelude": MATH_PRELUDE.strip(),
         "shared_lines": shared_lines, "local_lines": local_lines,
         "outputs": [printer(e) for e in low.outputs],
     }
-    env = _environment()
+    env = template_environment()
     return {prefix + suffix: env.get_template(tpl).render(**ctx) for tpl, suffix in lang.files}
 
 

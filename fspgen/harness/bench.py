@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..export import _environment, export
+from ..export import export, template_environment
 from ..policy import Policy
 from .toolchain import STRICT_FLAGS, require, run
 from .verify import PREFIX, load_python_export, record
@@ -49,7 +49,7 @@ def _time_python(fn, obs: np.ndarray, repeats: int) -> float:
 def bench_c(policy: Policy, obs: np.ndarray, repeats: int, workdir: Path) -> float:
     require("gcc", "gcc")
     export(policy, "c", workdir, PREFIX)
-    (workdir / "bench_main.c").write_text(_environment().get_template("c/bench_main.c.j2").render(
+    (workdir / "bench_main.c").write_text(template_environment().get_template("c/bench_main.c.j2").render(
         prefix=PREFIX, PREFIX=PREFIX.upper()))
     exe = workdir / "bench"
     run(["gcc", *STRICT_FLAGS, "-O2", "-I", str(workdir), str(workdir / "bench_main.c"), str(workdir / f"{PREFIX}.c"),

@@ -21,7 +21,7 @@ import numpy as np
 
 from .. import __version__
 from ..errors import FspgenError
-from ..export import TEMPLATE_DIR, _environment, export
+from ..export import TEMPLATE_DIR, export, table_rows, template_environment
 from ..export.lowering import lower
 from ..policy import Policy
 from ..symbolic.syntax import C99
@@ -111,11 +111,6 @@ def make_vectors(policy: Policy, tgt: Target, count: int = 32, obs: np.ndarray |
     return ts.astype(np.uint32), obs32, act
 
 
-def _rows(values: np.ndarray, fmt, per_row: int = 6) -> list[str]:
-    items = [fmt(v) for v in values]
-    return [", ".join(items[k:k + per_row]) + "," for k in range(0, len(items), per_row)]
-
-
 def _float_row(values: np.ndarray) -> str:
     return ", ".join(C99.number(float(v)) for v in values)
 
@@ -127,11 +122,11 @@ def project(policy: Policy, target_name: str, out_dir: Path, source: str = "poli
     check_fits(policy, tgt)
     paths = export(policy, "c", out_dir, PREFIX, source)
     t, o, a = make_vectors(policy, tgt, count, obs, ts)
-    env = _environment()
+    env = template_environment()
     ctx = {"prefix": PREFIX, "PREFIX": PREFIX.upper(), "version": __version__, "target": tgt.name,
            "source": Path(source).name, "digest": lower(policy).digest, "count": len(t),
            "tolerance": C99.number(OPEN_LOOP_TOLERANCE), "obs_dim": policy.obs_dim, "act_dim": 2 * policy.legs,
-           "t_rows": _rows(t, lambda v: f"{int(v)}UL"), "obs_rows": [_float_row(r) for r in o],
+           "t_rows": table_rows([f"{int(v)}UL" for v in t]), "obs_rows": [_float_row(r) for r in o],
            "act_rows": [_float_row(r) for r in a], "strict_flags": " ".join(STRICT_FLAGS),
            "timeout": RUN_TIMEOUT_S, **tgt.context}
     rendered = {"main.c": "mcu/common/main.c.j2", "vectors.h": "mcu/common/vectors.h.j2",

@@ -35,6 +35,31 @@ class Node:
         return 1 + max((c.depth for c in self.children), default=0)
 
 
+def canonical_tokens(tokens: Sequence[str]) -> tuple[str, ...]:
+    """One spelling per expression up to operand order of commutative operators.
+
+    IEEE addition and multiplication are commutative bit for bit, so ``add s1 s0`` and
+    ``add s0 s1`` give identical actions everywhere; the evaluator's cache keys on this form so
+    that the second is not simulated again. (Associativity is not exact, so no regrouping.)
+    Assumes a valid expression, as sampled by the generator.
+    """
+    pos = 0
+
+    def take() -> tuple[str, ...]:
+        nonlocal pos
+        tok = tokens[pos]
+        pos += 1
+        op = OPERATORS.get(tok)
+        if op is None:
+            return (tok,)
+        kids = [take() for _ in range(op.arity)]
+        if op.commutative:
+            kids.sort()
+        return (tok,) + tuple(t for kid in kids for t in kid)
+
+    return take()
+
+
 def parse_expression(tokens: Sequence[str], n_inputs: int | None = None, where: str = "expression") -> Node:
     """Parse one pre-order token list; FspgenError names the position and the reason."""
     if isinstance(tokens, (str, bytes)) or not isinstance(tokens, Sequence):

@@ -51,6 +51,7 @@ class Operator:
     arity: int
     guard: Guard | None = None
     fallback: float | None = None
+    commutative: bool = False  # f(a, b) == f(b, a) bit for bit in IEEE arithmetic
 
     @property
     def protected(self) -> bool:
@@ -58,9 +59,9 @@ class Operator:
 
 
 OPERATORS: dict[str, Operator] = {op.name: op for op in (
-    Operator("add", 2),
+    Operator("add", 2, commutative=True),
     Operator("sub", 2),
-    Operator("mul", 2),
+    Operator("mul", 2, commutative=True),
     Operator("div", 2, Guard(1, "abs_gt", DIV_EPS), 1.0),
     Operator("sin", 1),
     Operator("cos", 1),
