@@ -48,6 +48,7 @@ bench: apt setup
 	$(PY) bench/env_speed.py
 	$(PY) bench/expr_speed.py
 	$(PY) bench/controller_table.py
+	$(PY) bench/train_speed.py --legs 2 4 8 --iterations 1
 
 clean:
 	rm -rf $(VENV) runs .pytest_cache

@@ -10,7 +10,7 @@ import pytest
 from fspgen.export import export, render
 from fspgen.gaits import hand_gait
 from fspgen.harness.toolchain import STRICT_FLAGS, HostController, build_shared
-from fspgen.harness.verify import T_MAX, load_python_export, record
+from fspgen.harness.verify import T_MAX, closed_loop, load_python_export, record
 from cases import GLOBAL, PROTECTED, probe_observations
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -43,7 +43,8 @@ def test_generated_files_are_deterministic_and_documented():
     c = a["fsp_policy.c"]
     assert "M_PI" not in c and "sha256" in c
     assert "double" not in c.split("#else", 1)[1]  # only the avr-libc wrappers name double
-    assert "static const float FSP_POLICY_PHASE[4]" in c
+    assert "static const float FSP_POLICY_PHASE_COS[4]" in c and "FSP_POLICY_PHASE_SIN[4]" in c
+    assert c.count("f32_sin(theta)") == 1 and "f32_sin(theta +" not in c  # one sinf per step, not per leg
     assert "fsp_policy_div" in c and "0.0009765625F" in c
     assert "#ifndef FSP_POLICY_H" in a["fsp_policy.h"] and 'extern "C"' in a["fsp_policy.h"]
     h = render(PROTECTED, "c", prefix="walker")["walker.h"]
@@ -90,3 +91,20 @@ def test_shipped_exports_have_not_drifted():
 
     for path, text in expected_files().items():
         assert (ROOT / path).read_text() == text, f"{path} is stale: run `python -m fspgen.shipped`"
+
+
+def test_closed_loop_judges_actions_along_the_exports_own_trajectory(tmp_path):
+    """A falling 2-leg gait is chaotic: distances may differ, the actions in every visited state may not."""
+    policy = hand_gait(2)
+    export(policy, "c", tmp_path)
+    ctrl = HostController(build_shared(tmp_path / "fsp_policy.c", tmp_path / "lib.so"), "fsp_policy", 4)
+    good = closed_loop(policy, ctrl, probes=1)
+    assert good["pass"] and good["max_abs_error_along_trajectory"] < 1e-5
+    assert good["export_steps"] > 0 and len(good["ref_envelope"]) == 2
+
+    def wrong_in_some_states(obs, t):  # off only while the hull tilts back past 0.1 rad
+        act = policy.act(obs, t)
+        return act * 0.5 if obs[1] < -0.1 else act
+
+    bad = closed_loop(policy, wrong_in_some_states, probes=1)
+    assert not bad["pass"] and bad["max_abs_error_along_trajectory"] > 1e-3

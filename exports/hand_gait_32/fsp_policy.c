@@ -49,22 +49,40 @@ static inline float fsp_policy_finish(float v)
 }
 
 static const float FSP_POLICY_OMEGA = 0.10471976F;  /* 2*pi/period */
-static const float FSP_POLICY_PHASE[32] FSP_POLICY_ROM = {
-    0.0F, 3.1415927F, 0.0F, 3.1415927F, 0.0F, 3.1415927F,
-    0.0F, 3.1415927F, 0.0F, 3.1415927F, 0.0F, 3.1415927F,
-    0.0F, 3.1415927F, 0.0F, 3.1415927F, 0.0F, 3.1415927F,
-    0.0F, 3.1415927F, 0.0F, 3.1415927F, 0.0F, 3.1415927F,
-    0.0F, 3.1415927F, 0.0F, 3.1415927F, 0.0F, 3.1415927F,
-    0.0F, 3.1415927F,
+/* Per-leg phase offsets phi_i (radians), stored as cos(phi_i) and sin(phi_i):
+ *   0.0F, 3.1415927F, 0.0F, 3.1415927F, 0.0F, 3.1415927F,
+ *   0.0F, 3.1415927F, 0.0F, 3.1415927F, 0.0F, 3.1415927F,
+ *   0.0F, 3.1415927F, 0.0F, 3.1415927F, 0.0F, 3.1415927F,
+ *   0.0F, 3.1415927F, 0.0F, 3.1415927F, 0.0F, 3.1415927F,
+ *   0.0F, 3.1415927F, 0.0F, 3.1415927F, 0.0F, 3.1415927F,
+ *   0.0F, 3.1415927F,
+ */
+static const float FSP_POLICY_PHASE_COS[32] FSP_POLICY_ROM = {
+    1.0F, -1.0F, 1.0F, -1.0F, 1.0F, -1.0F,
+    1.0F, -1.0F, 1.0F, -1.0F, 1.0F, -1.0F,
+    1.0F, -1.0F, 1.0F, -1.0F, 1.0F, -1.0F,
+    1.0F, -1.0F, 1.0F, -1.0F, 1.0F, -1.0F,
+    1.0F, -1.0F, 1.0F, -1.0F, 1.0F, -1.0F,
+    1.0F, -1.0F,
+};
+static const float FSP_POLICY_PHASE_SIN[32] FSP_POLICY_ROM = {
+    0.0F, 1.2246469e-16F, 0.0F, 1.2246469e-16F, 0.0F, 1.2246469e-16F,
+    0.0F, 1.2246469e-16F, 0.0F, 1.2246469e-16F, 0.0F, 1.2246469e-16F,
+    0.0F, 1.2246469e-16F, 0.0F, 1.2246469e-16F, 0.0F, 1.2246469e-16F,
+    0.0F, 1.2246469e-16F, 0.0F, 1.2246469e-16F, 0.0F, 1.2246469e-16F,
+    0.0F, 1.2246469e-16F, 0.0F, 1.2246469e-16F, 0.0F, 1.2246469e-16F,
+    0.0F, 1.2246469e-16F,
 };
 
 void fsp_policy_step(uint32_t t, const float obs[FSP_POLICY_OBS_DIM], float act[FSP_POLICY_ACT_DIM])
 {
     const float theta = (float)(t % FSP_POLICY_PERIOD) * FSP_POLICY_OMEGA;  /* exact for every t */
+    const float clock_sin = f32_sin(theta);
+    const float clock_cos = f32_cos(theta);
     uint32_t leg;
     (void)theta;
     for (leg = 0; leg < FSP_POLICY_NUM_LEGS; ++leg) {
-        const float s0 = f32_sin(theta + FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE[leg]));
+        const float s0 = clock_sin * FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE_COS[leg]) + clock_cos * FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE_SIN[leg]);
         const float s5 = obs[5u + 5u * leg + 0u];
         const float s7 = obs[5u + 5u * leg + 2u];
         const float c0 = (1.5F * s0);

@@ -8,6 +8,7 @@ helpers rendered from ``symbolic.tokens`` and the baked phase table.
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,17 +38,22 @@ class Language:
     decl: str                                   # "const float {n} = {v};" / "{n} = {v}"
     helper_name: str                            # "{prefix}_{op}" / "_{op}"
     param: str                                  # "float {a}" / "{a}"
-    clock: str                                  # the phase table may live in flash (AVR)
+    clock: str                                  # leg i's clock, s0 = sin(theta + phi_i)
+    clock_shared: tuple[str, ...]               # per-step lines the per-leg clock needs
     clock_global: str                           # a global policy reads the env's own clock, obs[0]
     obs: str                                    # obs[{i}]
     leg_obs: str                                # obs[5u + 5u * leg + {k}u]
 
 
 C = Language("c", C99, (("c/policy.h.j2", ".h"), ("c/policy.c.j2", ".c")),
-             "const float {n} = {v};", "{prefix}_{op}", "float {a}", "f32_sin(theta + {P}_ROM_FLOAT(&{P}_PHASE[leg]))",
+             "const float {n} = {v};", "{prefix}_{op}", "float {a}",
+             # sin(theta + phi) = sin(theta) cos(phi) + cos(theta) sin(phi): two sinf per step instead of
+             # one per leg (about 1,700 cycles each on an AVR); float32 error stays ~1e-7
+             "clock_sin * {P}_ROM_FLOAT(&{P}_PHASE_COS[leg]) + clock_cos * {P}_ROM_FLOAT(&{P}_PHASE_SIN[leg])",
+             ("const float clock_sin = f32_sin(theta);", "const float clock_cos = f32_cos(theta);"),
              "obs[0]", "obs[{i}]", "obs[5u + 5u * leg + {k}u]")
 PYTHON = Language("python", MATH, (("python/policy.py.j2", ".py"),),
-                  "{n} = {v}", "_{op}", "{a}", "math.sin(theta + PHASE[leg])", "obs[0]",
+                  "{n} = {v}", "_{op}", "{a}", "math.sin(theta + PHASE[leg])", (), "obs[0]",
                   "obs[{i}]", "obs[5 + 5 * leg + {k}]")
 LANGUAGES = {"c": C, "python": PYTHON}
 
@@ -96,6 +102,8 @@ def render(policy: Policy, lang_name: str, prefix: str = "fsp_policy", source: s
     printer = ExprPrinter(lang.syntax, lambda s: names[s], lambda op: lang.helper_name.format(prefix=prefix, op=op))
 
     shared_lines, local_lines = [], []
+    if policy.dimx and 0 in low.inputs:
+        shared_lines.extend(lang.clock_shared)
     for i in low.inputs:
         sym = sp.Symbol(f"s{i}", real=True)
         names[sym] = f"s{i}"
@@ -111,6 +119,9 @@ def render(policy: Policy, lang_name: str, prefix: str = "fsp_policy", source: s
         "digest": low.digest, "legs": policy.legs, "obs_dim": policy.obs_dim, "act_dim": 2 * policy.legs,
         "period": policy.period, "omega": lang.syntax.number(policy.omega), "dimx": policy.dimx,
         "phase_rows": table_rows([lang.syntax.number(p) for p in policy.phases]) if policy.dimx else [],
+        "phase_cos_rows": table_rows([lang.syntax.number(math.cos(p)) for p in policy.phases]) if policy.dimx else [],
+        "phase_sin_rows": table_rows([lang.syntax.number(math.sin(p)) for p in policy.phases]) if policy.dimx else [],
+        "clock_used": 0 in low.inputs,
         "raw_equations": low.raw_equations, "simplified_equations": low.simplified_equations,
         "tokens_before": low.tokens_before, "tokens_after": low.tokens_after,
         "helpers": _helpers(lang, prefix), "prelude": MATH_PRELUDE.strip(),

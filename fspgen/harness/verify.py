@@ -8,11 +8,11 @@ lost all precision). The max abs action error must stay within
 branch or a formula differs.
 
 Closed loop: 1000 steps with the exported controller in the loop next to the
-reference from the same seed. float32 and float64 trajectories separate (contacts
-amplify 1e-7 differences; a falling gait is chaotic), so the check is on the
-outcome, against the reference's own spread under 1e-6 action noise: see
-``closed_loop``. The first step where observations differ by more than 1e-4 is
-reported.
+reference from the same seed. It must give the reference's action in every state
+of its own trajectory; the distances, the reference's spread under 1e-6 action
+noise and the first step where observations differ by more than 1e-4 are reported
+(float32 and float64 trajectories separate: contacts amplify 1e-7 differences and a
+falling gait is chaotic, see ``closed_loop``).
 """
 
 from __future__ import annotations
@@ -74,17 +74,21 @@ def open_loop(policy: Policy, controller, obs: np.ndarray, ts: np.ndarray) -> di
 
 
 def closed_loop(policy: Policy, controller, seed: int = 0, steps: int = 1000, probes: int = 4) -> dict:
-    """Export in the loop vs reference in the loop, judged against the reference's own sensitivity.
+    """The export in the loop: right actions in every state it visits, and how far it walks.
 
-    A walker's contacts amplify any difference, so a float32 controller may end metres away from
-    the float64 reference without a single wrong formula. The reference is therefore also run
-    ``probes`` times with uniform action noise of 1e-6 (float32's rounding at 1); the export passes
-    when its distance lies in that envelope widened by ``CLOSED_LOOP_TOLERANCE`` (1 m floor) and it
-    falls only if some perturbed reference fell too.
+    Pass/fail is on correctness: along the export's own closed-loop trajectory, its action at
+    every step must match the reference's action for that same observation and t (within
+    ``OPEN_LOOP_TOLERANCE``), so states the reference never visits are checked too.
+    The outcome is reported, not judged: a walker's contacts amplify float32-vs-float64
+    differences of 1e-7 into metres (a falling gait is chaotic), so the reference is also run
+    ``probes`` times under 1e-6 uniform action noise, and the report says whether the export's
+    distance lies in that envelope (widened by ``CLOSED_LOOP_TOLERANCE``, 1 m floor).
     """
     env_ref, env_exp = policy.make_env(), policy.make_env()
     ref = rollout(env_ref, policy.act, seed=seed, steps=steps, record=True)
     exp = rollout(env_exp, controller, seed=seed, steps=steps, record=True)
+    along = max(float(np.max(np.abs(a - policy.act(o, t))))
+                for t, (o, a) in enumerate(zip(exp.observations, exp.actions)))
     rng = np.random.default_rng(seed)
 
     def noisy(obs, t):
@@ -93,15 +97,16 @@ def closed_loop(policy: Policy, controller, seed: int = 0, steps: int = 1000, pr
 
     envelope = [ref] + [rollout(env_ref, noisy, seed=seed, steps=steps) for _ in range(probes)]
     lo, hi = min(e.distance for e in envelope), max(e.distance for e in envelope)
+    slack = max(1.0, CLOSED_LOOP_TOLERANCE * abs(ref.distance))
     first = next((k for k, (a, b) in enumerate(zip(ref.observations, exp.observations))
                   if np.max(np.abs(a - b)) > 1e-4), None)
     if first is None and ref.steps != exp.steps:
         first = min(ref.steps, exp.steps)
-    slack = max(1.0, CLOSED_LOOP_TOLERANCE * abs(ref.distance))
-    ok = lo - slack <= exp.distance <= hi + slack and (not exp.fell or any(e.fell for e in envelope))
     return {"ref_distance": ref.distance, "export_distance": exp.distance, "ref_return": ref.ret,
             "export_return": exp.ret, "ref_steps": ref.steps, "export_steps": exp.steps,
-            "ref_envelope": [lo, hi], "first_divergence_step": first, "pass": bool(ok)}
+            "max_abs_error_along_trajectory": along, "ref_envelope": [lo, hi],
+            "in_envelope": bool(lo - slack <= exp.distance <= hi + slack),
+            "first_divergence_step": first, "pass": along <= OPEN_LOOP_TOLERANCE}
 
 
 def verify(policy: Policy, lang: str = "all", as_json: bool = False, seeds: int = 3,
@@ -149,8 +154,10 @@ def _table(report: dict) -> str:
                 detail = f"max |Δa| = {r['max_abs_error']:.2e} over {r['samples']} (tolerance {OPEN_LOOP_TOLERANCE:g})"
             else:
                 lo, hi = r["ref_envelope"]
-                detail = (f"distance ref {r['ref_distance']:.2f} m (noise envelope {lo:.2f}..{hi:.2f}) / "
-                          f"export {r['export_distance']:.2f} m, "
+                inside = "inside" if r["in_envelope"] else "OUTSIDE"
+                detail = (f"max |Δa| along its own trajectory {r['max_abs_error_along_trajectory']:.2e}; "
+                          f"distance ref {r['ref_distance']:.2f} m, export {r['export_distance']:.2f} m "
+                          f"({inside} the reference's 1e-6-noise envelope {lo:.2f}..{hi:.2f} m), "
                           f"return {r['ref_return']:.1f} / {r['export_return']:.1f}, "
                           f"first divergence (>1e-4) at step {r['first_divergence_step'] or 'none'}")
             lines.append(f"{name:16s} {check:12s} {'PASS' if r['pass'] else 'FAIL':6s}  {detail}")
