@@ -52,6 +52,7 @@ class Result:
     ret: float
     distance: float
     steps: int
+    falls: float = 0.0  # fraction of the episodes that ended in a fall
 
 
 _ENVS: dict[EnvSpec, MultiLegWalker] = {}
@@ -81,7 +82,7 @@ def run_task(task: Task) -> Result:
     else:
         fn = compile_program(program, "numpy")
     total_ret = total_dist = 0.0
-    steps = 0
+    steps = falls = 0
     for seed in task.seeds:
         obs, _ = env.reset(seed=seed)
         best_x, best_at, ret = 0.0, 0, 0.0
@@ -97,8 +98,9 @@ def run_task(task: Task) -> Result:
                 break
         total_ret += ret
         total_dist += info["distance"]
+        falls += bool(terminated and env.game_over)
     k = len(task.seeds)
-    return Result(total_ret / k, total_dist / k, steps)
+    return Result(total_ret / k, total_dist / k, steps, falls / k)
 
 
 class Backend(Protocol):
@@ -155,20 +157,25 @@ class JointEvaluator:
     env_steps: int = 0
     cache_hits: int = 0
 
-    def evaluate(self, policies: Sequence[Sequence[Sequence[str]]],
-                 phases: Sequence[Sequence[float] | None]) -> tuple[np.ndarray, np.ndarray]:
-        """Mean return and mean distance of every policy, in order.
+    def results(self, policies: Sequence[Sequence[Sequence[str]]],
+                phases: Sequence[Sequence[float] | None]) -> list[Result]:
+        """The Result of every policy, in order.
 
         Policies are simulated in their canonical spelling (``canonical_tokens``), which gives the
         same actions bit for bit, so a reordered duplicate is a cache hit and never a different result.
         """
-        tasks = [Task(tuple(canonical_tokens(e) for e in p), None if ph is None else tuple(float(x) for x in ph), self.env,
-                      self.seeds, self.max_steps, self.stall_steps, self.stall_distance)
+        tasks = [Task(tuple(canonical_tokens(e) for e in p), None if ph is None else tuple(float(x) for x in ph),
+                      self.env, self.seeds, self.max_steps, self.stall_steps, self.stall_distance)
                  for p, ph in zip(policies, phases)]
         todo = list(dict.fromkeys(t for t in tasks if t not in self.cache))
         self.cache_hits += len(tasks) - len(todo)
         for task, res in zip(todo, self.backend.map(todo)):
             self.cache[task] = res
             self.env_steps += res.steps
-        results = [self.cache[t] for t in tasks]
+        return [self.cache[t] for t in tasks]
+
+    def evaluate(self, policies: Sequence[Sequence[Sequence[str]]],
+                 phases: Sequence[Sequence[float] | None]) -> tuple[np.ndarray, np.ndarray]:
+        """Mean return and mean distance of every policy, in order."""
+        results = self.results(policies, phases)
         return np.array([r.ret for r in results]), np.array([r.distance for r in results])

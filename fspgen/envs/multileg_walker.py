@@ -33,6 +33,7 @@ MAX_LEGS = 128
 DEFAULT_PERIOD = 60
 """Gait clock period in steps: omega = 2*pi/period, so the clock is exact forever."""
 TORQUE_COSTS = ("sum", "per_pair")
+FALL_REWARD = -100.0  # BipedalWalker-v3's reward for the step that falls (it replaces that step's reward)
 
 
 def check_legs(legs: Any) -> int:
@@ -243,7 +244,7 @@ class MultiLegWalker(gym.Env):
         reward = float(np.subtract.accumulate(costs)[-1])
         terminated = False
         if self.game_over or px < 0:
-            reward = -100.0
+            reward = FALL_REWARD
             terminated = True
         if px > self.finish_x:
             terminated = True

@@ -38,17 +38,28 @@ from tqdm import tqdm
 from .. import __version__
 from ..dimx import LEG_ACT_DIM, LEG_OBS_DIM, PATTERNS, input_group, input_names, phase_pattern
 from ..envs import check_legs
+from ..envs.multileg_walker import FALL_REWARD
 from ..errors import FspgenError
-from ..evaluator import EnvSpec, JointEvaluator, make_backend
+from ..evaluator import EnvSpec, JointEvaluator, Result, make_backend
 from ..generator import GeneratorConfig, PolicyGenerator
 from ..policy import Policy, obs_dim
 from ..symbolic import Library
 
 METRICS = ["iteration", "best_return", "best_distance", "best_validation_return", "best_validation_distance",
-           "validated", "batch_best_return", "batch_mean_return",
+           "validated", "best_score", "best_validation_score", "batch_best_return", "batch_mean_return",
            "batch_mean_distance", "quantile_return", "entropy", "loss", "seconds", "env_steps", "cache_hits",
            "phase_pattern"]
 LEARNABLE = list(PATTERNS)
+OBJECTIVES = ("return", "progress", "distance")
+
+
+def objective(results: list[Result], kind: str) -> np.ndarray:
+    """Per-policy score the trainer maximises (see --objective)."""
+    if kind == "distance":
+        return np.array([r.distance for r in results])
+    if kind == "progress":
+        return np.array([r.ret - FALL_REWARD * r.falls for r in results])
+    return np.array([r.ret for r in results])
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -60,6 +71,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--stall-steps", type=int, default=100, help="end a training episode after this many steps "
                    "without 0.1 m of progress (0: never)")
     g.add_argument("--seed", type=int, default=0)
+    g.add_argument("--objective", choices=OBJECTIVES, default="return",
+                   help="what the gradient and the selection maximise: the env's return (the paper), "
+                   "progress (the return without the fall penalty; a fall still ends the episode), or distance")
     g.add_argument("--validate-episodes", type=int, default=4, help="held-out 1000-step episodes that pick the "
                    "best policy (0: pick by training return)")
     g.add_argument("--validate-top", type=int, default=2, help="batch leaders validated per iteration")
@@ -156,7 +170,7 @@ class FSPTrainer:
                                         stall_steps=args.stall_steps)
         self.iteration = 0
         self.best: dict | None = None
-        self.validated_train_returns: list[float] = []  # training returns of every validated candidate
+        self.validated_train_scores: list[float] = []  # training scores of every validated candidate
 
     # -- phases -----------------------------------------------------------------------------------
     def _sample_phases(self, batch: int) -> tuple[list, torch.Tensor, torch.Tensor, list[str]]:
@@ -181,10 +195,12 @@ class FSPTrainer:
         steps0, hits0 = self.evaluator.env_steps + self.validator.env_steps, self.evaluator.cache_hits
         samples = self.generator.sample(a.batch_size, a.entropy_gamma, self.torch_gen)
         phases, ph_logp, ph_ent, ph_names = self._sample_phases(a.batch_size)
-        R, D = self.evaluator.evaluate(samples.tokens, phases)
-        r_eps = float(np.quantile(R, 1 - a.epsilon))
-        keep = torch.from_numpy(R >= r_eps)
-        adv = torch.from_numpy(R - r_eps).float()
+        results = self.evaluator.results(samples.tokens, phases)
+        R, D = np.array([r.ret for r in results]), np.array([r.distance for r in results])
+        S = objective(results, a.objective)
+        r_eps = float(np.quantile(S, 1 - a.epsilon))
+        keep = torch.from_numpy(S >= r_eps)
+        adv = torch.from_numpy(S - r_eps).float()
         logp = samples.log_prob + ph_logp
         ent = samples.entropy + ph_ent
         loss = -(adv * logp)[keep].mean() - a.entropy_weight * ent[keep].mean()
@@ -192,13 +208,14 @@ class FSPTrainer:
         loss.backward()
         self.optim.step()
         self.iteration += 1
-        b = int(np.argmax(R))
-        validated = self._select(samples.tokens, phases, ph_names, R, D)
+        b = int(np.argmax(S))
+        validated = self._select(samples.tokens, phases, ph_names, S, R, D)
         best = self.best
         return {"iteration": self.iteration, "best_return": best["return"], "best_distance": best["distance"],
                 "best_validation_return": best.get("validation_return", ""),
                 "best_validation_distance": best.get("validation_distance", ""), "validated": validated,
-                "batch_best_return": float(R[b]), "batch_mean_return": float(R.mean()),
+                "batch_best_return": float(R[b]), "best_score": best["score"],
+                "best_validation_score": best.get("validation_score", ""), "batch_mean_return": float(R.mean()),
                 "batch_mean_distance": float(D.mean()), "quantile_return": r_eps,
                 "entropy": float(samples.entropy.detach().mean()), "loss": float(loss.detach()),
                 "seconds": time.perf_counter() - t0,
@@ -206,41 +223,44 @@ class FSPTrainer:
                 "cache_hits": self.evaluator.cache_hits - hits0,
                 "phase_pattern": max(set(ph_names), key=ph_names.count)}
 
-    def _select(self, tokens: list, phases: list, names: list[str], R: np.ndarray, D: np.ndarray) -> int:
-        """Update the best policy from this batch; returns how many candidates were validated."""
+    def _select(self, tokens: list, phases: list, names: list[str], S: np.ndarray, R: np.ndarray,
+                D: np.ndarray) -> int:
+        """Update the best policy from this batch (scores ``S``); returns how many were validated."""
         a = self.args
-        order = [int(i) for i in np.argsort(-R, kind="stable")]
+        order = [int(i) for i in np.argsort(-S, kind="stable")]
         if a.validate_episodes == 0:
             b = order[0]
-            if self.best is None or R[b] > self.best["return"]:
-                self._set_best(tokens[b], phases[b], names[b], R[b], D[b])
+            if self.best is None or S[b] > self.best["score"]:
+                self._set_best(tokens[b], phases[b], names[b], S[b], R[b], D[b])
             return 0
         # a candidate is worth 1000-step episodes only if it is among the best seen on the training ones
-        floor = sorted(self.validated_train_returns, reverse=True)[4 * a.validate_top - 1] \
-            if len(self.validated_train_returns) >= 4 * a.validate_top else -np.inf
+        floor = sorted(self.validated_train_scores, reverse=True)[4 * a.validate_top - 1] \
+            if len(self.validated_train_scores) >= 4 * a.validate_top else -np.inf
         seen, chosen = set(), []
         for i in order:
             key = (tuple(map(tuple, tokens[i])), None if phases[i] is None else tuple(phases[i]))
-            if R[i] <= floor or len(chosen) == a.validate_top:
+            if S[i] <= floor or len(chosen) == a.validate_top:
                 break
             if key not in seen:
                 seen.add(key)
                 chosen.append(i)
         if not chosen:
             return 0
-        VR, VD = self.validator.evaluate([tokens[i] for i in chosen], [phases[i] for i in chosen])
-        self.validated_train_returns.extend(float(R[i]) for i in chosen)
-        k = int(np.argmax(VR))
-        if self.best is None or VR[k] > self.best["validation_return"]:
+        held_out = self.validator.results([tokens[i] for i in chosen], [phases[i] for i in chosen])
+        VS = objective(held_out, a.objective)
+        self.validated_train_scores.extend(float(S[i]) for i in chosen)
+        k = int(np.argmax(VS))
+        if self.best is None or VS[k] > self.best["validation_score"]:
             i = chosen[k]
-            self._set_best(tokens[i], phases[i], names[i], R[i], D[i], VR[k], VD[k])
+            self._set_best(tokens[i], phases[i], names[i], S[i], R[i], D[i], VS[k], held_out[k])
         return len(chosen)
 
-    def _set_best(self, tokens, phases, name, ret, dist, val_ret=None, val_dist=None) -> None:
-        self.best = {"return": float(ret), "distance": float(dist), "expressions": tokens, "phases": phases,
-                     "iteration": self.iteration, "pattern": name}
-        if val_ret is not None:
-            self.best |= {"validation_return": float(val_ret), "validation_distance": float(val_dist)}
+    def _set_best(self, tokens, phases, name, score, ret, dist, val_score=None, val: Result | None = None) -> None:
+        self.best = {"score": float(score), "return": float(ret), "distance": float(dist), "expressions": tokens,
+                     "phases": phases, "iteration": self.iteration, "pattern": name}
+        if val is not None:
+            self.best |= {"validation_score": float(val_score), "validation_return": float(val.ret),
+                          "validation_distance": float(val.distance)}
         self.save_policy()
 
     # -- persistence ------------------------------------------------------------------------------
@@ -251,7 +271,7 @@ class FSPTrainer:
                 "train_episode_steps": a.episode_steps, "phase_pattern": best["pattern"],
                 "validation_return": best.get("validation_return"),
                 "validation_distance": best.get("validation_distance"),
-                "validation_episodes": a.validate_episodes,
+                "validation_episodes": a.validate_episodes, "objective": a.objective,
                 "fspgen_version": __version__,
                 "args": {k: v for k, v in vars(a).items() if k != "func" and isinstance(v, (int, float, str, bool))}}
         return Policy(legs=a.legs, expressions=best["expressions"], dimx=self.dimx, phases=best["phases"],
@@ -268,7 +288,7 @@ class FSPTrainer:
                  "phase_logits": self.phase_logits.detach().clone(), "optim": self.optim.state_dict(),
                  "torch_rng": torch.get_rng_state(), "sample_rng": self.torch_gen.get_state(),
                  "cache": pickle.dumps(self.evaluator.cache), "validation_cache": pickle.dumps(self.validator.cache),
-                 "validated_train_returns": self.validated_train_returns, "args": vars(self.args) | {"func": None}}
+                 "validated_train_scores": self.validated_train_scores, "args": vars(self.args) | {"func": None}}
         tmp = self.dir / "checkpoint.pt.tmp"
         torch.save(state, tmp)
         tmp.replace(self.dir / "checkpoint.pt")
@@ -287,7 +307,7 @@ class FSPTrainer:
         self.torch_gen.set_state(state["sample_rng"])
         self.evaluator.cache = pickle.loads(state["cache"])
         self.validator.cache = pickle.loads(state["validation_cache"])
-        self.validated_train_returns = list(state["validated_train_returns"])
+        self.validated_train_scores = list(state["validated_train_scores"])
 
 
 def _write_metrics_row(path: Path, row: dict) -> None:
@@ -307,7 +327,7 @@ def train(args: argparse.Namespace) -> int:
             old = torch.load(saved, weights_only=False)["args"]
             for k in ("method", "legs", "seed", "batch_size", "episodes", "phases", "period", "torque_cost",
                       "constants", "max_len", "min_len", "hidden", "cell", "episode_steps", "validate_episodes",
-                      "validate_top", "input_prior"):
+                      "validate_top", "input_prior", "objective"):
                 setattr(args, k, old[k])
     elif (out / "checkpoint.pt").exists():
         raise FspgenError(f"{out} already holds a run; use --resume to continue it or pick another -o")
