@@ -34,6 +34,7 @@ _LIDAR_ANGLES = [1.5 * i / 10.0 for i in range(LIDAR_RAYS)]
 # Offsets in float64, as BipedalWalker-v3 computes them, before Box2D rounds the end point to float32.
 LIDAR_DX = np.array([math.sin(a) * LIDAR_RANGE for a in _LIDAR_ANGLES])
 LIDAR_DY = np.array([-math.cos(a) * LIDAR_RANGE for a in _LIDAR_ANGLES])
+LIDAR_D = np.stack([LIDAR_DX, LIDAR_DY])
 
 
 @dataclass
@@ -55,6 +56,10 @@ class Terrain:
         self.nx = self.ey * inv_len
         self.ny = -self.ex * inv_len
         self.rr = self.ex * self.ex + self.ey * self.ey
+        # (x, y) stacked on axis 0: one numpy call does both coordinates (calls, not flops, are the cost)
+        self.v1 = np.stack([self.v1x, self.v1y])
+        self.n = np.stack([self.nx, self.ny])
+        self.e = np.stack([self.ex, self.ey])
 
     @property
     def edges(self) -> int:
@@ -68,20 +73,24 @@ class Terrain:
         hi = min(int((px + LIDAR_RANGE) / TERRAIN_STEP) + 3, self.edges)
         if hi <= lo:
             return [1.0] * LIDAR_RAYS
-        p1x, p1y = f32(px), f32(py)
-        dx = ((px + LIDAR_DX).astype(f32) - p1x)[:, None]
-        dy = ((py + LIDAR_DY).astype(f32) - p1y)[:, None]
-        v1x, v1y = self.v1x[lo:hi], self.v1y[lo:hi]
-        nx, ny = self.nx[lo:hi], self.ny[lo:hi]
-        numerator = nx * (v1x - p1x) + ny * (v1y - p1y)
-        denominator = nx * dx + ny * dy
+        p64 = np.array([[px], [py]])
+        p1 = p64.astype(f32)                                                      # (2, 1)
+        d = (p64 + LIDAR_D).astype(f32) - p1                                      # (2, rays)
+        v1, nrm, e = self.v1[:, lo:hi], self.n[:, lo:hi], self.e[:, lo:hi]        # (2, edges)
+        # Box2D's b2EdgeShape::RayCast in float32, operation for operation, x and y stacked on axis 0
+        # (numpy calls, not flops, are the cost here): a[0] + a[1] is Box2D's b2Dot.
+        nv = nrm * (v1 - p1)
+        numerator = nv[0] + nv[1]                                                 # (edges,)
+        nd = nrm[:, None, :] * d[:, :, None]
+        denominator = nd[0] + nd[1]                                               # (rays, edges)
         with np.errstate(divide="ignore", invalid="ignore"):
             t = numerator / denominator
-            qx = p1x + t * dx
-            qy = p1y + t * dy
-            s = ((qx - v1x) * self.ex[lo:hi] + (qy - v1y) * self.ey[lo:hi]) / self.rr[lo:hi]
-        hit = (denominator != 0) & (t >= 0) & (t <= 1) & (s >= 0) & (s <= 1)
-        frac = np.where(hit, t, f32(1.0)).min(axis=1)
+            qe = (p1[:, :, None] + t * d[:, :, None] - v1[:, None, :]) * e[:, None, :]
+            s = (qe[0] + qe[1]) / self.rr[lo:hi]
+        # Box2D first rejects denominator == 0; t is then ±inf or NaN and fails 0 <= t <= 1 anyway
+        miss = ~((t >= 0) & (t <= 1) & (s >= 0) & (s <= 1))
+        np.copyto(t, f32(1.0), where=miss)
+        frac = t.min(axis=1)
         return frac.tolist()
 
 
