@@ -64,7 +64,7 @@ TARGETS = {
                           ("make", "make")),
                          ("platform.c",), 2048, 16 << 10, (("f_cpu", "16000000"),)),
 }
-AVR_STACK_RESERVE = 384  # bytes of the 2 KB kept for the stack, printf and the controller's locals
+STACK_RESERVE = 384  # bytes of the 2 KB kept for the stack, printf and the controller's locals
 RUN_TIMEOUT_S = 300
 
 
@@ -82,9 +82,9 @@ def _io_bytes(policy: Policy) -> int:
 def check_fits(policy: Policy, tgt: Target) -> None:
     """Refuse, with the numbers, a controller whose I/O buffers alone cannot fit the part's RAM."""
     need = _io_bytes(policy)
-    if tgt.ram_bytes - AVR_STACK_RESERVE < need:
+    if tgt.ram_bytes - STACK_RESERVE < need:
         raise FspgenError(f"{policy.legs} legs need {need} B of RAM for the observation and action buffers; "
-                          f"the {tgt.name} has {tgt.ram_bytes} B ({AVR_STACK_RESERVE} B kept for the stack)")
+                          f"the {tgt.name} has {tgt.ram_bytes} B ({STACK_RESERVE} B kept for the stack)")
 
 
 def make_vectors(policy: Policy, tgt: Target, count: int = 32, obs: np.ndarray | None = None,
@@ -201,9 +201,9 @@ def run_project(project_dir: Path, target_name: str) -> dict:
         result["cycles_max"] = int(fields["cycles_max"])
         hz = float(tgt.context.get("f_cpu", 0))
         result["control_rate_hz"] = hz / max(1, int(fields["cycles_max"])) if hz else None
-    if tgt.family == "avr" and firmware["ram"] > tgt.ram_bytes - AVR_STACK_RESERVE:
+    if tgt.family == "avr" and firmware["ram"] > tgt.ram_bytes - STACK_RESERVE:
         result["pass"] = False
-        result["note"] = (f"static RAM {firmware['ram']} B leaves less than {AVR_STACK_RESERVE} B of the "
+        result["note"] = (f"static RAM {firmware['ram']} B leaves less than {STACK_RESERVE} B of the "
                           f"{tgt.ram_bytes} B for the stack")
     return result
 
