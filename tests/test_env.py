@@ -90,3 +90,21 @@ def test_bodies_scale_the_load_per_leg():
     assert d16["hull_mass_kg"] == pytest.approx(8 * d2["hull_mass_kg"], rel=1e-3)
     assert d16["leg_mass_kg"] == pytest.approx(8 * d2["leg_mass_kg"], rel=1e-3)
     assert d16["terrain_steps"] > d2["terrain_steps"] == 200
+
+
+def test_runway_outlasts_a_fast_walker_and_keeps_the_stock_course():
+    """From 4 legs on, the course is 3x the stock one; the first part and the push are unchanged."""
+    from fspgen.envs import terrain as T
+
+    env = MultiLegWalker(legs=16)
+    env.reset(seed=3)
+    assert env.finish_x - env.init_x > 250  # a 16-leg walker covers ~90 m in 1000 steps
+    assert env.terrain.x[-1] >= env.finish_x
+    rng = np.random.default_rng(0)
+    short = T.generate_terrain(np.random.default_rng(0), env.terrain_length, env.startpad)
+    long = T.generate_terrain(rng, env.terrain_length, env.startpad)
+    rng.uniform()  # the push is drawn before the extension
+    long.extend(rng, 400)
+    assert long.x[:len(short.x)] == short.x and long.y[:len(short.y)] == short.y
+    assert len(long.x) == len(short.x) + 400 and long.x[-1] == pytest.approx((len(long.x) - 1) * T.TERRAIN_STEP)
+    assert MultiLegWalker(legs=2).runway_extension == 0  # the stock course at 2 legs

@@ -33,6 +33,7 @@ MAX_LEGS = 128
 DEFAULT_PERIOD = 60
 """Gait clock period in steps: omega = 2*pi/period, so the clock is exact forever."""
 TORQUE_COSTS = ("sum", "per_pair")
+RUNWAY_MARGIN = 40  # terrain steps (18.7 m) ahead of the hull by which the runway extension must exist
 FALL_REWARD = -100.0  # BipedalWalker-v3's reward for the step that falls (it replaces that step's reward)
 
 
@@ -119,7 +120,11 @@ class MultiLegWalker(gym.Env):
         self.startpad = T.TERRAIN_STARTPAD + extra
         self.init_x = T.TERRAIN_STEP * (T.TERRAIN_STARTPAD / 2 + extra)
         self.init_y = T.TERRAIN_HEIGHT + 2 * LEG_H
-        self.finish_x = (self.terrain_length - T.TERRAIN_GRASS) * T.TERRAIN_STEP
+        # More legs walk faster (16 legs reach the stock course's end, 84 m, in 941 steps), so from 4
+        # legs on the runway is 3x the stock one. The extension is drawn after the stock draws
+        # (terrain, clouds, push), so everything the stock-length course decides stays as it was.
+        self.runway_extension = 0 if self.legs == 2 else 2 * T.TERRAIN_LENGTH
+        self.finish_x = (self.terrain_length + self.runway_extension - T.TERRAIN_GRASS) * T.TERRAIN_STEP
 
         inf = np.inf
         low = np.array([-1.0] + [-inf] * 4 + [-inf, -inf, -inf, -inf, 0.0] * self.legs + [0.0] * 10, np.float32)
@@ -154,13 +159,17 @@ class MultiLegWalker(gym.Env):
 
     def _build_terrain(self) -> None:
         self.terrain = T.generate_terrain(self.np_random, self.terrain_length, self.startpad)
+        self._terrain_bodies = []
+        self._add_terrain_bodies(0)
+
+    def _add_terrain_bodies(self, first_edge: int) -> None:
         xs, ys = self.terrain.x, self.terrain.y
         bodies = []
-        for i in range(len(xs) - 1):
+        for i in range(first_edge, len(xs) - 1):
             self._fd_edge.shape.vertices = [(xs[i], ys[i]), (xs[i + 1], ys[i + 1])]
             bodies.append(self.world.CreateStaticBody(fixtures=self._fd_edge))
         bodies.reverse()
-        self._terrain_bodies = bodies
+        self._terrain_bodies = bodies + self._terrain_bodies  # destroyed last-built first, as the stock env does
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
@@ -176,6 +185,11 @@ class MultiLegWalker(gym.Env):
         self._prev_shaping = None
         self._build_terrain()
         push = self.np_random.uniform(-INITIAL_RANDOM, INITIAL_RANDOM)
+        self._edges_built = self.terrain.edges
+        # Heights now (the draws must not depend on the trajectory); Box2D bodies only once the walker
+        # comes within RUNWAY_MARGIN of them: ~6 ms of body creation per reset that most episodes
+        # never reach. Building them late is deterministic too: it happens at the same step every time.
+        self.terrain.extend(self.np_random, self.runway_extension)
         self.body = build_body(self.world, self.legs, self.init_x, self.init_y, push)
         self._hull = self.body.hull
         self._joints = self.body.joints
@@ -208,6 +222,10 @@ class MultiLegWalker(gym.Env):
         for joint, speed, torque in zip(self._joints, speeds, torques):
             joint.motorSpeed = speed
             joint.maxMotorTorque = torque
+        if self._edges_built < self.terrain.edges and \
+                self._hull.position[0] > (self._edges_built - RUNWAY_MARGIN) * T.TERRAIN_STEP:
+            self._add_terrain_bodies(self._edges_built)
+            self._edges_built = self.terrain.edges
         self.world.Step(1.0 / FPS, 6 * 30, 2 * 30)
 
         hull = self._hull
@@ -266,8 +284,9 @@ class MultiLegWalker(gym.Env):
             "hull_length_m": round(body_length(self.legs) + 64 / T.SCALE, 4),
             "pair_spacing_m": round(PAIR_SPACING_PX / T.SCALE, 4),
             "segment_density": round(_SEGMENT_DENSITY, 4),
-            "motor_torque": MOTORS_TORQUE, "terrain_steps": self.terrain_length,
-            "terrain_length_m": round(self.terrain_length * T.TERRAIN_STEP, 2),
+            "motor_torque": MOTORS_TORQUE, "terrain_steps": self.terrain_length + self.runway_extension,
+            "terrain_length_m": round((self.terrain_length + self.runway_extension) * T.TERRAIN_STEP, 2),
+            "finish_m_from_start": round(self.finish_x - self.init_x, 2),
         }
 
     def render(self):

@@ -44,8 +44,21 @@ class Terrain:
     x: list[float]
     y: list[float]
     clouds: list[tuple[list[tuple[float, float]], float, float]]
+    grass: "_Grass | None" = None  # the generator's state at the last point, to extend the runway
 
     def __post_init__(self) -> None:
+        self._precompute()
+
+    def extend(self, rng: np.random.Generator, steps: int) -> None:
+        """Continue the grass ``steps`` further, drawing from ``rng`` (after the stock draws)."""
+        if steps <= 0:
+            return
+        xs, ys = self.grass.run(rng, steps)
+        self.x += xs
+        self.y += ys
+        self._precompute()
+
+    def _precompute(self) -> None:
         f32 = np.float32
         vx = np.asarray(self.x, dtype=f32)
         vy = np.asarray(self.y, dtype=f32)
@@ -94,6 +107,38 @@ class Terrain:
         return frac.tolist()
 
 
+@dataclass
+class _Grass:
+    """BipedalWalker-v3's grass random walk, resumable: a runway can be continued later."""
+
+    startpad: int
+    i: int = 0
+    velocity: float = 0.0
+    y: float = TERRAIN_HEIGHT
+    counter: int = 0
+    oneshot: bool = False
+
+    def run(self, rng: np.random.Generator, steps: int) -> tuple[list[float], list[float]]:
+        xs: list[float] = []
+        ys: list[float] = []
+        for _ in range(steps):
+            i = self.i
+            xs.append(float(i * TERRAIN_STEP))
+            if not self.oneshot:
+                self.velocity = 0.8 * self.velocity + 0.01 * np.sign(TERRAIN_HEIGHT - self.y)
+                if i > self.startpad:
+                    self.velocity += rng.uniform(-1, 1) / SCALE
+                self.y += self.velocity
+            self.oneshot = False
+            ys.append(float(self.y))
+            self.counter -= 1
+            if self.counter == 0:
+                self.counter = rng.integers(TERRAIN_GRASS // 2, TERRAIN_GRASS)
+                self.oneshot = True
+            self.i += 1
+        return xs, ys
+
+
 def generate_terrain(rng: np.random.Generator, length: int = TERRAIN_LENGTH,
                      startpad: int = TERRAIN_STARTPAD) -> Terrain:
     """Grass terrain and clouds, drawing from ``rng`` in BipedalWalker-v3's order.
@@ -102,25 +147,8 @@ def generate_terrain(rng: np.random.Generator, length: int = TERRAIN_LENGTH,
     the grass counter runs out, the stock code spends one step in a "oneshot"
     state in which the height does not change; that quirk is kept on purpose.
     """
-    velocity = 0.0
-    y = TERRAIN_HEIGHT
-    counter = startpad
-    oneshot = False
-    xs: list[float] = []
-    ys: list[float] = []
-    for i in range(length):
-        xs.append(i * TERRAIN_STEP)
-        if not oneshot:
-            velocity = 0.8 * velocity + 0.01 * np.sign(TERRAIN_HEIGHT - y)
-            if i > startpad:
-                velocity += rng.uniform(-1, 1) / SCALE
-            y += velocity
-        oneshot = False
-        ys.append(y)
-        counter -= 1
-        if counter == 0:
-            counter = rng.integers(TERRAIN_GRASS // 2, TERRAIN_GRASS)
-            oneshot = True
+    grass = _Grass(startpad=startpad, counter=startpad)
+    xs, ys = grass.run(rng, length)
     clouds = []
     for _ in range(TERRAIN_LENGTH // 20):
         cx = rng.uniform(0, length) * TERRAIN_STEP
@@ -131,4 +159,4 @@ def generate_terrain(rng: np.random.Generator, length: int = TERRAIN_LENGTH,
             for a in range(5)
         ]
         clouds.append((poly, min(p[0] for p in poly), max(p[0] for p in poly)))
-    return Terrain([float(v) for v in xs], [float(v) for v in ys], clouds)
+    return Terrain(xs, ys, clouds, grass)
