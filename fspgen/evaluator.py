@@ -98,7 +98,7 @@ def run_task(task: Task) -> Result:
                 break
         total_ret += ret
         total_dist += info["distance"]
-        falls += bool(terminated and env.game_over)
+        falls += env.fell
     k = len(task.seeds)
     return Result(total_ret / k, total_dist / k, steps, falls / k)
 

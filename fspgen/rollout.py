@@ -39,7 +39,7 @@ def rollout(env, controller: Controller, seed: int, steps: int = MAX_EPISODE_STE
         ep.ret += reward
         ep.steps = t + 1
         if terminated:
-            ep.fell = env.game_over or info["distance"] < -env.init_x
+            ep.fell = env.fell
             break
     ep.distance = info["distance"]
     return ep

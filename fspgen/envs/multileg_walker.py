@@ -142,6 +142,7 @@ class MultiLegWalker(gym.Env):
         self.t = 0
         self.ground_contact = np.zeros(self.legs)
         self.game_over = False
+        self.fell = False  # this episode ended with the fall reward (hull touched ground or left the start)
 
     # -- life cycle -------------------------------------------------------------------------------
     def _destroy(self) -> None:
@@ -181,6 +182,7 @@ class MultiLegWalker(gym.Env):
         self._listener = _Contacts(self)
         self.world.contactListener = self._listener
         self.game_over = False
+        self.fell = False  # this episode ended with the fall reward (hull touched ground or left the start)
         self.ground_contact = np.zeros(self.legs)
         self._prev_shaping = None
         self._build_terrain()
@@ -263,7 +265,7 @@ class MultiLegWalker(gym.Env):
         terminated = False
         if self.game_over or px < 0:
             reward = FALL_REWARD
-            terminated = True
+            terminated = self.fell = True
         if px > self.finish_x:
             terminated = True
         return obs, reward, terminated

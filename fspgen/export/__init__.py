@@ -133,9 +133,12 @@ def render(policy: Policy, lang_name: str, prefix: str = "fsp_policy", source: s
 
 
 def export(policy: Policy, lang_name: str, out_dir: Path, prefix: str = "fsp_policy",
-           source: str = "policy.json") -> list[Path]:
-    """Write the controller files into ``out_dir``; returns their paths."""
-    files = render(policy, lang_name, prefix, source)
+           source: str = "policy.json", lowered: Lowered | None = None) -> list[Path]:
+    """Write the controller files into ``out_dir``; returns their paths.
+
+    ``lowered`` lets a caller that exports one policy several times simplify it once.
+    """
+    files = render(policy, lang_name, prefix, source, lowered)
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as err:

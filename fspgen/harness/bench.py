@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from ..export import export, template_environment
+from ..export.lowering import Lowered, lower
 from ..policy import Policy
 from .toolchain import STRICT_FLAGS, require, run
 from .verify import PREFIX, load_python_export, record
@@ -46,9 +47,9 @@ def _time_python(fn, obs: np.ndarray, repeats: int) -> float:
     return statistics.median(per)
 
 
-def bench_c(policy: Policy, obs: np.ndarray, repeats: int, workdir: Path) -> float:
+def bench_c(policy: Policy, obs: np.ndarray, repeats: int, workdir: Path, lowered: Lowered | None = None) -> float:
     require("gcc", "gcc")
-    export(policy, "c", workdir, PREFIX)
+    export(policy, "c", workdir, PREFIX, lowered=lowered)
     (workdir / "bench_main.c").write_text(template_environment().get_template("c/bench_main.c.j2").render(
         prefix=PREFIX, PREFIX=PREFIX.upper()))
     exe = workdir / "bench"
@@ -64,8 +65,9 @@ def bench(policy: Policy, repeats: int = 7, as_json: bool = False) -> str:
     obs, _ = record(policy, seeds=1, steps=1000)
     with tempfile.TemporaryDirectory(prefix="fspgen-bench-") as tmp:
         tmp = Path(tmp)
-        c_ns = bench_c(policy, obs, repeats, tmp / "c")
-        py_path = export(policy, "python", tmp / "py", PREFIX)[0]
+        low = lower(policy)
+        c_ns = bench_c(policy, obs, repeats, tmp / "c", low)
+        py_path = export(policy, "python", tmp / "py", PREFIX, lowered=low)[0]
         module_step = load_python_export(py_path)
         py_ns = _time_python(lambda t, o: module_step(o, t), obs, repeats)
         pkg_ns = _time_python(lambda t, o: policy.act(np.asarray(o), t), obs, repeats)

@@ -22,7 +22,7 @@ import numpy as np
 from .. import __version__
 from ..errors import FspgenError
 from ..export import TEMPLATE_DIR, export, table_rows, template_environment
-from ..export.lowering import lower
+from ..export.lowering import Lowered, lower
 from ..policy import Policy
 from ..symbolic.syntax import C99
 from .toolchain import STRICT_FLAGS, require, run
@@ -88,18 +88,20 @@ def check_fits(policy: Policy, tgt: Target) -> None:
 
 
 def make_vectors(policy: Policy, tgt: Target, count: int = 32, obs: np.ndarray | None = None,
-                 ts: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+                 ts: np.ndarray | None = None, recording: tuple[np.ndarray, np.ndarray] | None = None
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(t, observations, reference actions) to embed, as uint32/float32.
 
     Default cases come from reference rollouts (falls included), spread over the recording,
     every second one replayed at ``2^32-1-t`` so the on-target clock is checked where a float
-    clock would have failed. The flash budget of the target caps the count. Given ``obs``/``ts``
-    are used as they are (e.g. crafted to hit every protected branch).
+    clock would have failed; ``recording`` (observations, step counters) reuses a caller's
+    rollouts instead of recording new ones. The flash budget of the target caps the count.
+    Given ``obs``/``ts`` are used as they are (e.g. crafted to hit every protected branch).
     """
     per_case = 4 * (policy.obs_dim + 2 * policy.legs + 1)
     count = max(1, min(count, tgt.vector_budget_bytes // per_case))
     if obs is None:
-        rec_obs, rec_t = record(policy, seeds=2)
+        rec_obs, rec_t = recording or record(policy, seeds=2)
         pick = np.unique(np.linspace(0, len(rec_obs) - 1, count).round().astype(int))
         obs, ts = rec_obs[pick], rec_t[pick].copy()
         ts[1::2] = T_MAX - ts[1::2]
@@ -116,15 +118,17 @@ def _float_row(values: np.ndarray) -> str:
 
 
 def project(policy: Policy, target_name: str, out_dir: Path, source: str = "policy.json", count: int = 32,
-            obs: np.ndarray | None = None, ts: np.ndarray | None = None) -> list[Path]:
+            obs: np.ndarray | None = None, ts: np.ndarray | None = None, lowered: Lowered | None = None,
+            recording: tuple[np.ndarray, np.ndarray] | None = None) -> list[Path]:
     """Write the complete project for ``target_name`` into ``out_dir``; returns the files written."""
     tgt = target(target_name)
     check_fits(policy, tgt)
-    paths = export(policy, "c", out_dir, PREFIX, source)
-    t, o, a = make_vectors(policy, tgt, count, obs, ts)
+    low = lowered or lower(policy)
+    paths = export(policy, "c", out_dir, PREFIX, source, lowered=low)
+    t, o, a = make_vectors(policy, tgt, count, obs, ts, recording)
     env = template_environment()
     ctx = {"prefix": PREFIX, "PREFIX": PREFIX.upper(), "version": __version__, "target": tgt.name,
-           "source": Path(source).name, "digest": lower(policy).digest, "count": len(t),
+           "source": Path(source).name, "digest": low.digest, "count": len(t),
            "tolerance": C99.number(OPEN_LOOP_TOLERANCE), "obs_dim": policy.obs_dim, "act_dim": 2 * policy.legs,
            "t_rows": table_rows([f"{int(v)}UL" for v in t]), "obs_rows": [_float_row(r) for r in o],
            "act_rows": [_float_row(r) for r in a], "strict_flags": " ".join(STRICT_FLAGS),

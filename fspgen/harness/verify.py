@@ -27,6 +27,7 @@ from pathlib import Path
 import numpy as np
 
 from ..export import export
+from ..export.lowering import Lowered, lower
 from ..policy import Policy
 from ..rollout import rollout
 from .toolchain import HostController, build_shared
@@ -44,9 +45,10 @@ def load_python_export(path: Path) -> Callable[[np.ndarray, int], np.ndarray]:
     return lambda obs, t: np.asarray(module.step(t, [float(v) for v in obs]))
 
 
-def build_controller(policy: Policy, lang: str, workdir: Path) -> Callable[[np.ndarray, int], np.ndarray]:
+def build_controller(policy: Policy, lang: str, workdir: Path,
+                     lowered: Lowered | None = None) -> Callable[[np.ndarray, int], np.ndarray]:
     """Export ``policy`` into ``workdir`` and load it as a callable (obs, t) -> action."""
-    paths = export(policy, lang, workdir, PREFIX)
+    paths = export(policy, lang, workdir, PREFIX, lowered=lowered)
     if lang == "python":
         return load_python_export(paths[0])
     c_file = next(p for p in paths if p.suffix == ".c")
@@ -121,15 +123,16 @@ def verify(policy: Policy, lang: str = "all", as_json: bool = False, seeds: int 
         target(name)  # unknown names fail before any work
     langs = ["c", "python"] if lang == "all" else [lang]
     obs, ts = record(policy, seeds)
+    low = lower(policy)  # sympy simplification once, for every backend below
     report: dict = {"legs": policy.legs, "recorded_observations": len(obs), "checks": {}}
     with tempfile.TemporaryDirectory(prefix="fspgen-verify-") as tmp:
         for name in langs:
-            controller = build_controller(policy, name, Path(tmp) / name)
+            controller = build_controller(policy, name, Path(tmp) / name, low)
             report["checks"][name] = {"open_loop": open_loop(policy, controller, obs, ts),
                                       "closed_loop": closed_loop(policy, controller)}
         for name in targets:
             folder = Path(tmp) / name
-            project(policy, name, folder)
+            project(policy, name, folder, lowered=low, recording=(obs, ts))
             result = run_project(folder, name)
             result["details"] = describe(result)
             report["checks"][f"mcu:{name}"] = {"on_target": result}
