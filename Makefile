@@ -8,6 +8,7 @@ PIP    := $(VENV)/bin/pip
 APT_PACKAGES := gcc make gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm gcc-avr avr-libc binutils-avr simavr
 DEMO_DIR ?= runs/demo
 DEMO_LEGS ?= 4
+DEMO_MINUTES ?= 3
 
 .PHONY: setup apt test demo bench clean
 
@@ -35,7 +36,7 @@ test: apt setup
 demo: apt setup
 	rm -rf $(DEMO_DIR)
 	$(VENV)/bin/fspgen env --legs 8 --render $(DEMO_DIR)/walker8.gif --steps 200
-	$(VENV)/bin/fspgen train --method fsp-dimx --legs $(DEMO_LEGS) -o $(DEMO_DIR)/train
+	$(VENV)/bin/fspgen train --method fsp-dimx --legs $(DEMO_LEGS) --time-budget $(DEMO_MINUTES) -o $(DEMO_DIR)/train
 	$(VENV)/bin/fspgen show $(DEMO_DIR)/train/policy.json
 	$(VENV)/bin/fspgen eval $(DEMO_DIR)/train/policy.json --episodes 5
 	$(VENV)/bin/fspgen export --lang c $(DEMO_DIR)/train/policy.json -o $(DEMO_DIR)/export
@@ -45,6 +46,7 @@ demo: apt setup
 	$(VENV)/bin/fspgen bench $(DEMO_DIR)/train/policy.json
 
 bench: apt setup
+	$(PIP) install -q -e ".[bench]"
 	$(PY) bench/env_speed.py
 	$(PY) bench/expr_speed.py
 	$(PY) bench/controller_table.py

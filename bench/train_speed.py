@@ -37,8 +37,10 @@ def main() -> None:
     try:
         for legs in args.legs:
             with tempfile.TemporaryDirectory() as tmp:
+                # the paper's iteration (sample, evaluate, update); the constant fit's ARS steps are timed
+                # separately in metrics.csv (phase "polish") and would hide the batch's cost here
                 targs = build_parser().parse_args(["train", "--legs", str(legs), "--batch-size", str(args.batch_size),
-                                                   "-o", tmp])
+                                                   "--fit", "none", "-o", tmp])
                 trainer = FSPTrainer(targs)
                 trainer.evaluator.backend = trainer.validator.backend = backend
                 t0 = time.perf_counter()

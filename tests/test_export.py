@@ -93,6 +93,21 @@ def test_shipped_exports_have_not_drifted():
         assert (ROOT / path).read_text() == text, f"{path} is stale: run `python -m fspgen.shipped`"
 
 
+def test_trained_zoo_is_complete_and_documented():
+    """Every zoo entry holds a trained policy of its own leg count, its exports and a README with its numbers."""
+    from fspgen.shipped import zoo_policies
+
+    zoo = zoo_policies()
+    assert zoo, "exports/fsp-dimx-legs<N>/ is empty: run bench/train_quality.py and bench/zoo.py"
+    for folder, policy in zoo.items():
+        assert folder.endswith(f"legs{policy.legs}") and policy.dimx
+        assert policy.meta["method"] == "fsp-dimx" and policy.meta["wall_seconds"] > 0
+        text = (ROOT / folder / "README.md").read_text()
+        assert "fspgen eval --episodes" in text and "fspgen verify" in text and "fspgen train" in text
+        for name in ("fsp_policy.h", "fsp_policy.c", "fsp_policy.py"):
+            assert (ROOT / folder / name).is_file()
+
+
 def test_closed_loop_judges_actions_along_the_exports_own_trajectory(tmp_path):
     """A falling 2-leg gait is chaotic: distances may differ, the actions in every visited state may not."""
     policy = hand_gait(2)

@@ -8,12 +8,14 @@ import pytest
 
 from fspgen.cli import build_parser
 from fspgen.evaluator import EnvSpec, InlineBackend, JointEvaluator, ProcessBackend, Task, run_task
-from fspgen.train.fsp import FSPTrainer
+from fspgen.train.fsp import FSPTrainer, objective
 from fspgen.gaits import HIP, KNEE
 from fspgen.policy import Policy
 
 TINY = ["--legs", "2", "--iterations", "2", "--batch-size", "8", "--episode-steps", "60", "--episodes", "1",
-        "--workers", "1", "--checkpoint-every", "1", "--max-len", "12", "--validate-episodes", "1"]
+        "--workers", "1", "--checkpoint-every", "1", "--max-len", "12", "--validate-episodes", "1",
+        "--fit-top", "1", "--fit-steps", "1", "--fit-directions", "2", "--fit-keep", "1", "--stall-steps", "30",
+        "--polish-fraction", "0"]
 
 
 @pytest.mark.parametrize("method", ["fsp-dimx", "fsp"])
@@ -80,7 +82,8 @@ def test_bad_training_arguments(tmp_path, cli):
 
 
 def test_best_policy_is_chosen_on_held_out_episodes(tmp_path):
-    args = build_parser().parse_args(["train", *TINY, "--iterations", "3", "--validate-episodes", "2", "-o", str(tmp_path)])
+    args = build_parser().parse_args(["train", *TINY, "--iterations", "3", "--validate-episodes", "2", "--fit", "none",
+                                      "-o", str(tmp_path)])
     trainer = FSPTrainer(args)
     rows = [trainer.step() for _ in range(3)]
     assert sum(r["validated"] for r in rows) >= 1
@@ -91,6 +94,75 @@ def test_best_policy_is_chosen_on_held_out_episodes(tmp_path):
     ret, dist = again.evaluate([best["expressions"]], [best["phases"]])
     assert (ret[0], dist[0]) == (best["validation_return"], best["validation_distance"])
     # every validated candidate's held-out score is in the validator's cache; none beats the chosen one
-    assert max(r.ret for r in trainer.validator.cache.values()) == best["validation_return"]
+    assert max(objective(list(trainer.validator.cache.values()), args.objective)) == best["validation_score"]
     saved = Policy.load(tmp_path / "policy.json")
     assert saved.meta["validation_return"] == best["validation_return"] and saved.meta["validation_episodes"] == 2
+
+
+def test_fitted_policy_is_what_was_scored(tmp_path):
+    """A fitted policy's held-out score is reproduced by simulating its policy.json tokens from scratch."""
+    args = build_parser().parse_args(["train", *TINY, "--iterations", "2", "--validate-episodes", "2", "-o", str(tmp_path)])
+    trainer = FSPTrainer(args)
+    rows = [trainer.step() for _ in range(2)]
+    assert all(r["fitted"] == 1 for r in rows)  # --fit-top 1: one new structure per iteration
+    assert len(trainer.fitted) == 2
+    best = trainer.best
+    again = JointEvaluator(trainer.validator.env, trainer.validator.seeds, max_steps=1000,
+                           stall_steps=args.stall_steps)
+    ret, dist = again.evaluate([best["expressions"]], [best["phases"]])
+    assert (ret[0], dist[0]) == (best["validation_return"], best["validation_distance"])
+    if "fit" in best:  # the fit's template with its parameters is the stored policy, token for token
+        from fspgen.train.fitting import instantiate
+
+        assert instantiate(best["fit"]["template"], np.array(best["fit"]["theta"])) == best["expressions"]
+
+
+def test_time_budget_polish_and_time_to_walk(tmp_path, cli):
+    """The budget ends the search, the polish runs on the best structure, the summary names time-to-walk."""
+    out = tmp_path / "run"
+    r = cli("train", *[a for a in TINY if a != "0"][:-1], "--polish-fraction", "0.5", "--iterations", "50",
+            "--time-budget", "0.25", "--validate-every", "1", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.DictReader((out / "metrics.csv").open()))
+    phases = [x["phase"] for x in rows]
+    assert "search" in phases and "polish" in phases and phases.index("polish") > phases.index("search")
+    assert phases == sorted(phases, key=lambda p: p == "polish")  # polish only after the search
+    walls = [float(x["wall_seconds"]) for x in rows]
+    assert walls == sorted(walls) and walls[-2] < 0.25 * 60 <= walls[-1] + 30
+    assert "time budget of 0.25 min spent" in r.stdout
+    assert "time-to-walk" in r.stdout or "never reached 21.4 m" in r.stdout
+    meta = Policy.load(out / "policy.json").meta
+    assert meta["phase"] == "polish" and meta["wall_seconds"] > 0
+
+
+def test_target_distance_stops_the_run(tmp_path, cli):
+    out = tmp_path / "run"
+    r = cli("train", *TINY, "--iterations", "50", "--target-distance", "-1000", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "reached --target-distance" in r.stdout
+    assert len(list(csv.DictReader((out / "metrics.csv").open()))) == 1
+
+
+def test_sigterm_checkpoints_and_resumes(tmp_path):
+    """SIGTERM (what schedulers send) ends the run like Ctrl-C: checkpoint, policy kept, resumable."""
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    out = tmp_path / "run"
+    proc = subprocess.Popen([sys.executable, "-m", "fspgen.cli", "train", *TINY, "--iterations", "1000",
+                             "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while not (out / "metrics.csv").exists() and time.time() < deadline:
+        time.sleep(0.2)
+    proc.send_signal(signal.SIGTERM)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    assert "terminated" in stdout and "--resume" in stdout
+    done = len(list(csv.DictReader((out / "metrics.csv").open())))
+    assert (out / "checkpoint.pt").exists() and Policy.load(out / "policy.json")
+    r = subprocess.run([sys.executable, "-m", "fspgen.cli", "train", "--resume", "-o", str(out),
+                        "--iterations", str(done + 1)], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr
+    assert len(list(csv.DictReader((out / "metrics.csv").open()))) == done + 1

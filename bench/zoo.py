@@ -1,0 +1,108 @@
+"""Ship trained policies as the zoo in ``exports/fsp-dimx-legs<N>/``.
+
+For each leg count, the best finished cell of a ``bench/train_quality.py`` output folder (fewest
+falls over the 5-in-100 limit first, then the longest mean distance) is copied in as
+``policy.json``; its C and Python exports are written by ``fspgen.shipped`` (a test fails if they
+drift); ``fspgen verify`` (host C, Python export, and the ATmega328P where the walker fits its
+2 KB RAM) gives the verdict and the AVR cycles; ``README.md`` records the training command,
+the wall time, the evaluation and the verdict.
+
+Usage:
+    python bench/zoo.py [--runs runs/quality] [--legs 2 4 8]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+from fspgen.paper import TABLE_I_FSP_DIMX
+from fspgen.policy import Policy
+from fspgen.shipped import ROOT, export_files
+
+AVR_MAX_LEGS = 32  # the ATmega328P's 2 KB RAM holds the buffers up to 32 legs
+
+
+def best_cell(cells: list[dict]) -> dict:
+    return max(cells, key=lambda r: (r["falls"] <= 5 * r["episodes"] / 100, r["distance_mean"]))
+
+
+def verify(policy_path: Path, legs: int) -> dict:
+    args = [sys.executable, "-m", "fspgen.cli", "verify", str(policy_path), "--json"]
+    if legs <= AVR_MAX_LEGS:
+        args += ["--target", "atmega328p"]
+    r = subprocess.run(args, capture_output=True, text=True)
+    if r.returncode not in (0, 1):
+        raise SystemExit(f"verify failed to run for {legs} legs: {r.stderr.strip()}")
+    return json.loads(r.stdout)
+
+
+def readme(legs: int, cell: dict, report: dict, policy: Policy) -> str:
+    checks = report["checks"]
+    avr = checks.get("mcu:atmega328p", {}).get("on_target")
+    avr_line = (f"{avr['cycles_per_step']:,} cycles per step on the ATmega328P at 16 MHz "
+                f"({avr['control_rate_hz']:.0f} Hz), controller {avr['controller_flash']} B flash"
+                if avr and "cycles_per_step" in avr else
+                "does not fit the ATmega328P (its observation and action buffers exceed 2 KB RAM)")
+    ttw = (f"{cell['time_to_walk_s'] / 60:.1f} min" if cell["time_to_walk_s"] is not None
+           else f"never (held-out distance stayed below {TABLE_I_FSP_DIMX[legs]} m)")
+    from fspgen.show import show
+
+    return f"""# FSP w/ Dim-X, {legs} legs
+
+Trained by `bench/train_quality.py` on a 2-core AMD EPYC (this repository's CI machine class):
+
+    {cell['command']}
+
+| | |
+|---|---|
+| wall time | {cell['wall_s'] / 60:.1f} min |
+| time-to-walk (held-out ≥ paper's {TABLE_I_FSP_DIMX[legs]} m) | {ttw} |
+| `fspgen eval --episodes {cell['episodes']}` (seeds 1000…) | {cell['distance_mean']:.2f} ± {cell['distance_std']:.2f} m, falls {cell['falls']}/{cell['episodes']} |
+| paper, Table I | {TABLE_I_FSP_DIMX[legs]} m |
+| `fspgen verify` | {'PASS' if report['pass'] else 'FAIL'} ({', '.join(sorted(checks))}) |
+| AVR | {avr_line} |
+
+Files: `policy.json` (the trained policy), `fsp_policy.h` / `fsp_policy.c` (C99 float32,
+`fspgen export --lang c policy.json`), `fsp_policy.py` (stdlib Python,
+`fspgen export --lang python policy.json`).
+
+```
+{show(policy)}
+```
+"""
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--runs", default="runs/quality")
+    ap.add_argument("--legs", type=int, nargs="+")
+    args = ap.parse_args()
+    cells: dict[int, list[dict]] = {}
+    for path in sorted(Path(args.runs).glob("legs*/seed*/result.json")):
+        r = json.loads(path.read_text())
+        r["dir"] = path.parent
+        cells.setdefault(r["legs"], []).append(r)
+    for legs in sorted(args.legs or cells):
+        if legs not in cells:
+            print(f"{legs} legs: no finished run in {args.runs}")
+            continue
+        cell = best_cell(cells[legs])
+        folder = ROOT / "exports" / f"fsp-dimx-legs{legs}"
+        folder.mkdir(parents=True, exist_ok=True)
+        shutil.copyfile(cell["dir"] / "policy.json", folder / "policy.json")
+        policy = Policy.load(folder / "policy.json")
+        for rel, text in export_files(policy, str(folder.relative_to(ROOT))).items():
+            (ROOT / rel).write_text(text)
+        report = verify(folder / "policy.json", legs)
+        (folder / "README.md").write_text(readme(legs, cell, report, policy))
+        print(f"{legs} legs: seed {cell['seed']}, {cell['distance_mean']:.2f} m, falls {cell['falls']}, "
+              f"verify {'PASS' if report['pass'] else 'FAIL'} -> {folder.relative_to(ROOT)}")
+
+
+if __name__ == "__main__":
+    main()

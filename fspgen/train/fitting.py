@@ -1,0 +1,129 @@
+"""Fitting the constants of a sampled structure by augmented random search on real rollouts.
+
+The generator decides the *shape* of a policy (which inputs, which operators); whether that shape
+walks depends on numbers it cannot sample well from three constant tokens. A linear Dim-X policy
+tuned by ARS (Mania et al. 2018) walks BipedalWalker-v3, so the fitter gives every shape the same
+chance: it parametrises the expressions and tunes the parameters with ARS (V1-t: antithetic
+directions, the best ``top`` of them, step scaled by the reward spread) on full-length episodes
+of fresh terrain seeds.
+
+Parameters of an expression (``parametrize``):
+
+* every decimal constant the generator put in it, starting at its sampled value;
+* a gain on every input leaf, ``sK -> mul(w, sK)`` with ``w = 1`` (a sum of inputs becomes a
+  linear feedback law, the shape ARS is known to solve);
+* an output gain, ``e -> mul(g, e)``, ``g = 1``: the action is clipped to [-1, 1], so the gain
+  sets how much of the cycle saturates.
+
+The fitted policy is an ordinary token list with decimal constants (``instantiate``): what the
+fitter scored is, token for token, what policy.json stores and every exporter prints.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from ..symbolic.tokens import OPERATORS, parse_constant, parse_input
+
+Slot = int                      # index into the parameter vector
+Template = list[list[str | Slot]]
+PARAM_LIMIT = 1e3               # parameters are kept in [-1e3, 1e3]: gains beyond that only saturate
+
+
+def parametrize(expressions: Sequence[Sequence[str]], input_gains: bool = True,
+                output_gain: bool = True) -> tuple[Template, np.ndarray]:
+    """(template, initial parameters) of a list of token lists; ``instantiate(t, p0)`` is equivalent."""
+    template: Template = []
+    theta: list[float] = []
+
+    def slot(value: float) -> Slot:
+        theta.append(float(value))
+        return len(theta) - 1
+
+    for expr in expressions:
+        out: list[str | Slot] = ["mul", slot(1.0)] if output_gain else []
+        for tok in expr:
+            if tok in OPERATORS:
+                out.append(tok)
+            elif parse_input(tok) is not None:
+                out += ["mul", slot(1.0), tok] if input_gains else [tok]
+            else:
+                value = parse_constant(tok)
+                if value is None:
+                    raise ValueError(f"unknown token {tok!r}")
+                out.append(slot(value))
+        template.append(out)
+    return template, np.array(theta)
+
+
+def number_token(value: float) -> str:
+    """A parameter as a decimal token: 6 significant digits, the shortest Python spelling of that."""
+    return repr(float(f"{float(value):.6g}"))
+
+
+def instantiate(template: Template, theta: np.ndarray) -> list[list[str]]:
+    """Token lists of the template with the parameters written in."""
+    return [[tok if isinstance(tok, str) else number_token(theta[tok]) for tok in expr] for expr in template]
+
+
+@dataclass(frozen=True)
+class ARSConfig:
+    directions: int = 8      # antithetic pairs per step
+    top: int = 4             # directions kept (by max of the pair's rewards)
+    step_size: float = 0.05  # alpha, in units of each parameter's scale
+    noise: float = 0.05      # nu, in units of each parameter's scale
+
+
+Scorer = Callable[[list[list[list[str]]], int], np.ndarray]
+"""(policies as token lists, step number) -> one score per policy, on that step's episodes."""
+
+
+class ARSFitter:
+    """ARS on one template; ``step`` takes one update, ``state`` / ``from_state`` checkpoint it (JSON-safe).
+
+    Each parameter moves in units of its own scale, ``max(1, |p0|)``, so a constant sampled as
+    5.0 and an input gain of 1 are explored in proportion.
+    """
+
+    def __init__(self, template: Template, theta0: np.ndarray, config: ARSConfig, seed: int) -> None:
+        self.template = template
+        self.theta = np.asarray(theta0, dtype=np.float64).copy()
+        self.scale = np.maximum(1.0, np.abs(self.theta))
+        self.config = config
+        self.rng = np.random.default_rng(seed)
+        self.steps = 0
+
+    def policy(self) -> list[list[str]]:
+        return instantiate(self.template, self.theta)
+
+    def step(self, score: Scorer) -> dict:
+        """One ARS update; returns the mean and best candidate score of the step."""
+        c = self.config
+        deltas = self.rng.standard_normal((c.directions, self.theta.size))
+        cands = [self.theta + sign * c.noise * self.scale * d for d in deltas for sign in (1.0, -1.0)]
+        cands = [np.clip(x, -PARAM_LIMIT, PARAM_LIMIT) for x in cands]
+        rewards = np.asarray(score([instantiate(self.template, x) for x in cands], self.steps), dtype=np.float64)
+        r_pos, r_neg = rewards[0::2], rewards[1::2]
+        keep = np.argsort(-np.maximum(r_pos, r_neg), kind="stable")[: c.top]
+        spread = float(np.concatenate([r_pos[keep], r_neg[keep]]).std())
+        if spread > 1e-12:
+            direction = ((r_pos[keep] - r_neg[keep])[:, None] * deltas[keep]).sum(0) / (c.top * spread)
+            self.theta = np.clip(self.theta + c.step_size * self.scale * direction, -PARAM_LIMIT, PARAM_LIMIT)
+        self.steps += 1
+        return {"mean": float(rewards.mean()), "best": float(rewards.max())}
+
+    # -- checkpoint -------------------------------------------------------------------------------
+    def state(self) -> dict:
+        return {"template": self.template, "theta": self.theta.tolist(), "scale": self.scale.tolist(),
+                "config": asdict(self.config), "rng": self.rng.bit_generator.state, "steps": self.steps}
+
+    @classmethod
+    def from_state(cls, state: dict) -> "ARSFitter":
+        fitter = cls(state["template"], np.array(state["theta"]), ARSConfig(**state["config"]), 0)
+        fitter.scale = np.array(state["scale"])
+        fitter.rng.bit_generator.state = state["rng"]
+        fitter.steps = int(state["steps"])
+        return fitter

@@ -1,0 +1,40 @@
+"""Constant fitting: the parametrised structure is the structure, and ARS climbs a known optimum."""
+
+import numpy as np
+
+from fspgen.symbolic import Program, evaluate
+from fspgen.train.fitting import ARSConfig, ARSFitter, instantiate, number_token, parametrize
+
+
+def test_parametrize_starts_at_the_sampled_policy():
+    exprs = [["add", "mul", "5.0", "s0", "sin", "s3"], ["sub", "s7", "0.1"]]
+    template, theta = parametrize(exprs)
+    assert theta.tolist() == [1.0, 5.0, 1.0, 1.0, 1.0, 1.0, 0.1]  # gain, const, input gains..., const
+    X = np.random.default_rng(0).normal(size=(64, 20))
+    same = Program.from_lists(instantiate(template, theta), 20)
+    assert np.allclose(evaluate(same, X), evaluate(Program.from_lists(exprs, 20), X), atol=1e-12)
+
+
+def test_number_tokens_read_back_as_the_printed_value():
+    for v in (1.0, -0.5, 1e-7, 123456.789, -3.14159265):
+        tok = number_token(v)
+        assert float(tok) == float(f"{v:.6g}")
+    assert number_token(5.0) == "5.0"
+
+
+def test_ars_climbs_a_quadratic_and_checkpoints_exactly():
+    template, theta = parametrize([["mul", "1.0", "s0"]], input_gains=False, output_gain=False)
+    target = 3.0
+
+    def score(policies, step):
+        return np.array([-(float(p[0][1]) - target) ** 2 for p in policies])
+
+    a = ARSFitter(template, theta, ARSConfig(directions=4, top=2, step_size=0.2, noise=0.1), seed=1)
+    for _ in range(5):
+        a.step(score)
+    b = ARSFitter.from_state(a.state())
+    for _ in range(40):
+        a.step(score)
+        b.step(score)
+    assert a.theta.tolist() == b.theta.tolist()
+    assert abs(a.theta[0] - target) < 0.3
