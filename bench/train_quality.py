@@ -45,7 +45,8 @@ def run_cell(out: Path, legs: int, seed: int, budget: float | None, episodes: in
     ev = fspgen("eval", str(cell / "policy.json"), "--episodes", str(episodes), "--json")
     if ev.returncode != 0:
         raise SystemExit(f"eval legs={legs} seed={seed} failed: {ev.stderr.strip()}")
-    result = {"legs": legs, "seed": seed, "command": "fspgen " + " ".join(a for a in args if a != "--resume"),
+    command = " ".join(a for a in args if a != "--resume") + f" --objective {policy['meta']['objective']}"
+    result = {"legs": legs, "seed": seed, "command": "fspgen " + command,
               "wall_s": policy["meta"]["wall_seconds"], "time_to_walk_s": policy["meta"]["time_to_walk_seconds"],
               "validation_distance": policy["meta"]["validation_distance"], **json.loads(ev.stdout)}
     done.write_text(json.dumps(result, indent=2) + "\n")

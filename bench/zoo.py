@@ -52,11 +52,15 @@ def readme(legs: int, cell: dict, report: dict, policy: Policy) -> str:
            else f"never (held-out distance stayed below {TABLE_I_FSP_DIMX[legs]} m)")
     from fspgen.show import show
 
+    command = cell["command"]
+    if "--objective" not in command:  # cells run before the default changed: say what ran
+        command += f" --objective {policy.meta['objective']}"
+
     return f"""# FSP w/ Dim-X, {legs} legs
 
 Trained by `bench/train_quality.py` on a 2-core AMD EPYC (this repository's CI machine class):
 
-    {cell['command']}
+    {command}
 
 | | |
 |---|---|

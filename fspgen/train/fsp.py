@@ -90,7 +90,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--stall-steps", type=int, default=100, help="end a training episode after this many steps "
                    "without 0.1 m of progress (0: never)")
     g.add_argument("--seed", type=int, default=0)
-    g.add_argument("--objective", choices=OBJECTIVES, default="return",
+    g.add_argument("--objective", choices=OBJECTIVES, default="walk",
                    help="what the gradient and the selection maximise: walk (distance, halved for an "
                    "episode that falls), the env's return (the paper), progress (the return without the fall "
                    "penalty; a fall still ends the episode), or distance")
