@@ -8,7 +8,7 @@ import pytest
 
 from fspgen.cli import build_parser
 from fspgen.evaluator import EnvSpec, InlineBackend, JointEvaluator, ProcessBackend, Task, run_task
-from fspgen.train.fsp import FSPTrainer, objective
+from fspgen.train.fsp import FSPTrainer, selection_score
 from fspgen.gaits import HIP, KNEE
 from fspgen.policy import Policy
 
@@ -94,7 +94,7 @@ def test_best_policy_is_chosen_on_held_out_episodes(tmp_path):
     ret, dist = again.evaluate([best["expressions"]], [best["phases"]])
     assert (ret[0], dist[0]) == (best["validation_return"], best["validation_distance"])
     # every validated candidate's held-out score is in the validator's cache; none beats the chosen one
-    assert max(objective(list(trainer.validator.cache.values()), args.objective)) == best["validation_score"]
+    assert max(selection_score(list(trainer.validator.cache.values()), args.objective)) == best["validation_score"]
     saved = Policy.load(tmp_path / "policy.json")
     assert saved.meta["validation_return"] == best["validation_return"] and saved.meta["validation_episodes"] == 2
 

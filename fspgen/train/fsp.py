@@ -76,6 +76,23 @@ def objective(results: list[Result], kind: str) -> np.ndarray:
     return np.array([r.ret for r in results])
 
 
+FALL_COST_M = 50.0
+"""Selection under ``walk``: a held-out episode that falls counts as -50 m instead of its distance."""
+
+
+def selection_score(results: list[Result], kind: str) -> np.ndarray:
+    """Held-out score that picks policy.json: the objective, with falls made costly under ``walk``.
+
+    The search may trade a fall for distance (it needs the gradient from walkers that fall), the
+    policy a user gets should not: with the objective's halving, a 65 m gait that fell in 16 of
+    100 episodes beat every upright one (8 legs). Result holds means, so a falling episode's
+    distance is approximated by the mean distance.
+    """
+    if kind != "walk":
+        return objective(results, kind)
+    return np.array([r.distance - (r.distance + FALL_COST_M) * r.falls for r in results])
+
+
 def add_arguments(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("FSP")
     g.add_argument("--iterations", type=int, default=1000, help="most search iterations (the time budget "
@@ -333,7 +350,7 @@ class FSPTrainer:
                 fitter.step(score)
             policy = fitter.policy()
             held_out = self.validator.results([policy], [phases[i]])[0]
-            val_score = float(objective([held_out], a.objective)[0])
+            val_score = float(selection_score([held_out], a.objective)[0])
             S[i] = max(S[i], val_score)
             best_distance = max(best_distance or -np.inf, held_out.distance)
             self._offer(policy, phases[i], names[i], fitter, val_score, held_out)
@@ -372,7 +389,7 @@ class FSPTrainer:
         validated, distance = 0, ""
         if self.polish_steps % a.validate_every == 0:
             held_out = self.validator.results([fitter.policy()], [self.best["phases"]])[0]
-            val_score = float(objective([held_out], a.objective)[0])
+            val_score = float(selection_score([held_out], a.objective)[0])
             self._offer(fitter.policy(), self.best["phases"], self.best["pattern"], fitter, val_score, held_out)
             validated, distance = 1, held_out.distance
         best = self.best
@@ -410,7 +427,7 @@ class FSPTrainer:
         if not chosen:
             return 0
         held_out = self.validator.results([tokens[i] for i in chosen], [phases[i] for i in chosen])
-        VS = objective(held_out, a.objective)
+        VS = selection_score(held_out, a.objective)
         self.validated_train_scores.extend(float(S[i]) for i in chosen)
         k = int(np.argmax(VS))
         if self.best is None or VS[k] > self.best["validation_score"]:
