@@ -109,8 +109,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--seed", type=int, default=0)
     g.add_argument("--objective", choices=OBJECTIVES, default="walk",
                    help="what the gradient and the selection maximise: walk (distance, halved for an "
-                   "episode that falls), the env's return (the paper), progress (the return without the fall "
-                   "penalty; a fall still ends the episode), or distance")
+                   "episode that falls; in the held-out selection a fall counts as -50 m), the env's return "
+                   "(the paper), progress (the return without the fall penalty; a fall still ends the "
+                   "episode), or distance")
     g.add_argument("--validate-episodes", type=int, default=8, help="held-out 1000-step episodes that pick the "
                    "best policy (0: pick by training return)")
     g.add_argument("--validate-top", type=int, default=2, help="batch leaders validated per iteration")
@@ -132,7 +133,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     g.add_argument("--period", type=int, default=60, help="clock period in steps")
     g.add_argument("--torque-cost", choices=("sum", "per_pair"), default="per_pair")
     f = p.add_argument_group("constant fitting (ARS on the constants and input gains of a structure)")
-    f.add_argument("--fit", choices=("ars", "none"), default="ars", help="none: the paper's FSP, constants as sampled")
+    f.add_argument("--fit", choices=("ars", "none"), default="ars", help="none: the paper's FSP, constants as sampled, no polish")
     f.add_argument("--fit-top", type=int, default=0, help="new structures of each batch to fit during the search "
                    "(0: none; fitting inside the search costs iterations, see the README's A/B table)")
     f.add_argument("--fit-steps", type=int, default=8, help="ARS steps per fitted structure during the search")
