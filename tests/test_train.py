@@ -12,10 +12,10 @@ from fspgen.train.fsp import FSPTrainer, selection_score
 from fspgen.gaits import HIP, KNEE
 from fspgen.policy import Policy
 
-TINY = ["--legs", "2", "--iterations", "2", "--batch-size", "8", "--episode-steps", "60", "--episodes", "1",
+BASE = ["--legs", "2", "--iterations", "2", "--batch-size", "8", "--episode-steps", "60", "--episodes", "1",
         "--workers", "1", "--checkpoint-every", "1", "--max-len", "12", "--validate-episodes", "1",
-        "--fit-top", "1", "--fit-steps", "1", "--fit-directions", "2", "--fit-keep", "1", "--stall-steps", "30",
-        "--polish-fraction", "0"]
+        "--fit-top", "1", "--fit-steps", "1", "--fit-directions", "2", "--fit-keep", "1", "--stall-steps", "30"]
+TINY = BASE + ["--polish-fraction", "0"]  # search only: the iteration count alone ends the run
 
 
 @pytest.mark.parametrize("method", ["fsp-dimx", "fsp"])
@@ -120,7 +120,7 @@ def test_fitted_policy_is_what_was_scored(tmp_path):
 def test_time_budget_polish_and_time_to_walk(tmp_path, cli):
     """The budget ends the search, the polish runs on the best structure, the summary names time-to-walk."""
     out = tmp_path / "run"
-    r = cli("train", *[a for a in TINY if a != "0"][:-1], "--polish-fraction", "0.5", "--iterations", "50",
+    r = cli("train", *BASE, "--polish-fraction", "0.5", "--iterations", "50",
             "--time-budget", "0.25", "--validate-every", "1", "-o", str(out))
     assert r.returncode == 0, r.stderr
     rows = list(csv.DictReader((out / "metrics.csv").open()))
