@@ -58,7 +58,7 @@ def readme(legs: int, cell: dict, report: dict, policy: Policy) -> str:
 
     return f"""# FSP w/ Dim-X, {legs} legs
 
-Trained by `bench/train_quality.py` on a 2-core AMD EPYC (this repository's CI machine class):
+Trained by `bench/train_quality.py` on this project's 2-core development machine (AMD EPYC):
 
     {command}
 
