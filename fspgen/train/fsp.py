@@ -323,11 +323,11 @@ class FSPTrainer:
 
         return score
 
-    def _new_fitter(self, expressions: list[list[str]]) -> ARSFitter:
-        template, theta = parametrize(expressions)
+    def _new_fitter(self, template, theta: np.ndarray) -> ARSFitter:
+        """An ARS fitter with the next fit number and its own seed stream."""
         self.fits += 1
-        return ARSFitter(template, theta, self.ars, seed=int(np.random.SeedSequence([self.args.seed, 3, self.fits])
-                                                             .generate_state(1)[0]))
+        seed = int(np.random.SeedSequence([self.args.seed, 3, self.fits]).generate_state(1)[0])
+        return ARSFitter(template, theta, self.ars, seed=seed)
 
     def _fit_leaders(self, tokens: list, phases: list, names: list[str], S: np.ndarray) -> tuple[int, float | str]:
         """Fit the best ``--fit-top`` structures of the batch not fitted before; their fitted held-out
@@ -345,7 +345,7 @@ class FSPTrainer:
                 break
         best_distance: float | str = ""
         for i in chosen:
-            fitter = self._new_fitter(tokens[i])
+            fitter = self._new_fitter(*parametrize(tokens[i]))
             score = self._fit_score(self.fits, phases[i])
             for _ in range(a.fit_steps):
                 fitter.step(score)
@@ -370,12 +370,8 @@ class FSPTrainer:
         if best is None:
             return
         fit = best.get("fit")
-        if fit is None:
-            self.polisher = self._new_fitter(best["expressions"])
-        else:
-            self.fits += 1
-            self.polisher = ARSFitter(fit["template"], np.array(fit["theta"]), self.ars,
-                                      seed=int(np.random.SeedSequence([self.args.seed, 3, self.fits]).generate_state(1)[0]))
+        start = parametrize(best["expressions"]) if fit is None else (fit["template"], np.array(fit["theta"]))
+        self.polisher = self._new_fitter(*start)
         self.polish_id = self.fits
         self.polish_steps = 0
 
