@@ -385,9 +385,10 @@ class FSPTrainer:
         self.polish_steps += 1
         validated, distance = 0, ""
         if self.polish_steps % a.validate_every == 0:
-            held_out = self.validator.results([fitter.policy()], [self.best["phases"]])[0]
+            policy = fitter.policy()
+            held_out = self.validator.results([policy], [self.best["phases"]])[0]
             val_score = float(selection_score([held_out], a.objective)[0])
-            self._offer(fitter.policy(), self.best["phases"], self.best["pattern"], fitter, val_score, held_out)
+            self._offer(policy, self.best["phases"], self.best["pattern"], fitter, val_score, held_out)
             validated, distance = 1, held_out.distance
         best = self.best
         return {"iteration": self.iteration, "best_return": best["return"], "best_distance": best["distance"],
