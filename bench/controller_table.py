@@ -15,8 +15,10 @@ from pathlib import Path
 
 from fspgen.errors import FspgenError
 from fspgen.gaits import hand_gait
-from fspgen.harness.bench import bench, machine
-from fspgen.harness.mcu import TARGETS, project, run_project
+from fspgen.harness.bench import bench
+from fspgen.harness.recording import machine
+from fspgen.harness.mcu.project import project, run_project
+from fspgen.harness.mcu.targets import TARGETS
 
 
 def main() -> None:

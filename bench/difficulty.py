@@ -18,13 +18,13 @@ import tempfile
 import numpy as np
 import torch
 
-from fspgen.cli import build_parser
+from fspgen.train import config_from_argv
 from fspgen.dimx import phase_pattern
 from fspgen.evaluation import evaluate_policy
-from fspgen.evaluator import JointEvaluator, make_backend
+from fspgen.train.evaluator import JointEvaluator, make_backend
 from fspgen.gaits import hand_gait
 from fspgen.paper import TABLE_I_FSP_DIMX
-from fspgen.train.fsp import FSPTrainer
+from fspgen.train.fsp.trainer import FSPTrainer
 
 
 def main() -> None:
@@ -41,7 +41,7 @@ def main() -> None:
         for legs in args.legs:
             hand = evaluate_policy(hand_gait(legs), episodes=args.episodes, progress=False)
             with tempfile.TemporaryDirectory() as tmp:
-                trainer = FSPTrainer(build_parser().parse_args(["train", "--legs", str(legs), "-o", tmp,
+                trainer = FSPTrainer(config_from_argv(["--legs", str(legs), "-o", tmp,
                                                                 "--seed", str(args.seed)]))
             with torch.no_grad():
                 samples = trainer.generator.sample(args.programs, generator=torch.Generator().manual_seed(args.seed))

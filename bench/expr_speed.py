@@ -13,7 +13,7 @@ import time
 import numpy as np
 import torch
 
-from fspgen.generator import GeneratorConfig, PolicyGenerator
+from fspgen.train.generator import GeneratorConfig, PolicyGenerator
 from fspgen.symbolic import Library, Program, compile_program, evaluate, interpret
 
 

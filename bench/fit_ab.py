@@ -23,7 +23,7 @@ import time
 import numpy as np
 
 from fspgen.dimx import DimX, phase_pattern
-from fspgen.evaluator import EnvSpec, JointEvaluator, ProcessBackend, Result
+from fspgen.train.evaluator import EnvSpec, JointEvaluator, ProcessBackend, Result
 from fspgen.gaits import HIP, KNEE, hand_gait
 from fspgen.rollout import rollout
 from fspgen.train.fitting import ARSConfig, ARSFitter, instantiate, parametrize
@@ -47,7 +47,7 @@ def input_spread(legs: int) -> np.ndarray:
     policy = hand_gait(legs)
     env = policy.make_env()
     obs = [o for seed in (1, 2) for o in rollout(env, policy.act, seed=seed, steps=300, record=True).observations]
-    dimx = DimX(legs, env.omega, policy.phases, env.period)
+    dimx = DimX(legs, env.period, policy.phases)
     return np.maximum(np.concatenate([dimx.leg_obs(o, 0) for o in obs]).std(0), 0.02)
 
 

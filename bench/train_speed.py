@@ -14,9 +14,9 @@ import argparse
 import tempfile
 import time
 
-from fspgen.cli import build_parser
-from fspgen.evaluator import make_backend
-from fspgen.train.fsp import FSPTrainer
+from fspgen.train import config_from_argv
+from fspgen.train.evaluator import make_backend
+from fspgen.train.fsp.trainer import FSPTrainer
 
 # Table II of the paper, FSP w/ Dim-X, seconds per iteration at batch 1000
 PAPER_S_PER_IT = {2: 193.9, 4: 304.8, 8: 959.3, 16: 1679.0, 32: 2422.5, 64: 3568.7, 128: 8135.7}
@@ -39,7 +39,7 @@ def main() -> None:
             with tempfile.TemporaryDirectory() as tmp:
                 # the paper's iteration (sample, evaluate, update); the constant fit's ARS steps are timed
                 # separately in metrics.csv (phase "polish") and would hide the batch's cost here
-                targs = build_parser().parse_args(["train", "--legs", str(legs), "--batch-size", str(args.batch_size),
+                targs = config_from_argv(["--legs", str(legs), "--batch-size", str(args.batch_size),
                                                    "--fit", "none", "-o", tmp])
                 trainer = FSPTrainer(targs)
                 trainer.evaluator.backend = trainer.validator.backend = backend

@@ -2,7 +2,9 @@
 
 Each sub-command is a thin shell over a module that does the work; the only
 logic here is argument parsing and turning a FspgenError into one line on
-stderr with exit status 2.
+stderr with exit status 2. The modules are imported inside the command that needs
+them, and the choices (methods, languages, microcontrollers) come from light
+registries, so ``fspgen show`` or ``fspgen export`` never imports torch.
 """
 
 from __future__ import annotations
@@ -73,11 +75,11 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     from .harness.verify import verify
     from .policy import Policy
 
-    return verify(Policy.load(args.policy), args.lang, args.json, seeds=args.seeds, targets=tuple(args.target))
+    return verify(Policy.load(args.policy), args.lang, args.json, seeds=args.seeds, mcu_targets=tuple(args.target))
 
 
 def _cmd_mcu(args: argparse.Namespace) -> int:
-    from .harness.mcu import describe, project, run_project
+    from .harness.mcu.project import describe, project, run_project
     from .policy import Policy
 
     out = Path(args.output)
@@ -110,18 +112,20 @@ def _cmd_train(args: argparse.Namespace) -> int:
 
 
 def build_parser() -> argparse.ArgumentParser:
-    from .harness.mcu import TARGETS
-    from .train import add_train_arguments
+    from .export.targets import names as languages
+    from .harness.mcu.targets import TARGETS
+    from .spec import MAX_EPISODE_STEPS
+    from .train import add_train_arguments, registry
 
     parser = argparse.ArgumentParser(prog="fspgen", description="Train symbolic walking policies "
                                      "(FSP + Dim-X) and export them as C99 / Python controllers.")
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
-    p = sub.add_parser("train", help="learn a policy (fsp, fsp-dimx, dsp, dsp-dimx, nn, nn-dimx)")
+    p = sub.add_parser("train", help=f"learn a policy ({', '.join(registry.methods())})")
     add_train_arguments(p)
     p.set_defaults(func=_cmd_train)
 
-    p = sub.add_parser("eval", help="distance traversed in 1000 steps, mean ± std")
+    p = sub.add_parser("eval", help=f"distance traversed in {MAX_EPISODE_STEPS} steps, mean ± std")
     p.add_argument("policy")
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--seed", type=int, default=1000, help="first episode seed")
@@ -135,14 +139,14 @@ def build_parser() -> argparse.ArgumentParser:
 
     p = sub.add_parser("export", help="write a standalone C99 or Python controller")
     p.add_argument("policy")
-    p.add_argument("--lang", choices=("c", "python"), required=True)
+    p.add_argument("--lang", choices=languages(), required=True)
     p.add_argument("-o", "--output", default="exports/policy")
     p.add_argument("--prefix", default="fsp_policy")
     p.set_defaults(func=_cmd_export)
 
     p = sub.add_parser("verify", help="exported controller vs reference, open and closed loop")
     p.add_argument("policy")
-    p.add_argument("--lang", choices=("c", "python", "all"), default="all")
+    p.add_argument("--lang", choices=(*languages(), "all"), default="all")
     p.add_argument("--seeds", type=int, default=3, help="rollout seeds for the recorded observations")
     p.add_argument("--target", action="append", default=[], choices=sorted(TARGETS),
                    help="also run the test vectors on this emulated microcontroller (repeatable)")

@@ -17,30 +17,11 @@ from collections.abc import Sequence
 import numpy as np
 
 from .errors import FspgenError
+from .spec import CLOCK, LEG_ACT_DIM, LEG_INPUT_NAMES, LEG_OBS_DIM, clock_angle, input_group, input_names, leg_gather_index
 
-LEG_OBS_DIM = 20
-LEG_ACT_DIM = 2
 PATTERNS = ("alternating", "wave", "zero")
-HULL_NAMES = ("hull_angle", "hull_angvel", "hull_vx", "hull_vy")
-LEG_NAMES = ("hip_angle", "hip_speed", "knee_angle", "knee_speed", "contact")
-LIDAR_NAMES = tuple(f"lidar{i}" for i in range(10))
-LEG_INPUT_NAMES = ("clock", *HULL_NAMES, *LEG_NAMES, *LIDAR_NAMES)
-
-
-def input_names(dimx: bool, legs: int) -> list[str]:
-    """Readable name of every policy input s0, s1, ... (leg-centric with Dim-X, else the global obs)."""
-    if dimx:
-        return list(LEG_INPUT_NAMES)
-    return ["clock", *HULL_NAMES, *(f"{n}_{i}" for i in range(legs) for n in LEG_NAMES), *LIDAR_NAMES]
-
-
-def input_group(name: str) -> str:
-    """clock / hull / leg / lidar: the sensor an input comes from."""
-    if name == "clock":
-        return "clock"
-    if name.startswith("hull"):
-        return "hull"
-    return "lidar" if name.startswith("lidar") else "leg"
+__all__ = ["DimX", "LEG_ACT_DIM", "LEG_INPUT_NAMES", "LEG_OBS_DIM", "PATTERNS", "input_group", "input_names",
+           "phase_pattern"]
 
 
 def phase_pattern(pattern: str | Sequence[float], legs: int) -> np.ndarray:
@@ -65,42 +46,25 @@ def phase_pattern(pattern: str | Sequence[float], legs: int) -> np.ndarray:
     return phases
 
 
-def _leg_index(legs: int) -> np.ndarray:
-    """Gather index mapping a global observation to the (legs, 20) leg-centric matrix.
-
-    Column 0 is filled with the clock afterwards; the index there is a placeholder.
-    """
-    idx = np.empty((legs, LEG_OBS_DIM), dtype=np.intp)
-    idx[:, 0] = 0
-    idx[:, 1:5] = np.arange(1, 5)
-    idx[:, 5:10] = 5 + 5 * np.arange(legs)[:, None] + np.arange(5)
-    idx[:, 10:20] = 5 + 5 * legs + np.arange(10)
-    return idx
-
-
 class DimX:
     """The leg-centric transform for one walker size and one set of phases."""
 
-    def __init__(self, legs: int, omega: float, phases: Sequence[float] | np.ndarray, period: int | None = None):
+    def __init__(self, legs: int, period: int, phases: Sequence[float] | np.ndarray | str):
         self.legs = legs
-        self.omega = float(omega)
         self.period = period
         self.phases = phase_pattern(phases, legs) if isinstance(phases, str) else np.asarray(phases, np.float64)
         if self.phases.shape != (legs,):
             raise FspgenError(f"phases must have one value per leg ({legs}), got {self.phases.size}")
-        self._index = _leg_index(legs)
+        self._index = leg_gather_index(legs)
 
     def clock(self, t: int | np.ndarray) -> np.ndarray:
-        """sin(omega * t + phi_i) per leg; t is reduced modulo the period when one is known."""
-        t = np.asarray(t)
-        if self.period is not None:
-            t = t % self.period
-        return np.sin(self.omega * t[..., None] + self.phases)
+        """sin(omega * (t mod P) + phi_i) per leg."""
+        return np.sin(clock_angle(np.asarray(t), self.period)[..., None] + self.phases)
 
     def leg_obs(self, obs: np.ndarray, t: int | np.ndarray) -> np.ndarray:
         """(..., obs_dim) global observations -> (..., legs, 20) leg-centric observations."""
         out = np.asarray(obs, dtype=np.float64)[..., self._index]
-        out[..., 0] = self.clock(t)
+        out[..., CLOCK] = self.clock(t)
         return out
 
     @staticmethod

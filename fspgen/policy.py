@@ -12,23 +12,22 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from .dimx import LEG_ACT_DIM, LEG_OBS_DIM, DimX
-from .envs import ENV_ID, check_legs, period_from_omega
-from .envs.multileg_walker import TORQUE_COSTS, MultiLegWalker
+from . import spec
+from .dimx import DimX
 from .errors import FspgenError
+from .spec import DEFAULT_PERIOD, ENV_ID, LEG_ACT_DIM, LEG_OBS_DIM, TORQUE_COSTS, check_legs, period_from_omega
 from .symbolic import Program, compile_program
+
+if TYPE_CHECKING:
+    from .envs import MultiLegWalker
 
 FORMAT = "fspgen-policy"
 VERSION = 1
 _FIELDS = {"format", "version", "env", "dimx", "expressions", "meta"}
-
-
-def obs_dim(legs: int) -> int:
-    return 15 + 5 * legs
 
 
 @dataclass
@@ -39,7 +38,7 @@ class Policy:
     expressions: list[list[str]]
     dimx: bool = True
     phases: Sequence[float] | None = None
-    period: int = 60
+    period: int = DEFAULT_PERIOD
     torque_cost: str = "sum"
     meta: dict[str, Any] = field(default_factory=dict)
 
@@ -58,25 +57,29 @@ class Policy:
             raise FspgenError(f"expressions: {len(self.expressions)} expressions, need {n_out} ({what})")
         self.program = Program.from_lists(self.expressions, n_in)
         self.expressions = [list(e) for e in self.program.expressions]
-        self._dimx = DimX(self.legs, self.omega, self.phases, self.period) if self.dimx else None
+        self._dimx = DimX(self.legs, self.period, self.phases) if self.dimx else None
         self._vector = compile_program(self.program, "numpy")
 
     # -- shape ------------------------------------------------------------------------------------
     @property
     def omega(self) -> float:
-        return 2 * math.pi / self.period
+        return spec.omega(self.period)
 
     @property
     def input_dim(self) -> int:
-        return LEG_OBS_DIM if self.dimx else obs_dim(self.legs)
+        return LEG_OBS_DIM if self.dimx else spec.obs_dim(self.legs)
 
     @property
     def output_dim(self) -> int:
-        return LEG_ACT_DIM if self.dimx else 2 * self.legs
+        return LEG_ACT_DIM if self.dimx else spec.act_dim(self.legs)
 
     @property
     def obs_dim(self) -> int:
-        return obs_dim(self.legs)
+        return spec.obs_dim(self.legs)
+
+    @property
+    def act_dim(self) -> int:
+        return spec.act_dim(self.legs)
 
     # -- behaviour --------------------------------------------------------------------------------
     def act(self, obs: np.ndarray, t: int) -> np.ndarray:
@@ -88,7 +91,10 @@ class Policy:
             return self._vector(obs[None, :])[0]
         return DimX.global_action(self._vector(self._dimx.leg_obs(obs, t)))
 
-    def make_env(self, **kwargs) -> MultiLegWalker:
+    def make_env(self, **kwargs) -> "MultiLegWalker":
+        """The environment this policy was trained for (imports Box2D only when called)."""
+        from .envs import MultiLegWalker
+
         return MultiLegWalker(legs=self.legs, period=self.period, torque_cost=self.torque_cost, **kwargs)
 
     # -- policy.json ------------------------------------------------------------------------------

@@ -1,4 +1,4 @@
-"""The policies shipped in ``exports/``; ``python -m fspgen.shipped`` regenerates their exports.
+"""The policies shipped in ``exports/``; ``python -m fspgen.shipped [REPO]`` regenerates their exports.
 
 Two kinds: the hand-written example gaits (``hand_gait_<N>/``, policy.json included, all
 generated here) and the trained zoo (``fsp-dimx-legs<N>/``: the policy.json is a training
@@ -10,47 +10,52 @@ from the exporter.
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
-from .export import render
+from .export import render, targets
 from .gaits import hand_gait
 from .policy import Policy
 
-ROOT = Path(__file__).resolve().parents[1]
 SHIPPED_LEGS = (2, 8, 32)
 ZOO_GLOB = "exports/fsp-dimx-legs*/policy.json"
 
 
-def zoo_policies() -> dict[str, Policy]:
-    """Folder (relative to the repository) -> trained policy, for every zoo entry present."""
-    return {str(p.parent.relative_to(ROOT)): Policy.load(p) for p in sorted(ROOT.glob(ZOO_GLOB))}
+def zoo_policies(root: Path) -> dict[str, Policy]:
+    """Folder (relative to the repository ``root``) -> trained policy, for every zoo entry present."""
+    return {str(p.parent.relative_to(root)): Policy.load(p) for p in sorted(root.glob(ZOO_GLOB))}
 
 
 def export_files(policy: Policy, folder: str) -> dict[str, str]:
-    """Relative path -> text of the C and Python exports of one shipped policy."""
-    return {f"{folder}/{name}": text for lang in ("c", "python")
+    """Relative path -> text of every registered target's export of one shipped policy."""
+    return {f"{folder}/{name}": text for lang in targets.names()
             for name, text in render(policy, lang, source="policy.json").items()}
 
 
-def expected_files() -> dict[str, str]:
-    """Relative path -> text of every shipped file."""
+def expected_files(root: Path) -> dict[str, str]:
+    """Relative path -> text of every shipped file of the repository at ``root``."""
     files: dict[str, str] = {}
     for legs in SHIPPED_LEGS:
         policy = hand_gait(legs)
         folder = f"exports/hand_gait_{legs}"
         files[f"{folder}/policy.json"] = json.dumps(policy.to_dict(), indent=2) + "\n"
         files |= export_files(policy, folder)
-    for folder, policy in zoo_policies().items():
+    for folder, policy in zoo_policies(root).items():
         files |= export_files(policy, folder)
     return files
 
 
-def main() -> None:
-    for rel, text in expected_files().items():
-        path = ROOT / rel
+def main(argv: list[str] | None = None) -> None:
+    """Rewrite the shipped files of the repository given (default: the current directory)."""
+    args = sys.argv[1:] if argv is None else argv
+    root = Path(args[0] if args else ".").resolve()
+    if not (root / "exports").is_dir():
+        raise SystemExit(f"{root}: no exports/ folder; run this from the fspgen repository or pass its path")
+    for rel, text in expected_files(root).items():
+        path = root / rel
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text)
-        print(path.relative_to(ROOT))
+        print(rel)
 
 
 if __name__ == "__main__":

@@ -6,16 +6,9 @@ import math
 
 import sympy as sp
 
-from .dimx import LEG_INPUT_NAMES
 from .policy import Policy
+from .spec import LEG_INPUT_NAMES, action_names
 from .symbolic.sympy_bridge import simplify_program, to_latex
-
-
-
-def _action_names(policy: Policy) -> list[str]:
-    if policy.dimx:
-        return ["hip", "knee"]
-    return [f"{j}_{i}" for i in range(policy.legs) for j in ("hip", "knee")]
 
 
 def show(policy: Policy, latex: bool = False) -> str:
@@ -25,7 +18,7 @@ def show(policy: Policy, latex: bool = False) -> str:
              f"clock omega = 2*pi/{policy.period}"]
     if policy.dimx:
         lines.append("inputs: " + ", ".join(f"s{i}={n}" for i, n in enumerate(LEG_INPUT_NAMES)))
-    for name, raw, simp, ok, n0, n1 in zip(_action_names(policy), result.original, result.simplified,
+    for name, raw, simp, ok, n0, n1 in zip(action_names(policy.dimx, policy.legs), result.original, result.simplified,
                                             result.accepted, result.tokens_before, result.tokens_after):
         lines.append(f"{name:>8s} = {sp.sstr(raw)}")
         tag = "simplified" if ok else "kept (no smaller form passed the numeric guard)"

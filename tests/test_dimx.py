@@ -22,11 +22,11 @@ def test_phase_patterns():
 def test_leg_centric_observation_layout():
     legs = 4
     obs = np.arange(15 + 5 * legs, dtype=np.float64)  # obs[k] = k
-    d = DimX(legs, omega=0.5, phases=[0.0, 1.0, 2.0, 3.0])
+    d = DimX(legs, period=12, phases=[0.0, 1.0, 2.0, 3.0])
     L = d.leg_obs(obs, t=3)
     assert L.shape == (4, 20)
     # leg 2: clock, hull 1..4, its own joints 15..19, lidar 25..34
-    assert L[2, 0] == pytest.approx(math.sin(0.5 * 3 + 2.0))
+    assert L[2, 0] == pytest.approx(math.sin(2 * math.pi / 12 * 3 + 2.0))
     assert L[2, 1:5].tolist() == [1, 2, 3, 4]
     assert L[2, 5:10].tolist() == [15, 16, 17, 18, 19]
     assert L[2, 10:20].tolist() == list(range(25, 35))
@@ -34,7 +34,7 @@ def test_leg_centric_observation_layout():
 
 
 def test_batched_observations_and_period():
-    d = DimX(2, omega=2 * math.pi / 10, phases="alternating", period=10)
+    d = DimX(2, period=10, phases="alternating")
     obs = np.zeros((3, 25))
     L = d.leg_obs(obs, np.array([0, 10, 10 ** 15 + 2]))
     assert L.shape == (3, 2, 20)

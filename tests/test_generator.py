@@ -5,7 +5,7 @@ import itertools
 import numpy as np
 import torch
 
-from fspgen.generator import GeneratorConfig, PolicyGenerator
+from fspgen.train.generator import GeneratorConfig, PolicyGenerator
 from fspgen.symbolic import Library, Program
 from fspgen.symbolic.tokens import arity
 

@@ -9,8 +9,9 @@ import pytest
 from cases import GLOBAL, PROTECTED, probe_observations
 from fspgen.errors import FspgenError
 from fspgen.gaits import hand_gait
-from fspgen.harness.mcu import TARGETS, project, run_project
-from fspgen.harness.verify import T_MAX
+from fspgen.harness.mcu.project import project, run_project
+from fspgen.harness.mcu.targets import TARGETS
+from fspgen.harness.recording import T_MAX
 
 ALL_TARGETS = sorted(TARGETS)
 

@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from fspgen.symbolic import OPERATORS, Program, compile_program, evaluate, finish, interpret
-from fspgen.symbolic.evaluate import finish_scalar
+from fspgen.spec import finish_scalar
 from fspgen.symbolic.program import canonical_tokens
 from fspgen.symbolic.sympy_bridge import numeric, simplify_program, to_sympy, input_symbols
 from fspgen.symbolic.tokens import DIV_EPS, EXP_MAX, LOG_EPS

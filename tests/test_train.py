@@ -6,9 +6,9 @@ import json
 import numpy as np
 import pytest
 
-from fspgen.cli import build_parser
-from fspgen.evaluator import EnvSpec, InlineBackend, JointEvaluator, ProcessBackend, Task, run_task
-from fspgen.train.fsp import FSPTrainer, selection_score
+from fspgen.train import config_from_argv
+from fspgen.train.evaluator import EnvSpec, InlineBackend, JointEvaluator, ProcessBackend, Task, run_task
+from fspgen.train.fsp.trainer import FSPTrainer, selection_score
 from fspgen.gaits import HIP, KNEE
 from fspgen.policy import Policy
 
@@ -82,7 +82,7 @@ def test_bad_training_arguments(tmp_path, cli):
 
 
 def test_best_policy_is_chosen_on_held_out_episodes(tmp_path):
-    args = build_parser().parse_args(["train", *TINY, "--iterations", "3", "--validate-episodes", "2", "--fit", "none",
+    args = config_from_argv([*TINY, "--iterations", "3", "--validate-episodes", "2", "--fit", "none",
                                       "-o", str(tmp_path)])
     trainer = FSPTrainer(args)
     rows = [trainer.step() for _ in range(3)]
@@ -101,7 +101,7 @@ def test_best_policy_is_chosen_on_held_out_episodes(tmp_path):
 
 def test_fitted_policy_is_what_was_scored(tmp_path):
     """A fitted policy's held-out score is reproduced by simulating its policy.json tokens from scratch."""
-    args = build_parser().parse_args(["train", *TINY, "--iterations", "2", "--validate-episodes", "2", "-o", str(tmp_path)])
+    args = config_from_argv([*TINY, "--iterations", "2", "--validate-episodes", "2", "-o", str(tmp_path)])
     trainer = FSPTrainer(args)
     rows = [trainer.step() for _ in range(2)]
     assert all(r["fitted"] == 1 for r in rows)  # --fit-top 1: one new structure per iteration

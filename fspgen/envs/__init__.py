@@ -1,8 +1,6 @@
 """Environments: the N-legged Box2D walker family."""
 
-from .multileg_walker import DEFAULT_PERIOD, MultiLegWalker, check_legs, period_from_omega
-
-ENV_ID = "fspgen/MultiLegWalker-v0"
-MAX_EPISODE_STEPS = 1000
+from ..spec import DEFAULT_PERIOD, ENV_ID, MAX_EPISODE_STEPS, check_legs, period_from_omega
+from .multileg_walker import MultiLegWalker
 
 __all__ = ["ENV_ID", "MAX_EPISODE_STEPS", "DEFAULT_PERIOD", "MultiLegWalker", "check_legs", "period_from_omega"]

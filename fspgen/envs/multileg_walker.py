@@ -1,12 +1,8 @@
 """``fspgen/MultiLegWalker-v0``: BipedalWalker-v3 generalised to 2…128 legs.
 
-Layout (DESIGN.md contract 1), for N legs::
-
-    obs[0]                 sin(omega * t), t = env steps since reset
-    obs[1:5]               hull angle, angular velocity, vx, vy (stock scaling)
-    obs[5+5i : 10+5i]      leg i: hip angle, hip speed, knee angle, knee speed, contact
-    obs[5+5N : 15+5N]      10 lidar fractions
-    action                 [hip_0, knee_0, hip_1, knee_1, ...] in [-1, 1]
+The observation and action layout (DESIGN.md contract 1) and the clock are those of
+``fspgen.spec``: clock, hull (stock scaling), one 5-value block per leg, 10 lidar
+fractions; actions ``[hip_0, knee_0, hip_1, ...]`` in [-1, 1].
 
 With ``legs=2`` every quantity except ``obs[0]`` is computed with the stock
 expressions, in the stock order, on a world built and destroyed in the stock
@@ -24,36 +20,15 @@ from Box2D import b2World
 from Box2D.b2 import contactListener, edgeShape, fixtureDef
 from gymnasium import spaces
 
+from .. import spec
 from ..errors import FspgenError
+from ..spec import DEFAULT_PERIOD, MAX_LEGS, TORQUE_COSTS, check_legs, period_from_omega  # noqa: F401 (re-exported)
 from . import terrain as T
 from .body import HULL_TAG, INITIAL_RANDOM, LEG_H, MOTORS_TORQUE, SPEED_HIP, SPEED_KNEE, body_length, build_body
 
 FPS = 50
-MAX_LEGS = 128
-DEFAULT_PERIOD = 60
-"""Gait clock period in steps: omega = 2*pi/period, so the clock is exact forever."""
-TORQUE_COSTS = ("sum", "per_pair")
 RUNWAY_MARGIN = 40  # terrain steps (18.7 m) ahead of the hull by which the runway extension must exist
 FALL_REWARD = -100.0  # BipedalWalker-v3's reward for the step that falls (it replaces that step's reward)
-
-
-def check_legs(legs: Any) -> int:
-    """The leg count, or a FspgenError saying why it is impossible."""
-    if isinstance(legs, bool) or not isinstance(legs, (int, np.integer)):
-        raise FspgenError(f"legs must be an integer, got {legs!r}")
-    if legs < 2 or legs > MAX_LEGS or legs % 2:
-        raise FspgenError(f"legs must be an even number from 2 to {MAX_LEGS}, got {legs}")
-    return int(legs)
-
-
-def period_from_omega(omega: float) -> int:
-    """The integer period P with omega = 2*pi/P, or a FspgenError if there is none."""
-    if not (isinstance(omega, (int, float)) and math.isfinite(omega) and omega > 0):
-        raise FspgenError(f"omega must be a positive number, got {omega!r}")
-    period = round(2 * math.pi / omega)
-    if period < 2 or abs(2 * math.pi / period - omega) > 1e-9 * omega:
-        raise FspgenError(f"omega must be 2*pi/P for a whole number of steps P, got {omega!r}")
-    return period
 
 
 class _Contacts(contactListener):
@@ -99,19 +74,17 @@ class MultiLegWalker(gym.Env):
     def __init__(self, legs: int = 2, period: int = DEFAULT_PERIOD, torque_cost: str = "sum",
                  render_mode: str | None = None, fresh_world: bool = False) -> None:
         self.legs = check_legs(legs)
-        if isinstance(period, bool) or not isinstance(period, (int, np.integer)) or period < 2:
-            raise FspgenError(f"period must be a whole number of steps >= 2, got {period!r}")
         if torque_cost not in TORQUE_COSTS:
             raise FspgenError(f"torque_cost must be one of {TORQUE_COSTS}, got {torque_cost!r}")
         if render_mode not in (None, "rgb_array"):
             raise FspgenError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        self.period = int(period)
-        self.omega = 2 * math.pi / self.period
+        self.period = spec.check_period(period)
+        self.omega = spec.omega(self.period)
         self.torque_cost = torque_cost
         self.render_mode = render_mode
         self.fresh_world = fresh_world
-        self.obs_dim = 15 + 5 * self.legs
-        self.act_dim = 2 * self.legs
+        self.obs_dim = spec.obs_dim(self.legs)
+        self.act_dim = spec.act_dim(self.legs)
         pairs = self.legs // 2
         self._cost_scale = 0.00035 * MOTORS_TORQUE / (pairs if torque_cost == "per_pair" else 1)
         # Longer bodies need a longer flat start pad behind the front legs, same runway ahead.
@@ -127,8 +100,10 @@ class MultiLegWalker(gym.Env):
         self.finish_x = (self.terrain_length + self.runway_extension - T.TERRAIN_GRASS) * T.TERRAIN_STEP
 
         inf = np.inf
-        low = np.array([-1.0] + [-inf] * 4 + [-inf, -inf, -inf, -inf, 0.0] * self.legs + [0.0] * 10, np.float32)
-        high = np.array([1.0] + [inf] * 4 + [inf, inf, inf, inf, 1.0] * self.legs + [1.0] * 10, np.float32)
+        # clock in [-1, 1], hull unbounded, per leg 4 unbounded joint values and a 0/1 contact, lidar in [0, 1]
+        leg_low, leg_high = [-inf] * (spec.LEG_DIM - 1) + [0.0], [inf] * (spec.LEG_DIM - 1) + [1.0]
+        low = np.array([-1.0] + [-inf] * spec.HULL_DIM + leg_low * self.legs + [0.0] * spec.LIDAR_DIM, np.float32)
+        high = np.array([1.0] + [inf] * spec.HULL_DIM + leg_high * self.legs + [1.0] * spec.LIDAR_DIM, np.float32)
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (self.act_dim,), dtype=np.float32)
         self._speed_scale = np.tile([SPEED_HIP, SPEED_KNEE], self.legs).astype(np.float64)
@@ -238,20 +213,22 @@ class MultiLegWalker(gym.Env):
         joints = self._joints
         n = self.legs
         obs = np.empty(self.obs_dim, dtype=np.float32)
-        obs[0] = math.sin(self.omega * (self.t % self.period))
-        obs[1] = angle
-        obs[2] = 2.0 * hull.angularVelocity / FPS
-        obs[3] = 0.3 * vel.x * (T.VIEWPORT_W / T.SCALE) / FPS
-        obs[4] = 0.3 * vel.y * (T.VIEWPORT_H / T.SCALE) / FPS
-        legs = obs[5:5 + 5 * n].reshape(n, 5)
-        angles = np.array([j.angle for j in joints]).reshape(n, 2)
-        rates = np.array([j.speed for j in joints]).reshape(n, 2)
+        h = spec.HULL_START
+        obs[spec.CLOCK] = spec.clock(self.t, self.period)
+        obs[h] = angle
+        obs[h + 1] = 2.0 * hull.angularVelocity / FPS
+        obs[h + 2] = 0.3 * vel.x * (T.VIEWPORT_W / T.SCALE) / FPS
+        obs[h + 3] = 0.3 * vel.y * (T.VIEWPORT_H / T.SCALE) / FPS
+        lidar = spec.lidar_start(n)
+        legs = obs[spec.LEGS_START:lidar].reshape(n, spec.LEG_DIM)
+        angles = np.array([j.angle for j in joints]).reshape(n, spec.JOINTS_PER_LEG)
+        rates = np.array([j.speed for j in joints]).reshape(n, spec.JOINTS_PER_LEG)
         legs[:, 0] = angles[:, 0]
         legs[:, 1] = rates[:, 0] / SPEED_HIP
         legs[:, 2] = angles[:, 1] + 1.0
         legs[:, 3] = rates[:, 1] / SPEED_KNEE
         legs[:, 4] = self.ground_contact
-        obs[5 + 5 * n:] = self.terrain.lidar(px, py)
+        obs[lidar:] = self.terrain.lidar(px, py)
 
         shaping = 130 * px / T.SCALE
         shaping -= 5.0 * abs(angle)

@@ -35,7 +35,7 @@ def _viewport(env) -> tuple[float, float]:
 
 
 def draw(env) -> np.ndarray:
-    """An (H, W, 3) uint8 frame of the walker, its terrain and lidar."""
+    """An (H, W, 3) uint8 frame of the walker, its terrain and the clouds (the lidar rays are not drawn)."""
     left, width = _viewport(env)
     scale = PIXELS_PER_M if width * PIXELS_PER_M <= 1600 else 1600 / width
     w_px, h_px = int(round(width * scale)), int(round(HEIGHT_PX / PIXELS_PER_M * scale))

@@ -15,10 +15,8 @@ from dataclasses import dataclass
 import sympy as sp
 
 from ..policy import Policy
+from ..spec import LEG_LOCAL_INPUTS
 from ..symbolic.sympy_bridge import input_symbols, simplify_program
-
-LEG_LOCAL_INPUTS = frozenset({0, 5, 6, 7, 8, 9})
-"""Leg-centric inputs that differ between legs: the phased clock and the leg's joint state."""
 
 
 @dataclass

@@ -14,10 +14,11 @@ from collections.abc import Callable
 import sympy as sp
 
 from ..errors import FspgenError
-from ..symbolic.sympy_bridge import pdiv, pexp, plog
+from ..symbolic.sympy_bridge import PROTECTED_FUNCTIONS
 from ..symbolic.syntax import Syntax
+from ..symbolic.tokens import OPERATORS
 
-_FUNCS = {sp.sin: "sin", sp.cos: "cos", pdiv: "div", plog: "log", pexp: "exp"}
+_FUNCS = {sp.sin: "sin", sp.cos: "cos", **{fn: name for name, fn in PROTECTED_FUNCTIONS.items()}}
 
 
 class ExprPrinter:
@@ -62,7 +63,7 @@ class ExprPrinter:
         for fn, op in _FUNCS.items():
             if isinstance(e, fn):
                 args = [self.print(a) for a in e.args]
-                if op in ("div", "log", "exp") and self.helper is not None:
+                if OPERATORS[op].protected and self.helper is not None:
                     return f"{self.helper(op)}({', '.join(args)})"
                 return self.syntax.render_op(op, args)
         raise FspgenError(f"cannot export {type(e).__name__} ({e}): not part of the token set")

@@ -7,7 +7,7 @@ lost all precision). The max abs action error must stay within
 ``OPEN_LOOP_TOLERANCE``: float32 rounding is ~1e-6, a larger error means a
 branch or a formula differs.
 
-Closed loop: 1000 steps with the exported controller in the loop next to the
+Closed loop: a whole episode with the exported controller in the loop next to the
 reference from the same seed. It must give the reference's action in every state
 of its own trajectory; the distances, the reference's spread under 1e-6 action
 noise and the first step where observations differ by more than 1e-4 are reported
@@ -17,53 +17,23 @@ falling gait is chaotic, see ``closed_loop``).
 
 from __future__ import annotations
 
-import importlib.util
 import json
 import sys
 import tempfile
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from ..export import export
-from ..export.lowering import Lowered, lower
+from ..export import targets
+from ..export.lowering import lower
 from ..policy import Policy
 from ..rollout import rollout
-from .toolchain import HostController, build_shared
+from ..spec import MAX_EPISODE_STEPS
+from .mcu.project import describe, project, run_project
+from .mcu.targets import target
+from .recording import OPEN_LOOP_TOLERANCE, T_MAX, build_controller, record
 
-OPEN_LOOP_TOLERANCE = 1e-4
 CLOSED_LOOP_TOLERANCE = 0.10
-T_MAX = 2 ** 32 - 1
-PREFIX = "fsp_policy"
-
-
-def load_python_export(path: Path) -> Callable[[np.ndarray, int], np.ndarray]:
-    spec = importlib.util.spec_from_file_location(f"fspgen_export_{abs(hash(str(path)))}", path)
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return lambda obs, t: np.asarray(module.step(t, [float(v) for v in obs]))
-
-
-def build_controller(policy: Policy, lang: str, workdir: Path,
-                     lowered: Lowered | None = None) -> Callable[[np.ndarray, int], np.ndarray]:
-    """Export ``policy`` into ``workdir`` and load it as a callable (obs, t) -> action."""
-    paths = export(policy, lang, workdir, PREFIX, lowered=lowered)
-    if lang == "python":
-        return load_python_export(paths[0])
-    c_file = next(p for p in paths if p.suffix == ".c")
-    return HostController(build_shared(c_file, workdir / f"lib{PREFIX}.so"), PREFIX, 2 * policy.legs)
-
-
-def record(policy: Policy, seeds: int, steps: int = 1000) -> tuple[np.ndarray, np.ndarray]:
-    """Observations and step counters from reference rollouts (falls included)."""
-    env = policy.make_env()
-    obs, ts = [], []
-    for seed in range(seeds):
-        ep = rollout(env, policy.act, seed=seed, steps=steps, record=True)
-        obs.extend(ep.observations)
-        ts.extend(range(len(ep.observations)))
-    return np.array(obs), np.array(ts, dtype=np.int64)
 
 
 def open_loop(policy: Policy, controller, obs: np.ndarray, ts: np.ndarray) -> dict:
@@ -75,7 +45,7 @@ def open_loop(policy: Policy, controller, obs: np.ndarray, ts: np.ndarray) -> di
     return {"samples": len(errors), "max_abs_error": err, "pass": err <= OPEN_LOOP_TOLERANCE}
 
 
-def closed_loop(policy: Policy, controller, seed: int = 0, steps: int = 1000, probes: int = 4) -> dict:
+def closed_loop(policy: Policy, controller, seed: int = 0, steps: int = MAX_EPISODE_STEPS, probes: int = 4) -> dict:
     """The export in the loop: right actions in every state it visits, and how far it walks.
 
     Pass/fail is on correctness: along the export's own closed-loop trajectory, its action at
@@ -112,16 +82,14 @@ def closed_loop(policy: Policy, controller, seed: int = 0, steps: int = 1000, pr
 
 
 def verify(policy: Policy, lang: str = "all", as_json: bool = False, seeds: int = 3,
-           targets: tuple[str, ...] = ()) -> int:
+           mcu_targets: tuple[str, ...] = ()) -> int:
     """Run every check; print a table (or JSON); exit status 0 only if all pass.
 
-    ``targets`` adds the on-target check of ``fspgen mcu`` for each named microcontroller.
+    ``mcu_targets`` adds the on-target check of ``fspgen mcu`` for each named microcontroller.
     """
-    from .mcu import describe, project, run_project, target  # mcu builds on this module's recorder
-
-    for name in targets:
+    for name in mcu_targets:
         target(name)  # unknown names fail before any work
-    langs = ["c", "python"] if lang == "all" else [lang]
+    langs = list(targets.names()) if lang == "all" else [targets.get(lang).name]
     obs, ts = record(policy, seeds)
     low = lower(policy)  # sympy simplification once, for every backend below
     report: dict = {"legs": policy.legs, "recorded_observations": len(obs), "checks": {}}
@@ -130,7 +98,7 @@ def verify(policy: Policy, lang: str = "all", as_json: bool = False, seeds: int 
             controller = build_controller(policy, name, Path(tmp) / name, low)
             report["checks"][name] = {"open_loop": open_loop(policy, controller, obs, ts),
                                       "closed_loop": closed_loop(policy, controller)}
-        for name in targets:
+        for name in mcu_targets:
             folder = Path(tmp) / name
             project(policy, name, folder, lowered=low, recording=(obs, ts))
             result = run_project(folder, name)

@@ -8,7 +8,7 @@
 * ``interpret`` is the naive recursive per-row interpreter, kept as the
   benchmark baseline and as an independent check in the property tests.
 
-Every path ends with ``finish``: non-finite values become 0, then clip to [-1, 1].
+Every path ends with ``spec.finish``: non-finite values become 0, then clip to [-1, 1].
 """
 
 from __future__ import annotations
@@ -18,24 +18,10 @@ from collections.abc import Callable, Sequence
 
 import numpy as np
 
+from ..spec import finish, finish_scalar
 from .program import Node, Program
 from .syntax import MATH, MATH_PRELUDE, NUMPY, Syntax
 from .tokens import OPERATORS
-
-ACTION_LOW, ACTION_HIGH = -1.0, 1.0
-
-
-def finish(values: np.ndarray) -> np.ndarray:
-    """Contract 3's last step in every backend: non-finite -> 0, then clip to [-1, 1]."""
-    values = np.where(np.isfinite(values), values, 0.0)
-    return np.clip(values, ACTION_LOW, ACTION_HIGH)
-
-
-def finish_scalar(v: float) -> float:
-    if not math.isfinite(v):
-        return 0.0
-    return ACTION_LOW if v < ACTION_LOW else ACTION_HIGH if v > ACTION_HIGH else v
-
 
 _NUMPY_MAIN: dict[str, Callable[..., np.ndarray]] = {
     "add": np.add, "sub": np.subtract, "mul": np.multiply, "div": np.divide,
@@ -71,30 +57,16 @@ def evaluate(program: Program, X: np.ndarray) -> np.ndarray:
 
 
 def interpret(node: Node, row: Sequence[float]) -> float:
-    """Naive recursive scalar interpreter (baseline and cross-check; not finished)."""
+    """Naive recursive scalar interpreter over ``tokens.OPERATORS`` (baseline and cross-check; not finished)."""
     if node.kind == "input":
         return float(row[node.index])
     if node.kind == "const":
         return node.value
     args = [interpret(c, row) for c in node.children]
     op = OPERATORS[node.name]
-    if op.protected:
-        x = args[op.guard.arg]
-        ok = abs(x) > op.guard.bound if op.guard.kind == "abs_gt" else x <= op.guard.bound
-        if not ok:
-            return op.fallback
-    a = args[0]
-    if node.name == "add":
-        return a + args[1]
-    if node.name == "sub":
-        return a - args[1]
-    if node.name == "mul":
-        return a * args[1]
-    if node.name == "div":
-        return a / args[1]
-    if not math.isfinite(a) and node.name in ("sin", "cos"):
-        return math.nan
-    return {"sin": math.sin, "cos": math.cos, "exp": math.exp, "log": lambda v: math.log(abs(v))}[node.name](a)
+    if op.protected and not op.guard.holds(args):
+        return op.fallback
+    return op.main(*args)
 
 
 def print_node(node: Node, syntax: Syntax, inputs: Callable[[int], str],

@@ -10,7 +10,6 @@ every threshold; otherwise the original is kept.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -18,46 +17,36 @@ import sympy as sp
 
 from .evaluate import _numpy_apply, evaluate, finish
 from .program import Node, Program
-from .tokens import DIV_EPS, EXP_MAX, LOG_EPS, OPERATORS
+from .tokens import OPERATORS, threshold_probes
 
 
-class pdiv(sp.Function):  # noqa: N801 (printed name)
-    """Protected division (tokens.OPERATORS['div'])."""
-
-    nargs = 2
-
-    @classmethod
-    def eval(cls, a, b):
-        if b.is_Number:
-            return a / b if abs(float(b)) > DIV_EPS else sp.Float(OPERATORS["div"].fallback)
-        return None
+def _fold(name: str, args: tuple) -> sp.Expr:
+    """The main expression of a protected operator whose guarded argument is a number that passes."""
+    if name == "div":
+        return args[0] / args[1]  # exact (rational) for two numbers, symbolic otherwise
+    return sp.Float(OPERATORS[name].main(*(float(a) for a in args)))  # unary: the argument is the number
 
 
-class plog(sp.Function):  # noqa: N801
-    """Protected log of the absolute value (tokens.OPERATORS['log'])."""
+def _protected_function(name: str) -> type[sp.Function]:
+    """A sympy Function for protected operator ``name`` whose folding follows ``tokens.OPERATORS``."""
+    op = OPERATORS[name]
 
-    nargs = 1
+    def eval_(cls, *args):  # noqa: ARG001 (sympy's classmethod signature)
+        x = args[op.guard.arg]
+        if not x.is_Number:
+            return None
+        if not op.guard.holds([float(a) if a.is_Number else 0.0 for a in args]):
+            return sp.Float(op.fallback)
+        return _fold(name, args)
 
-    @classmethod
-    def eval(cls, a):
-        if a.is_Number:
-            return sp.Float(math.log(abs(float(a)))) if abs(float(a)) > LOG_EPS else sp.Float(0.0)
-        return None
-
-
-class pexp(sp.Function):  # noqa: N801
-    """Saturating exp (tokens.OPERATORS['exp'])."""
-
-    nargs = 1
-
-    @classmethod
-    def eval(cls, a):
-        if a.is_Number:
-            return sp.Float(math.exp(float(a))) if float(a) <= EXP_MAX else sp.Float(OPERATORS["exp"].fallback)
-        return None
+    return type(f"p{name}", (sp.Function,), {
+        "nargs": op.arity, "eval": classmethod(eval_), "__module__": __name__,
+        "__doc__": f"Protected {name} (tokens.OPERATORS[{name!r}]): folds only on a numeric guarded argument."})
 
 
-PROTECTED_FUNCTIONS = {"div": pdiv, "log": plog, "exp": pexp}
+PROTECTED_FUNCTIONS: dict[str, type[sp.Function]] = {
+    name: _protected_function(name) for name, op in OPERATORS.items() if op.protected}
+pdiv, plog, pexp = PROTECTED_FUNCTIONS["div"], PROTECTED_FUNCTIONS["log"], PROTECTED_FUNCTIONS["exp"]
 _PLAIN = {"add": lambda a, b: a + b, "sub": lambda a, b: a - b, "mul": lambda a, b: a * b,
           "sin": sp.sin, "cos": sp.cos}
 assert set(_PLAIN) | set(PROTECTED_FUNCTIONS) == set(OPERATORS)
@@ -79,11 +68,8 @@ def to_sympy(node: Node, symbols: list[sp.Symbol]) -> sp.Expr:
     return fn(*args)
 
 
-_NUMPY_MODULE = {
-    "pdiv": lambda a, b: _numpy_apply("div", [np.asarray(a, float), np.asarray(b, float)]),
-    "plog": lambda a: _numpy_apply("log", [np.asarray(a, float)]),
-    "pexp": lambda a: _numpy_apply("exp", [np.asarray(a, float)]),
-}
+_NUMPY_MODULE = {fn.__name__: (lambda name: lambda *a: _numpy_apply(name, [np.asarray(x, float) for x in a]))(name)
+                 for name, fn in PROTECTED_FUNCTIONS.items()}
 
 
 def numeric(exprs: list[sp.Expr], n_inputs: int):
@@ -105,8 +91,7 @@ def probe_points(n_inputs: int, rows: int = 2000, seed: int = 0) -> np.ndarray:
     rng = np.random.default_rng(seed)
     X = rng.normal(0.0, 1.0, (rows, n_inputs))
     X[: rows // 4] *= 5.0
-    edges = np.array([0.0, DIV_EPS, -DIV_EPS, DIV_EPS * (1 + 1e-6), DIV_EPS * (1 - 1e-6),
-                      LOG_EPS, -LOG_EPS, EXP_MAX, EXP_MAX + 1e-6, 25.0, -25.0, 1.0, -1.0])
+    edges = np.array(threshold_probes())
     k = rows // 4
     X[k: 2 * k] = rng.choice(edges, size=(k, n_inputs))
     return X

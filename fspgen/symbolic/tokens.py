@@ -1,8 +1,9 @@
 """The token library and the protected operators: the one definition of the language.
 
 Every backend (numpy evaluator, compiled Python, sympy, C and Python exporters)
-derives its code from the tables here; ``tests/test_tokens.py`` checks that each
-backend covers exactly this token set.
+derives its code from the tables here (``Syntax`` refuses a spelling that does not cover
+exactly this operator set; ``tests/test_symbolic.py`` checks every backend against
+``interpret``, the reference built from ``Operator.main`` and ``Guard.holds``).
 
 Protected operators are ``guard ? main : fallback``. The thresholds are powers of
 two and the saturation bound of ``exp`` is small, so that:
@@ -19,6 +20,7 @@ two and the saturation bound of ``exp`` is small, so that:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 DIV_EPS = 2.0 ** -10
@@ -42,6 +44,11 @@ class Guard:
     kind: str
     bound: float
 
+    def holds(self, args: "tuple[float, ...] | list[float]") -> bool:
+        """Whether the main expression applies to these (scalar) arguments; False for NaN."""
+        x = args[self.arg]
+        return abs(x) > self.bound if self.kind == "abs_gt" else x <= self.bound
+
 
 @dataclass(frozen=True)
 class Operator:
@@ -49,6 +56,7 @@ class Operator:
 
     name: str
     arity: int
+    main: Callable[..., float]  # scalar reference of the main expression (Python floats)
     guard: Guard | None = None
     fallback: float | None = None
     commutative: bool = False  # f(a, b) == f(b, a) bit for bit in IEEE arithmetic
@@ -59,16 +67,27 @@ class Operator:
 
 
 OPERATORS: dict[str, Operator] = {op.name: op for op in (
-    Operator("add", 2, commutative=True),
-    Operator("sub", 2),
-    Operator("mul", 2, commutative=True),
-    Operator("div", 2, Guard(1, "abs_gt", DIV_EPS), 1.0),
-    Operator("sin", 1),
-    Operator("cos", 1),
-    Operator("exp", 1, Guard(0, "le", EXP_MAX), math.exp(EXP_MAX)),
-    Operator("log", 1, Guard(0, "abs_gt", LOG_EPS), 0.0),
+    Operator("add", 2, lambda a, b: a + b, commutative=True),
+    Operator("sub", 2, lambda a, b: a - b),
+    Operator("mul", 2, lambda a, b: a * b, commutative=True),
+    Operator("div", 2, lambda a, b: a / b, Guard(1, "abs_gt", DIV_EPS), 1.0),
+    Operator("sin", 1, lambda a: math.sin(a) if math.isfinite(a) else math.nan),
+    Operator("cos", 1, lambda a: math.cos(a) if math.isfinite(a) else math.nan),
+    Operator("exp", 1, math.exp, Guard(0, "le", EXP_MAX), math.exp(EXP_MAX)),
+    Operator("log", 1, lambda a: math.log(abs(a)), Guard(0, "abs_gt", LOG_EPS), 0.0),
 )}
-"""Main expressions: add a+b, sub a-b, mul a*b, div a/b, sin, cos, exp, log(|a|)."""
+"""Main expressions: add a+b, sub a-b, mul a*b, div a/b, sin, cos, exp, log(|a|). sin and cos of an
+infinite argument are NaN (as in numpy and C; Python's math raises), so the finish rule makes them 0."""
+
+
+def threshold_probes() -> tuple[float, ...]:
+    """Arguments on, beside and across every protected operator's threshold (for numeric guards and tests)."""
+    out: list[float] = [0.0, 1.0, -1.0]
+    for op in OPERATORS.values():
+        if op.guard is not None:
+            b = op.guard.bound
+            out += [b, -b, b * (1 + 1e-6), b * (1 - 1e-6), b + 5.0]
+    return tuple(dict.fromkeys(out))
 
 TRIG = frozenset({"sin", "cos"})
 INVERSE_PAIRS = frozenset({("exp", "log"), ("log", "exp")})

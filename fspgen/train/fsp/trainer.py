@@ -12,15 +12,15 @@ gradient. Without Dim-X it samples 2N expressions over the global observation.
 
 Which sampled policy is "the best" is decided on held-out seeds: the top of
 each batch (when it beats the candidates validated so far on the training
-episodes) is re-run on ``--validate-episodes`` full 1000-step episodes of other
+episodes) is re-run on ``--validate-episodes`` full-length episodes of other
 seeds, and policy.json holds the best by that validation return. A policy that
 only fits the training episodes (a gait that falls at step 501, or on the next
 seed) is then not what the user gets.
 
-The numbers of a shape are fitted, not sampled (``fitting.py``): every iteration the best new
-structure of the batch gets ``--fit-steps`` steps of augmented random search on its constants and
-input gains, and the fitted policy is validated like any other. The last ``--polish-fraction`` of
-the ``--time-budget`` goes to ARS on the best validated fit alone. The generator is trained on the
+The numbers of a shape are fitted, not sampled (``fitting.py``): the last ``--polish-fraction`` of
+the ``--time-budget`` goes to augmented random search on the constants and input gains of the best
+validated policy (the polish). With ``--fit-top K`` the K best new structures of every batch are
+also fitted for ``--fit-steps`` steps during the search, and validated like any other. The generator is trained on the
 batch as sampled (eq. 8–9); the fitted score of a structure replaces its sampled one in that
 gradient, so the RNN learns which shapes fit well (as DSO does with its constant optimiser).
 
@@ -31,38 +31,35 @@ resume exactly: generator, optimiser, RNG states, evaluation cache, best).
 
 from __future__ import annotations
 
-import argparse
-import csv
-import json
 import pickle
-import signal
 import time
 from collections.abc import Callable
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 import torch
-from tqdm import tqdm
 
-from .. import __version__
-from ..dimx import LEG_ACT_DIM, LEG_OBS_DIM, PATTERNS, input_group, input_names, phase_pattern
-from ..envs import check_legs
-from ..envs.multileg_walker import FALL_REWARD
-from ..errors import FspgenError
+from ... import __version__
+from ...dimx import PATTERNS, input_names, phase_pattern
+from ...envs.multileg_walker import FALL_REWARD
+from ...errors import FspgenError
+from ...policy import Policy
+from ...spec import LEG_ACT_DIM, LEG_OBS_DIM, MAX_EPISODE_STEPS, act_dim, obs_dim
+from ...symbolic import Library
+from ...symbolic.program import canonical_tokens
+from ..base import CHECKPOINT, Trainer
 from ..evaluator import EnvSpec, JointEvaluator, Result, make_backend
+from ..fitting import ARSConfig, ARSFitter, parametrize
 from ..generator import GeneratorConfig, PolicyGenerator
-from ..policy import Policy, obs_dim
-from ..paper import walk_distance
-from ..symbolic import Library
-from ..symbolic.program import canonical_tokens
-from .fitting import ARSConfig, ARSFitter, parametrize
+from ..priors import input_prior
+from .config import FSPConfig
 
 METRICS = ["iteration", "best_return", "best_distance", "best_validation_return", "best_validation_distance",
            "validated", "best_score", "best_validation_score", "batch_best_return", "batch_mean_return",
            "batch_mean_distance", "quantile_return", "entropy", "loss", "seconds", "env_steps", "cache_hits",
            "phase_pattern", "phase", "wall_seconds", "fitted", "fit_validation_distance"]
 LEARNABLE = list(PATTERNS)
-OBJECTIVES = ("walk", "return", "progress", "distance")
 
 
 def objective(results: list[Result], kind: str) -> np.ndarray:
@@ -93,64 +90,6 @@ def selection_score(results: list[Result], kind: str) -> np.ndarray:
     return np.array([r.distance - (r.distance + FALL_COST_M) * r.falls for r in results])
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("FSP")
-    g.add_argument("--iterations", type=int, default=1000, help="most search iterations (the time budget "
-                   "usually ends the search first)")
-    g.add_argument("--time-budget", type=float, default=20.0, metavar="MINUTES",
-                   help="wall time of the whole run; the search stops at (1 - polish fraction) of it")
-    g.add_argument("--target-distance", type=float, default=None, metavar="METRES",
-                   help="stop once the best policy's held-out distance reaches this")
-    g.add_argument("--batch-size", type=int, default=128)
-    g.add_argument("--episodes", type=int, default=2, help="episodes per policy (N_E)")
-    g.add_argument("--episode-steps", type=int, default=500, help="training episode length (eval uses 1000)")
-    g.add_argument("--stall-steps", type=int, default=100, help="end a training episode after this many steps "
-                   "without 0.1 m of progress (0: never)")
-    g.add_argument("--seed", type=int, default=0)
-    g.add_argument("--objective", choices=OBJECTIVES, default="walk",
-                   help="what the gradient and the selection maximise: walk (distance, halved for an "
-                   "episode that falls; in the held-out selection a fall counts as -50 m), the env's return "
-                   "(the paper), progress (the return without the fall penalty; a fall still ends the "
-                   "episode), or distance")
-    g.add_argument("--validate-episodes", type=int, default=8, help="held-out 1000-step episodes that pick the "
-                   "best policy (0: pick by training return)")
-    g.add_argument("--validate-top", type=int, default=2, help="batch leaders validated per iteration")
-    g.add_argument("--epsilon", type=float, default=0.1, help="risk-seeking quantile")
-    g.add_argument("--entropy-weight", type=float, default=0.01, help="beta")
-    g.add_argument("--entropy-gamma", type=float, default=0.7, help="per-position entropy discount")
-    g.add_argument("--lr", type=float, default=5e-3)
-    g.add_argument("--hidden", type=int, default=32)
-    g.add_argument("--cell", choices=("lstm", "gru"), default="lstm")
-    g.add_argument("--min-len", type=int, default=4)
-    g.add_argument("--max-len", type=int, default=30)
-    g.add_argument("--soft-len", type=float, default=10.0)
-    g.add_argument("--constants", default="0.1,1.0,5.0", help="comma-separated constant tokens")
-    g.add_argument("--input-prior", choices=("grouped", "uniform"), default="grouped",
-                   help="grouped: each sensor (clock, hull, leg joints, lidar) gets the same share of input "
-                   "samples; uniform: each input does (the 10 lidar rays then take half)")
-    g.add_argument("--phases", default="alternating",
-                   help=f"Dim-X phases: a pattern ({', '.join(PATTERNS)}), 'learn', or comma-separated radians")
-    g.add_argument("--period", type=int, default=60, help="clock period in steps")
-    g.add_argument("--torque-cost", choices=("sum", "per_pair"), default="per_pair")
-    f = p.add_argument_group("constant fitting (ARS on the constants and input gains of a structure)")
-    f.add_argument("--fit", choices=("ars", "none"), default="ars", help="none: the paper's FSP, constants as sampled, no polish")
-    f.add_argument("--fit-top", type=int, default=0, help="new structures of each batch to fit during the search "
-                   "(0: none; fitting inside the search costs iterations, see the README's A/B table)")
-    f.add_argument("--fit-steps", type=int, default=8, help="ARS steps per fitted structure during the search")
-    f.add_argument("--fit-directions", type=int, default=8, help="ARS antithetic directions per step")
-    f.add_argument("--fit-keep", type=int, default=4, help="ARS directions kept per step (top b)")
-    f.add_argument("--fit-step-size", type=float, default=0.05, help="ARS alpha, relative to each parameter's scale")
-    f.add_argument("--fit-noise", type=float, default=0.05, help="ARS nu, relative to each parameter's scale")
-    f.add_argument("--fit-episodes", type=int, default=1, help="1000-step episodes per ARS candidate")
-    f.add_argument("--polish-fraction", type=float, default=0.25,
-                   help="share of --time-budget spent fitting the best structure alone after the search")
-    f.add_argument("--polish-steps", type=int, default=0, help="most ARS steps of the polish (0: until the budget)")
-    f.add_argument("--validate-every", type=int, default=5, help="polish: validate the fit every this many steps")
-    g.add_argument("--workers", type=int, default=0, help="evaluator processes (0: one per core)")
-    g.add_argument("--checkpoint-every", type=int, default=1, help="iterations between checkpoints; an "
-                   "interrupt inside an iteration resumes from the last one")
-
-
 def _phases_arg(text: str, legs: int) -> str | list[float]:
     if text in PATTERNS or text == "learn":
         return text
@@ -162,92 +101,45 @@ def _phases_arg(text: str, legs: int) -> str | list[float]:
     return phase_pattern(values, legs).tolist()
 
 
-def _check(args: argparse.Namespace) -> None:
-    check_legs(args.legs)
-    for name in ("iterations", "batch_size", "episodes", "episode_steps", "hidden", "min_len", "max_len", "period"):
-        if getattr(args, name) < 1:
-            raise FspgenError(f"--{name.replace('_', '-')} must be at least 1, got {getattr(args, name)}")
-    for name in ("validate_episodes", "validate_top"):
-        if getattr(args, name) < 0 or (name == "validate_top" and args.validate_top < 1):
-            raise FspgenError(f"--{name.replace('_', '-')} must be at least {int(name == 'validate_top')}, "
-                              f"got {getattr(args, name)}")
-    if args.fit_top < 0:
-        raise FspgenError(f"--fit-top must be at least 0, got {args.fit_top}")
-    for name in ("fit_steps", "fit_directions", "fit_keep", "fit_episodes", "validate_every"):
-        if getattr(args, name) < 1:
-            raise FspgenError(f"--{name.replace('_', '-')} must be at least 1, got {getattr(args, name)}")
-    if args.fit_keep > args.fit_directions:
-        raise FspgenError(f"--fit-keep {args.fit_keep} exceeds --fit-directions {args.fit_directions}")
-    for name in ("fit_step_size", "fit_noise", "time_budget"):
-        if not (getattr(args, name) > 0 and np.isfinite(getattr(args, name))):
-            raise FspgenError(f"--{name.replace('_', '-')} must be a positive number, got {getattr(args, name)}")
-    if not 0 <= args.polish_fraction < 1:
-        raise FspgenError(f"--polish-fraction must be in [0, 1), got {args.polish_fraction}")
-    if args.polish_steps < 0:
-        raise FspgenError(f"--polish-steps must be at least 0, got {args.polish_steps}")
-    if args.target_distance is not None and not np.isfinite(args.target_distance):
-        raise FspgenError(f"--target-distance must be a finite number, got {args.target_distance}")
-    if not 0 < args.epsilon <= 1:
-        raise FspgenError(f"--epsilon must be in (0, 1], got {args.epsilon}")
-    if args.min_len > args.max_len:
-        raise FspgenError(f"--min-len {args.min_len} exceeds --max-len {args.max_len}")
+class FSPTrainer(Trainer):
+    """One FSP run (search, then polish) in one run directory."""
 
+    metrics = METRICS
 
-def input_prior(library: Library, names: list[str], kind: str) -> tuple[float, ...]:
-    """Log-weights per token that give every sensor group the same share of the input samples.
-
-    The total probability of "some input" is unchanged (the weights average to 1 over inputs);
-    operators and constants get 0. Without it the 10 lidar rays, which matter little on this
-    terrain, take half of all input draws and the one clock input a twentieth.
-    """
-    if kind == "uniform":
-        return ()
-    groups = [input_group(n) for n in names]
-    size = {g: groups.count(g) for g in groups}
-    weight = {g: len(names) / (len(size) * size[g]) for g in size}
-    by_input = {f"s{i}": float(np.log(weight[g])) for i, g in enumerate(groups)}
-    return tuple(by_input.get(tok, 0.0) for tok in library.tokens)
-
-
-class FSPTrainer:
-    """One training run in one run directory."""
-
-    def __init__(self, args: argparse.Namespace) -> None:
-        _check(args)
-        self.args = args
-        self.dir = Path(args.output)
-        self.dimx = args.method == "fsp-dimx"
-        self.phases_mode = _phases_arg(args.phases, args.legs) if self.dimx else None
-        constants = tuple(c.strip() for c in args.constants.split(",") if c.strip())
-        n_in = LEG_OBS_DIM if self.dimx else obs_dim(args.legs)
-        n_out = LEG_ACT_DIM if self.dimx else 2 * args.legs
+    def __init__(self, config: FSPConfig) -> None:
+        super().__init__(config)
+        cfg = config
+        self.dimx = config.dimx
+        self.phases_mode = _phases_arg(cfg.phases, cfg.legs) if self.dimx else None
+        constants = tuple(c.strip() for c in cfg.constants.split(",") if c.strip())
+        n_in = LEG_OBS_DIM if self.dimx else obs_dim(cfg.legs)
+        n_out = LEG_ACT_DIM if self.dimx else act_dim(cfg.legs)
         self.library = Library(n_inputs=n_in, constants=constants)
-        Policy(legs=args.legs, expressions=[["s0"]] * n_out, dimx=self.dimx, period=args.period)  # validates shapes
-        torch.manual_seed(args.seed)
-        self.torch_gen = torch.Generator().manual_seed(args.seed)
+        Policy(legs=cfg.legs, expressions=[["s0"]] * n_out, dimx=self.dimx, period=cfg.period)  # validates shapes
+        torch.manual_seed(cfg.seed)
+        self.torch_gen = torch.Generator().manual_seed(cfg.seed)
         self.generator = PolicyGenerator(self.library, n_out, GeneratorConfig(
-            hidden=args.hidden, cell=args.cell, min_len=args.min_len, max_len=args.max_len, soft_len=args.soft_len,
-            token_log_prior=input_prior(self.library, input_names(self.dimx, args.legs), args.input_prior)))
+            hidden=cfg.hidden, cell=cfg.cell, min_len=cfg.min_len, max_len=cfg.max_len, soft_len=cfg.soft_len,
+            token_log_prior=input_prior(self.library, input_names(self.dimx, cfg.legs), cfg.input_prior)))
         self.phase_logits = torch.zeros(len(LEARNABLE), requires_grad=True)
         params = list(self.generator.parameters()) + ([self.phase_logits] if self.phases_mode == "learn" else [])
-        self.optim = torch.optim.Adam(params, lr=args.lr)
-        seeds = tuple(int(s) for s in np.random.SeedSequence(args.seed).generate_state(args.episodes) % (2 ** 31))
-        spec = EnvSpec(args.legs, args.period, args.torque_cost)
-        self.evaluator = JointEvaluator(spec, seeds, max_steps=args.episode_steps, stall_steps=args.stall_steps)
-        held_out = np.random.SeedSequence([args.seed, 1]).generate_state(args.validate_episodes) % (2 ** 31)
-        self.validator = JointEvaluator(spec, tuple(int(s) for s in held_out), max_steps=1000,
-                                        stall_steps=args.stall_steps)
+        self.optim = torch.optim.Adam(params, lr=cfg.lr)
+        seeds = tuple(int(s) for s in np.random.SeedSequence(cfg.seed).generate_state(cfg.episodes) % (2 ** 31))
+        spec = EnvSpec(cfg.legs, cfg.period, cfg.torque_cost)
+        self.evaluator = JointEvaluator(spec, seeds, max_steps=cfg.episode_steps, stall_steps=cfg.stall_steps)
+        held_out = np.random.SeedSequence([cfg.seed, 1]).generate_state(cfg.validate_episodes) % (2 ** 31)
+        self.validator = JointEvaluator(spec, tuple(int(s) for s in held_out), max_steps=MAX_EPISODE_STEPS,
+                                        stall_steps=cfg.stall_steps)
         self.spec = spec
         self.iteration = 0
         self.best: dict | None = None
         self.validated_train_scores: list[float] = []  # training scores of every validated candidate
-        self.ars = ARSConfig(args.fit_directions, args.fit_keep, args.fit_step_size, args.fit_noise)
+        self.ars = ARSConfig(cfg.fit_directions, cfg.fit_keep, cfg.fit_step_size, cfg.fit_noise)
         self.fitted: set[tuple] = set()       # canonical structures fitted so far (each is fitted once)
         self.fits = 0                         # fits started, names each fit's seed stream
         self.polisher: ARSFitter | None = None
         self.phase = "search"
-        self.wall = 0.0                       # seconds of training so far, over every resume
-        self.walked_at: float | None = None   # wall seconds when the held-out distance passed the paper's
+        self.finished: str | None = None      # why the run is over, once it is
         self.fit_env_steps = 0
         self.polish_id = 0
         self.polish_steps = 0
@@ -255,7 +147,7 @@ class FSPTrainer:
     # -- phases -----------------------------------------------------------------------------------
     def _sample_phases(self, batch: int) -> tuple[list, torch.Tensor, torch.Tensor, list[str]]:
         """Per-policy phases, their log-probabilities and entropy (zero unless learnable)."""
-        legs = self.args.legs
+        legs = self.config.legs
         if not self.dimx:
             return [None] * batch, torch.zeros(batch), torch.zeros(batch), [""] * batch
         if self.phases_mode != "learn":
@@ -270,7 +162,7 @@ class FSPTrainer:
 
     # -- one iteration ----------------------------------------------------------------------------
     def step(self) -> dict:
-        a = self.args
+        a = self.config
         t0 = time.perf_counter()
         steps0 = self.evaluator.env_steps + self.validator.env_steps + self.fit_env_steps
         hits0 = self.evaluator.cache_hits
@@ -310,12 +202,12 @@ class FSPTrainer:
     # -- constant fitting ---------------------------------------------------------------------------
     def _fit_score(self, fit_id: int, phases: list[float] | None) -> "Callable":
         """The ARS scorer of one fit: every step runs all candidates on the same fresh terrain seeds."""
-        a = self.args
+        a = self.config
 
         def score(policies: list[list[list[str]]], step: int) -> np.ndarray:
             seq = np.random.SeedSequence([a.seed, 2, fit_id, step])
             seeds = tuple(int(x) for x in seq.generate_state(a.fit_episodes) % (2 ** 31))
-            ev = JointEvaluator(self.spec, seeds, max_steps=1000, stall_steps=a.stall_steps,
+            ev = JointEvaluator(self.spec, seeds, max_steps=MAX_EPISODE_STEPS, stall_steps=a.stall_steps,
                                 backend=self.evaluator.backend)
             results = ev.results(policies, [phases] * len(policies))
             self.fit_env_steps += ev.env_steps
@@ -326,13 +218,13 @@ class FSPTrainer:
     def _new_fitter(self, template, theta: np.ndarray) -> ARSFitter:
         """An ARS fitter with the next fit number and its own seed stream."""
         self.fits += 1
-        seed = int(np.random.SeedSequence([self.args.seed, 3, self.fits]).generate_state(1)[0])
+        seed = int(np.random.SeedSequence([self.config.seed, 3, self.fits]).generate_state(1)[0])
         return ARSFitter(template, theta, self.ars, seed=seed)
 
     def _fit_leaders(self, tokens: list, phases: list, names: list[str], S: np.ndarray) -> tuple[int, float | str]:
         """Fit the best ``--fit-top`` structures of the batch not fitted before; their fitted held-out
         score replaces the sampled one in ``S`` (in place). Returns (how many, best fitted held-out distance)."""
-        a = self.args
+        a = self.config
         if a.fit == "none" or a.fit_top == 0:
             return 0, ""
         chosen = []
@@ -377,7 +269,7 @@ class FSPTrainer:
 
     def polish_step(self) -> dict:
         """One ARS step on the best structure; every ``--validate-every`` steps the fit is validated."""
-        a = self.args
+        a = self.config
         t0 = time.perf_counter()
         steps0 = self.fit_env_steps + self.validator.env_steps
         fitter = self.polisher
@@ -404,7 +296,7 @@ class FSPTrainer:
     def _select(self, tokens: list, phases: list, names: list[str], S: np.ndarray, R: np.ndarray,
                 D: np.ndarray) -> int:
         """Update the best policy from this batch (scores ``S``); returns how many were validated."""
-        a = self.args
+        a = self.config
         order = [int(i) for i in np.argsort(-S, kind="stable")]
         if a.validate_episodes == 0:
             b = order[0]
@@ -443,7 +335,7 @@ class FSPTrainer:
 
     # -- persistence ------------------------------------------------------------------------------
     def best_policy(self) -> Policy:
-        a, best = self.args, self.best
+        a, best = self.config, self.best
         meta = {"method": a.method, "seed": a.seed, "iterations": self.iteration, "best_iteration": best["iteration"],
                 "train_return": best["return"], "train_distance": best["distance"],
                 "train_episode_steps": a.episode_steps, "phase_pattern": best["pattern"],
@@ -453,7 +345,7 @@ class FSPTrainer:
                 "fitted": "fit" in best, "phase": self.phase, "wall_seconds": round(self.wall, 1),
                 "time_to_walk_seconds": self.walked_at,
                 "fspgen_version": __version__,
-                "args": {k: v for k, v in vars(a).items() if k != "func" and isinstance(v, (int, float, str, bool))}}
+                "args": {k: v for k, v in asdict(a).items() if isinstance(v, (int, float, str, bool))}}
         return Policy(legs=a.legs, expressions=best["expressions"], dimx=self.dimx, phases=best["phases"],
                       period=a.period, torque_cost=a.torque_cost, meta=meta)
 
@@ -468,19 +360,23 @@ class FSPTrainer:
                  "phase_logits": self.phase_logits.detach().clone(), "optim": self.optim.state_dict(),
                  "torch_rng": torch.get_rng_state(), "sample_rng": self.torch_gen.get_state(),
                  "cache": pickle.dumps(self.evaluator.cache), "validation_cache": pickle.dumps(self.validator.cache),
-                 "validated_train_scores": self.validated_train_scores, "args": vars(self.args) | {"func": None},
+                 "validated_train_scores": self.validated_train_scores, "config": asdict(self.config),
                  "fitted": sorted(self.fitted, key=repr), "fits": self.fits, "phase": self.phase, "wall": self.wall,
                  "walked_at": self.walked_at, "fit_env_steps": self.fit_env_steps,
                  "polisher": None if self.polisher is None else self.polisher.state(),
                  "polish_id": self.polish_id, "polish_steps": self.polish_steps}
-        tmp = self.dir / "checkpoint.pt.tmp"
+        tmp = self.dir / (CHECKPOINT + ".tmp")
         torch.save(state, tmp)
-        tmp.replace(self.dir / "checkpoint.pt")
+        tmp.replace(self.dir / CHECKPOINT)
+
+    @staticmethod
+    def saved_config(run_dir: Path) -> dict:
+        return torch.load(run_dir / CHECKPOINT, weights_only=False)["config"]
 
     def load_checkpoint(self) -> None:
-        path = self.dir / "checkpoint.pt"
+        path = self.dir / CHECKPOINT
         if not path.exists():
-            raise FspgenError(f"--resume: no checkpoint.pt in {self.dir}")
+            raise FspgenError(f"--resume: no {CHECKPOINT} in {self.dir}")
         state = torch.load(path, weights_only=False)
         self.iteration, self.best = state["iteration"], state["best"]
         self.generator.load_state_dict(state["generator"])
@@ -499,118 +395,45 @@ class FSPTrainer:
         self.polish_id, self.polish_steps = state["polish_id"], state["polish_steps"]
 
 
-def _write_metrics_row(path: Path, row: dict) -> None:
-    new = not path.exists()
-    with path.open("a", newline="") as f:
-        w = csv.DictWriter(f, fieldnames=METRICS)
-        if new:
-            w.writeheader()
-        w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
 
+    # -- the run loop's hooks (train/base.py) -------------------------------------------------------
+    def start(self) -> None:
+        self.evaluator.backend = self.validator.backend = make_backend(self.config.workers)
 
-RESUME_KEYS = ("method", "legs", "seed", "batch_size", "episodes", "phases", "period", "torque_cost", "constants",
-               "max_len", "min_len", "hidden", "cell", "episode_steps", "validate_episodes", "validate_top",
-               "input_prior", "objective", "fit", "fit_top", "fit_steps", "fit_directions", "fit_keep",
-               "fit_step_size", "fit_noise", "fit_episodes", "validate_every")
-"""What a resumed run keeps from its first start; other options keep theirs unless given on the command line."""
+    def close(self) -> None:
+        self.evaluator.backend.close()
 
+    def iterate(self) -> dict | None:
+        """One search iteration or polish step; None when the search just ended (the phase changed)."""
+        c = self.config
+        if self.phase == "search":
+            search_end = c.time_budget * 60 * (1 - c.polish_fraction) if c.fit == "ars" else np.inf
+            if self.iteration >= c.iterations or self.wall >= search_end:
+                if c.fit == "none" or c.polish_fraction == 0:
+                    self.finished = "search done"
+                else:
+                    self.start_polish()
+                return None
+            return self.step()
+        return self.polish_step()
 
-class _Stop(Exception):
-    """SIGTERM, raised in the main loop so that it ends like Ctrl-C."""
+    def done(self) -> str | None:
+        c, best = self.config, self.best
+        if self.finished:
+            return self.finished
+        if c.target_distance is not None and best and best.get("validation_distance", -np.inf) >= c.target_distance:
+            return f"held-out distance {best['validation_distance']:.2f} m reached --target-distance {c.target_distance:g}"
+        if self.phase == "polish" and (self.polisher is None or
+                                       (c.polish_steps and self.polish_steps >= c.polish_steps)):
+            return "polish done"
+        return None
 
-
-def _on_sigterm(signum, frame):  # noqa: ARG001 (signal handler signature)
-    raise _Stop
-
-
-def _done(trainer: FSPTrainer, args: argparse.Namespace) -> str | None:
-    """Why the run should stop now, or None."""
-    best = trainer.best
-    if args.target_distance is not None and best and best.get("validation_distance", -np.inf) >= args.target_distance:
-        return f"held-out distance {best['validation_distance']:.2f} m reached --target-distance {args.target_distance:g}"
-    if trainer.wall >= args.time_budget * 60:
-        return f"time budget of {args.time_budget:g} min spent"
-    if trainer.phase == "polish" and (trainer.polisher is None or
-                                      (args.polish_steps and trainer.polish_steps >= args.polish_steps)):
-        return "polish done"
-    return None
-
-
-def train(args: argparse.Namespace) -> int:
-    out = Path(args.output)
-    if args.resume:
-        saved = out / "checkpoint.pt"
-        if saved.exists():
-            from ..cli import build_parser
-
-            old = torch.load(saved, weights_only=False)["args"]
-            defaults = vars(build_parser().parse_args(["train"]))
-            for k, v in old.items():
-                # the run's own settings always; budgets and stopping rules unless given again now
-                if k in RESUME_KEYS or (k in defaults and k not in ("resume", "output", "func")
-                                        and getattr(args, k) == defaults[k]):
-                    setattr(args, k, v)
-    elif (out / "checkpoint.pt").exists():
-        raise FspgenError(f"{out} already holds a run; use --resume to continue it or pick another -o")
-    out.mkdir(parents=True, exist_ok=True)
-    trainer = FSPTrainer(args)
-    if args.resume:
-        trainer.load_checkpoint()
-    trainer.evaluator.backend = trainer.validator.backend = make_backend(args.workers)
-    (out / "config.json").write_text(json.dumps({k: v for k, v in vars(args).items() if k != "func"}, indent=2))
-    walk = walk_distance(args.legs)
-    previous = signal.signal(signal.SIGTERM, _on_sigterm)
-    bar = tqdm(initial=trainer.iteration, desc=f"{args.method} {args.legs} legs",
-               unit="it", dynamic_ncols=True)
-    search_end = args.time_budget * 60 * (1 - args.polish_fraction) if args.fit == "ars" else np.inf
-    reason, in_step = None, False
-    try:
-        while (reason := _done(trainer, args)) is None:
-            if trainer.phase == "search" and (trainer.iteration >= args.iterations or trainer.wall >= search_end):
-                if args.fit == "none" or args.polish_fraction == 0:
-                    reason = "search done"
-                    break
-                trainer.start_polish()
-                continue
-            in_step = True
-            row = trainer.step() if trainer.phase == "search" else trainer.polish_step()
-            in_step = False
-            trainer.wall += row["seconds"]
-            row["wall_seconds"] = trainer.wall
-            held_out = row["best_validation_distance"]
-            if trainer.walked_at is None and held_out != "" and held_out >= walk:
-                trainer.walked_at = round(trainer.wall, 1)
-            _write_metrics_row(out / "metrics.csv", row)
-            if row["phase"] == "search":
-                bar.update(1)
-            bar.set_postfix(phase=row["phase"], held_out=f"{held_out:.1f}m" if held_out != "" else "-",
-                            wall=f"{trainer.wall / 60:.1f}min", s_it=f"{row['seconds']:.1f}")
-            if trainer.iteration % args.checkpoint_every == 0 or row["phase"] == "polish":
-                trainer.save_checkpoint()
-    except (KeyboardInterrupt, _Stop) as stop:
-        bar.close()
-        if not in_step:  # a half-done iteration is not saved: resuming redoes it exactly
-            trainer.save_checkpoint()
-        trainer.evaluator.backend.close()
-        signal.signal(signal.SIGTERM, previous)
-        what = "terminated" if isinstance(stop, _Stop) else "interrupted"
-        print(f"{what} at iteration {trainer.iteration} ({trainer.phase}); best policy in {out / 'policy.json'}, "
-              f"resume with: fspgen train --resume -o {out}")
-        return 130
-    bar.close()
-    signal.signal(signal.SIGTERM, previous)
-    trainer.save_checkpoint()
-    trainer.evaluator.backend.close()
-    best = trainer.best
-    if best is None:
-        raise FspgenError("no policy was evaluated; raise --time-budget or --iterations")
-    held = (f"held-out {args.validate_episodes}×1000 steps: distance {best['validation_distance']:.2f} m, "
-            f"return {best['validation_return']:.1f}" if "validation_return" in best else
-            f"training episodes: distance {best['distance']:.2f} m")
-    walked = (f"time-to-walk {trainer.walked_at / 60:.1f} min (held-out distance ≥ {walk} m, paper Table I)"
-              if trainer.walked_at is not None else f"held-out distance never reached {walk} m (paper Table I)")
-    print(f"stopped: {reason}; {trainer.wall / 60:.1f} min, {trainer.iteration} search iterations, "
-          f"{trainer.polish_steps} polish steps")
-    print(f"best: {held} -> {out / 'policy.json'}")
-    print(walked)
-    return 0
+    def summary(self) -> list[str]:
+        best, c = self.best, self.config
+        if best is None:
+            raise FspgenError("no policy was evaluated; raise --time-budget or --iterations")
+        held = (f"held-out {c.validate_episodes}×{MAX_EPISODE_STEPS} steps: distance {best['validation_distance']:.2f} m, "
+                f"return {best['validation_return']:.1f}" if "validation_return" in best else
+                f"training episodes: distance {best['distance']:.2f} m")
+        return [f"{self.iteration} search iterations, {self.polish_steps} polish steps",
+                f"best: {held} -> {self.dir / 'policy.json'}"]

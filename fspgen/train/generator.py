@@ -26,7 +26,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from .symbolic.tokens import INVERSE_PAIRS, TRIG, Library
+from ..symbolic.tokens import INVERSE_PAIRS, TRIG, Library
 
 NEG = -1e9
 

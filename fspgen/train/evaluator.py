@@ -23,16 +23,17 @@ from typing import Protocol
 
 import numpy as np
 
-from .dimx import DimX
-from .envs import MultiLegWalker
-from .symbolic import Program, compile_program
-from .symbolic.program import canonical_tokens
+from ..dimx import DimX
+from ..envs import MultiLegWalker
+from ..spec import DEFAULT_PERIOD, LEG_OBS_DIM, MAX_EPISODE_STEPS
+from ..symbolic import Program, compile_program
+from ..symbolic.program import canonical_tokens
 
 
 @dataclass(frozen=True)
 class EnvSpec:
     legs: int
-    period: int = 60
+    period: int = DEFAULT_PERIOD
     torque_cost: str = "sum"
 
 
@@ -70,9 +71,9 @@ def _env(spec: EnvSpec) -> MultiLegWalker:
 def run_task(task: Task) -> Result:
     """Simulate one policy for its episodes (runs inside a worker)."""
     env = _env(task.env)
-    n_in = 20 if task.phases is not None else env.obs_dim
+    n_in = LEG_OBS_DIM if task.phases is not None else env.obs_dim
     program = Program(task.expressions, n_in)
-    dimx = DimX(env.legs, env.omega, np.array(task.phases), env.period) if task.phases is not None else None
+    dimx = DimX(env.legs, env.period, np.array(task.phases)) if task.phases is not None else None
     if dimx is not None and env.legs <= MATH_ROWS:
         # few rows: scalar Python per leg beats numpy's per-call overhead (bench/expr_speed.py)
         row_fn = compile_program(program, "math")
@@ -149,7 +150,7 @@ class JointEvaluator:
 
     env: EnvSpec
     seeds: tuple[int, ...]
-    max_steps: int = 1000
+    max_steps: int = MAX_EPISODE_STEPS
     stall_steps: int = 0
     stall_distance: float = 0.1
     backend: Backend = field(default_factory=InlineBackend)

@@ -1,82 +1,30 @@
-"""``fspgen mcu``: a microcontroller test project around the exported C controller.
-
-The project (shape in ``templates/mcu/``) holds the controller files, a test-vector
-runner (``main.c``), the board's start-up and console (``platform.c``, plus a vector
-table and linker script on Cortex-M) and ``vectors.h``: observations recorded from the
-reference policy, each with its step counter and the reference's action. ``make run``
-builds it with Debian's cross toolchain and runs it on an emulator (QEMU's MPS2 boards,
-simavr's ATmega328P), which checks every vector on target and prints PASS/FAIL;
-``run_project`` also reads flash/RAM from ``size -A`` and, on AVR, cycles per step.
-"""
+"""Generating, building and running the on-target test project (see ``harness/mcu``)."""
 
 from __future__ import annotations
 
 import re
 import shutil
 import subprocess
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from .. import __version__
-from ..errors import FspgenError
-from ..export import TEMPLATE_DIR, export, table_rows, template_environment
-from ..export.lowering import Lowered, lower
-from ..policy import Policy
-from ..symbolic.syntax import C99
-from .toolchain import STRICT_FLAGS, require, run
-from .verify import OPEN_LOOP_TOLERANCE, PREFIX, T_MAX, record
+from ... import __version__
+from ...errors import FspgenError
+from ...export import export
+from ...export.lowering import Lowered, lower
+from ...export.emit import table_rows, template_environment
+from ...policy import Policy
+from ...symbolic.syntax import C99
+from ..recording import OPEN_LOOP_TOLERANCE, PREFIX, T_MAX, record
+from ..toolchain import STRICT_FLAGS, require, run
+from .targets import RUN_TIMEOUT_S, STACK_RESERVE, Target, target
 
-MCU_DIR = TEMPLATE_DIR / "mcu"
-
-
-@dataclass(frozen=True)
-class Target:
-    """One microcontroller the project can be generated for."""
-
-    name: str
-    family: str                      # templates/mcu/<family>/
-    description: str
-    tools: tuple[tuple[str, str], ...]  # (executable, Debian package)
-    static_files: tuple[str, ...]    # copied verbatim from the family folder
-    ram_bytes: int                   # of the real part, for the fit check
-    vector_budget_bytes: int         # flash spent on embedded test vectors
-    settings: tuple[tuple[str, str], ...] = ()
-
-    @property
-    def context(self) -> dict[str, str]:
-        return dict(self.settings)
-
-
-ARM_TOOLS = (("arm-none-eabi-gcc", "gcc-arm-none-eabi"), ("arm-none-eabi-size", "binutils-arm-none-eabi"),
-             ("qemu-system-arm", "qemu-system-arm"), ("make", "make"))
-TARGETS = {
-    "cortex-m4": Target("cortex-m4", "cortex-m", "Cortex-M4F (QEMU mps2-an386, hardware float32)", ARM_TOOLS,
-                        ("platform.c", "startup.c", "mps2.ld"), 4 << 20, 256 << 10,
-                        (("machine", "mps2-an386"),
-                         ("cpu_flags", "-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16"))),
-    "cortex-m3": Target("cortex-m3", "cortex-m", "Cortex-M3 (QEMU mps2-an385, software float)", ARM_TOOLS,
-                        ("platform.c", "startup.c", "mps2.ld"), 4 << 20, 256 << 10,
-                        (("machine", "mps2-an385"), ("cpu_flags", "-mcpu=cortex-m3 -mthumb"))),
-    "atmega328p": Target("atmega328p", "avr", "ATmega328P at 16 MHz (simavr, 32 KB flash, 2 KB RAM)",
-                         (("avr-gcc", "gcc-avr"), ("avr-size", "binutils-avr"), ("simavr", "simavr"),
-                          ("make", "make")),
-                         ("platform.c",), 2048, 16 << 10, (("f_cpu", "16000000"),)),
-}
-STACK_RESERVE = 384  # bytes of the 2 KB kept for the stack, printf and the controller's locals
-RUN_TIMEOUT_S = 300
-
-
-def target(name: str) -> Target:
-    try:
-        return TARGETS[name]
-    except KeyError:
-        raise FspgenError(f"unknown --target {name!r}; choose one of: {', '.join(TARGETS)}") from None
+MCU_DIR = Path(__file__).parent / "templates"
 
 
 def _io_bytes(policy: Policy) -> int:
-    return 4 * (policy.obs_dim + 2 * policy.legs)
+    return 4 * (policy.obs_dim + policy.act_dim)
 
 
 def check_fits(policy: Policy, tgt: Target) -> None:
@@ -98,7 +46,7 @@ def make_vectors(policy: Policy, tgt: Target, count: int = 32, obs: np.ndarray |
     rollouts instead of recording new ones. The flash budget of the target caps the count.
     Given ``obs``/``ts`` are used as they are (e.g. crafted to hit every protected branch).
     """
-    per_case = 4 * (policy.obs_dim + 2 * policy.legs + 1)
+    per_case = 4 * (policy.obs_dim + policy.act_dim + 1)
     count = max(1, min(count, tgt.vector_budget_bytes // per_case))
     if obs is None:
         rec_obs, rec_t = recording or record(policy, seeds=2)
@@ -126,15 +74,15 @@ def project(policy: Policy, target_name: str, out_dir: Path, source: str = "poli
     low = lowered or lower(policy)
     paths = export(policy, "c", out_dir, PREFIX, source, lowered=low)
     t, o, a = make_vectors(policy, tgt, count, obs, ts, recording)
-    env = template_environment()
+    env = template_environment(MCU_DIR)
     ctx = {"prefix": PREFIX, "PREFIX": PREFIX.upper(), "version": __version__, "target": tgt.name,
            "source": Path(source).name, "digest": low.digest, "count": len(t),
-           "tolerance": C99.number(OPEN_LOOP_TOLERANCE), "obs_dim": policy.obs_dim, "act_dim": 2 * policy.legs,
+           "tolerance": C99.number(OPEN_LOOP_TOLERANCE), "obs_dim": policy.obs_dim, "act_dim": policy.act_dim,
            "t_rows": table_rows([f"{int(v)}UL" for v in t]), "obs_rows": [_float_row(r) for r in o],
            "act_rows": [_float_row(r) for r in a], "strict_flags": " ".join(STRICT_FLAGS),
            "timeout": RUN_TIMEOUT_S, **tgt.context}
-    rendered = {"main.c": "mcu/common/main.c.j2", "vectors.h": "mcu/common/vectors.h.j2",
-                "Makefile": f"mcu/{tgt.family}/Makefile.j2"}
+    rendered = {"main.c": "common/main.c.j2", "vectors.h": "common/vectors.h.j2",
+                "Makefile": f"{tgt.family}/Makefile.j2"}
     for name, tpl in rendered.items():
         (out_dir / name).write_text(env.get_template(tpl).render(**ctx))
         paths.append(out_dir / name)

@@ -1,0 +1,91 @@
+"""The language-neutral half of an export: lowered program -> template context -> files.
+
+Everything here is the same for every target: the per-step / per-leg split of the lowered
+program, the protected-operator helpers rendered from ``symbolic.tokens``, the baked phase
+tables and the sizes and rules of ``spec``. The target (``export/targets/<name>/``) supplies
+its spelling through ``ExportTarget`` hooks and its templates.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import jinja2
+import sympy as sp
+
+from .. import __version__, spec
+from ..policy import Policy
+from ..symbolic.tokens import OPERATORS
+from .lowering import Lowered, lower
+from .printer import ExprPrinter
+from .target import ExportTarget
+
+
+def template_environment(folder: Path) -> jinja2.Environment:
+    """A jinja2 environment over one templates folder: strict (a missing variable is an error), byte-stable."""
+    return jinja2.Environment(loader=jinja2.FileSystemLoader(str(folder)), undefined=jinja2.StrictUndefined,
+                              keep_trailing_newline=True, trim_blocks=False, lstrip_blocks=False)
+
+
+def table_rows(items: list[str], per_row: int = 6) -> list[str]:
+    """Items of a generated array initialiser, ``per_row`` to a line, each line ending in a comma."""
+    return [", ".join(items[k:k + per_row]) + "," for k in range(0, len(items), per_row)]
+
+
+def _helpers(target: ExportTarget, prefix: str) -> list[dict[str, str]]:
+    out = []
+    for name, op in OPERATORS.items():
+        if not op.protected:
+            continue
+        args = ["a", "b"][: op.arity]
+        out.append({"name": target.helper_name(prefix, name),
+                    "params": ", ".join(target.param(a) for a in args),
+                    "body": target.syntax.render_op(name, args)})
+    return out
+
+
+def context(policy: Policy, target: ExportTarget, prefix: str, source: str, low: Lowered) -> dict:
+    """Every template variable of ``target``'s files for ``policy``."""
+    number = target.syntax.number
+    names: dict[sp.Symbol, str] = {}
+    printer = ExprPrinter(target.syntax, lambda s: names[s], lambda op: target.helper_name(prefix, op))
+    clock_shared, leg_clock = target.leg_clock(prefix)
+
+    shared_lines, local_lines = [], []
+    if policy.dimx and spec.CLOCK in low.inputs:
+        shared_lines.extend(clock_shared)
+    for i in low.inputs:
+        names[sp.Symbol(f"s{i}", real=True)] = f"s{i}"
+        per_leg = policy.dimx and i in spec.LEG_LOCAL_INPUTS
+        line = target.decl(f"s{i}", target.input_expr(policy, i, prefix, leg_clock))
+        (local_lines if per_leg else shared_lines).append(line)
+    for bucket, lines in ((low.shared, shared_lines), (low.local, local_lines)):
+        for sym, expr in bucket:
+            names[sym] = sym.name
+            lines.append(target.decl(sym.name, printer(expr)))
+
+    phases = list(policy.phases) if policy.dimx else []
+    return {
+        "prefix": prefix, "PREFIX": prefix.upper(), "version": __version__, "source": Path(source).name,
+        "digest": low.digest, "legs": policy.legs, "obs_dim": policy.obs_dim, "act_dim": policy.act_dim,
+        "joints_per_leg": spec.JOINTS_PER_LEG, "period": policy.period, "omega": number(policy.omega),
+        "theta": target.theta(prefix), "action_low": number(spec.ACTION_LOW), "action_high": number(spec.ACTION_HIGH),
+        "dimx": policy.dimx, "clock_used": spec.CLOCK in low.inputs,
+        "phase_rows": table_rows([number(p) for p in phases]),
+        "phase_cos_rows": table_rows([number(math.cos(p)) for p in phases]),
+        "phase_sin_rows": table_rows([number(math.sin(p)) for p in phases]),
+        "raw_equations": low.raw_equations, "simplified_equations": low.simplified_equations,
+        "tokens_before": low.tokens_before, "tokens_after": low.tokens_after,
+        "helpers": _helpers(target, prefix), "shared_lines": shared_lines, "local_lines": local_lines,
+        "outputs": [printer(e) for e in low.outputs], **target.extra_context(policy, prefix),
+    }
+
+
+def render_files(policy: Policy, target: ExportTarget, prefix: str, source: str,
+                 lowered: Lowered | None = None) -> dict[str, str]:
+    """File name -> text of ``target``'s export of ``policy`` (deterministic for a given policy)."""
+    target.check_prefix(prefix)
+    ctx = context(policy, target, prefix, source, lowered or lower(policy))
+    env = template_environment(target.template_dir)
+    return {prefix + suffix: env.get_template(tpl).render(**ctx) for tpl, suffix in target.files}

@@ -1,0 +1,107 @@
+"""What an export target is: a language's spelling of the lowered program, its templates, and
+how to build, load and time what it wrote.
+
+``render`` (``export/emit.py``) does the language-neutral work once: lowering, the split into
+per-step and per-leg lines, the helper list, the common template context. A target supplies only
+what differs between languages, as methods of one ``ExportTarget`` subclass in
+``export/targets/<name>/__init__.py`` beside its ``templates/`` folder (m2cgen's shape: one
+interpreter per language over a shared AST). The harness never asks which language it holds:
+``verify`` loads every target's output with ``load``, ``bench`` times it with ``time_per_step``.
+"""
+
+from __future__ import annotations
+
+import keyword
+import re
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+
+from .. import spec
+from ..errors import FspgenError
+from ..symbolic.syntax import Syntax
+
+if TYPE_CHECKING:
+    from ..policy import Policy
+    from .lowering import Lowered
+
+Controller = Callable[[np.ndarray, int], np.ndarray]
+"""(raw observation, step counter t) -> global action, as ``Policy.act``."""
+
+_IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+
+
+class ExportTarget(ABC):
+    """One output language. Subclasses set the class attributes and implement the hooks."""
+
+    name: str                                  # the --lang value
+    description: str
+    syntax: Syntax                             # how operators and numbers are spelled
+    files: tuple[tuple[str, str], ...]         # (template in templates/, suffix of the written file)
+    template_dir: Path
+    bench_label: str                           # the row name in ``fspgen bench``
+    bench_key: str                             # its key in ``fspgen bench --json``
+
+    # -- spelling hooks ---------------------------------------------------------------------------
+    @abstractmethod
+    def decl(self, name: str, value: str) -> str:
+        """One statement binding ``name`` to the expression ``value``."""
+
+    @abstractmethod
+    def helper_name(self, prefix: str, op: str) -> str:
+        """Name of the generated helper function of protected operator ``op``."""
+
+    @abstractmethod
+    def param(self, name: str) -> str:
+        """One parameter of a helper function."""
+
+    @abstractmethod
+    def obs(self, index: str) -> str:
+        """Read of the raw observation at ``index`` (an expression in the target language)."""
+
+    @abstractmethod
+    def leg_clock(self, prefix: str) -> tuple[list[str], str]:
+        """(per-step lines, per-leg expression) of leg ``leg``'s clock, sin(theta + phi_leg)."""
+
+    @abstractmethod
+    def theta(self, prefix: str) -> str:
+        """The clock angle at step ``t``: the language's spelling of ``spec.clock_angle``."""
+
+    def extra_context(self, policy: "Policy", prefix: str) -> dict[str, Any]:
+        """Template variables only this target uses."""
+        return {}
+
+    def check_prefix(self, prefix: str) -> None:
+        if not _IDENT.match(prefix):
+            raise FspgenError(f"--prefix must be an identifier (letters, digits, underscore), got {prefix!r}")
+        if keyword.iskeyword(prefix):
+            raise FspgenError(f"--prefix {prefix!r} is a reserved word")
+
+    # -- inputs -----------------------------------------------------------------------------------
+    def index(self, value: int) -> str:
+        """An integer literal in the per-leg index arithmetic (C writes unsigned ones)."""
+        return str(value)
+
+    def input_expr(self, policy: "Policy", i: int, prefix: str, leg_clock: str) -> str:
+        """The expression that reads policy input ``s{i}`` from the raw observation (``spec``'s layout)."""
+        if not policy.dimx:
+            return self.obs(str(i))
+        kind, where = spec.leg_input_source(i, policy.legs)
+        if kind == "clock":
+            return leg_clock
+        if kind == "shared":
+            return self.obs(str(where))
+        return self.obs(f"{self.index(spec.LEGS_START)} + {self.index(spec.LEG_DIM)} * leg + {self.index(where)}")
+
+    # -- what to do with the written files ------------------------------------------------------
+    @abstractmethod
+    def load(self, policy: "Policy", paths: list[Path], workdir: Path, prefix: str) -> Controller:
+        """Build (if needed) and load an export written by this target as a Controller."""
+
+    @abstractmethod
+    def time_per_step(self, policy: "Policy", obs: np.ndarray, repeats: int, workdir: Path,
+                      lowered: "Lowered") -> float:
+        """Nanoseconds per control step of this target's export over recorded observations."""

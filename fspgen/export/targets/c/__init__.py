@@ -1,0 +1,91 @@
+"""C99 float32 for microcontrollers and hosts (DESIGN.md contract 4).
+
+Writes ``<prefix>.h`` and ``<prefix>.c``: ``<prefix>_step(t, obs, act)``, only ``<math.h>`` and
+``<stdint.h>``, no heap, constant tables in flash on AVR. Loaded on the host by compiling a
+shared library with the strict flags and calling it through ctypes; timed by a C driver
+(``templates/bench_main.c.j2``) so that no Python call overhead is counted.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from ....errors import FspgenError
+from ....harness.toolchain import STRICT_FLAGS, HostController, build_shared, require, run
+from ....symbolic.syntax import C99
+from ...target import Controller, ExportTarget
+
+RESERVED = frozenset("""auto break case char const continue default do double else enum extern float for goto if
+inline int long register restrict return short signed sizeof static struct switch typedef union unsigned void
+volatile while main""".split())
+
+
+class CTarget(ExportTarget):
+    name = "c"
+    description = "C99 float32 (gcc, arm-none-eabi-gcc, avr-gcc)"
+    syntax = C99
+    files = (("policy.h.j2", ".h"), ("policy.c.j2", ".c"))
+    template_dir = Path(__file__).parent / "templates"
+    bench_label = "C (gcc -O2)"
+    bench_key = "c_host_O2"
+
+    def decl(self, name: str, value: str) -> str:
+        return f"const float {name} = {value};"
+
+    def helper_name(self, prefix: str, op: str) -> str:
+        return f"{prefix}_{op}"
+
+    def param(self, name: str) -> str:
+        return f"float {name}"
+
+    def index(self, value: int) -> str:
+        return f"{value}u"
+
+    def obs(self, index: str) -> str:
+        return f"obs[{index}]"
+
+    def theta(self, prefix: str) -> str:
+        return f"(float)(t % {prefix.upper()}_PERIOD) * {prefix.upper()}_OMEGA"
+
+    def leg_clock(self, prefix: str) -> tuple[list[str], str]:
+        # sin(theta + phi) = sin(theta) cos(phi) + cos(theta) sin(phi): two sinf per step instead of
+        # one per leg (about 1,700 cycles each on an AVR); float32 error stays ~1e-7
+        P = prefix.upper()
+        return (["const float clock_sin = f32_sin(theta);", "const float clock_cos = f32_cos(theta);"],
+                f"clock_sin * {P}_ROM_FLOAT(&{P}_PHASE_COS[leg]) + clock_cos * {P}_ROM_FLOAT(&{P}_PHASE_SIN[leg])")
+
+    def check_prefix(self, prefix: str) -> None:
+        super().check_prefix(prefix)
+        if prefix in RESERVED:
+            raise FspgenError(f"--prefix {prefix!r} is a C keyword")
+        if prefix.startswith("_"):
+            raise FspgenError(f"--prefix {prefix!r}: identifiers starting with an underscore are reserved in C")
+        if prefix == "f32":
+            raise FspgenError("--prefix 'f32' collides with the generated float32 math wrappers (f32_sin, ...)")
+
+    def load(self, policy, paths: list[Path], workdir: Path, prefix: str) -> Controller:
+        c_file = next(p for p in paths if p.suffix == ".c")
+        return HostController(build_shared(c_file, workdir / f"lib{prefix}.so"), prefix, policy.act_dim)
+
+    def time_per_step(self, policy, obs: np.ndarray, repeats: int, workdir: Path, lowered) -> float:
+        from ... import export
+        from ...emit import template_environment
+
+        require("gcc", "gcc")
+        prefix = "fsp_policy"
+        export(policy, self.name, workdir, prefix, lowered=lowered)
+        driver = template_environment(self.template_dir).get_template("bench_main.c.j2").render(
+            prefix=prefix, PREFIX=prefix.upper())
+        (workdir / "bench_main.c").write_text(driver)
+        exe = workdir / "bench"
+        run(["gcc", *STRICT_FLAGS, "-O2", "-I", str(workdir), str(workdir / "bench_main.c"),
+             str(workdir / f"{prefix}.c"), "-o", str(exe), "-lm"], "gcc bench driver")
+        data = workdir / "obs.f32"
+        obs.astype(np.float32).tofile(data)
+        reps = max(repeats, 3) * max(1, 20000 // len(obs))
+        return float(run([str(exe), str(data), str(len(obs)), str(reps)], "C bench").strip())
+
+
+TARGET = CTarget()

@@ -1,0 +1,57 @@
+"""The microcontrollers ``fspgen mcu`` can build for: one ``Target`` record per part.
+
+A new part of an existing family (Cortex-M, AVR) is one entry here; a new family adds a
+``templates/<family>/`` folder with its Makefile, start-up and console. Importing this module
+costs nothing (the CLI lists the names for ``--target``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ...errors import FspgenError
+
+
+@dataclass(frozen=True)
+class Target:
+    """One microcontroller the project can be generated for."""
+
+    name: str
+    family: str                      # templates/mcu/<family>/
+    description: str
+    tools: tuple[tuple[str, str], ...]  # (executable, Debian package)
+    static_files: tuple[str, ...]    # copied verbatim from the family folder
+    ram_bytes: int                   # of the real part, for the fit check
+    vector_budget_bytes: int         # flash spent on embedded test vectors
+    settings: tuple[tuple[str, str], ...] = ()
+
+    @property
+    def context(self) -> dict[str, str]:
+        return dict(self.settings)
+
+
+ARM_TOOLS = (("arm-none-eabi-gcc", "gcc-arm-none-eabi"), ("arm-none-eabi-size", "binutils-arm-none-eabi"),
+             ("qemu-system-arm", "qemu-system-arm"), ("make", "make"))
+TARGETS = {
+    "cortex-m4": Target("cortex-m4", "cortex-m", "Cortex-M4F (QEMU mps2-an386, hardware float32)", ARM_TOOLS,
+                        ("platform.c", "startup.c", "mps2.ld"), 4 << 20, 256 << 10,
+                        (("machine", "mps2-an386"),
+                         ("cpu_flags", "-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16"))),
+    "cortex-m3": Target("cortex-m3", "cortex-m", "Cortex-M3 (QEMU mps2-an385, software float)", ARM_TOOLS,
+                        ("platform.c", "startup.c", "mps2.ld"), 4 << 20, 256 << 10,
+                        (("machine", "mps2-an385"), ("cpu_flags", "-mcpu=cortex-m3 -mthumb"))),
+    "atmega328p": Target("atmega328p", "avr", "ATmega328P at 16 MHz (simavr, 32 KB flash, 2 KB RAM)",
+                         (("avr-gcc", "gcc-avr"), ("avr-size", "binutils-avr"), ("simavr", "simavr"),
+                          ("make", "make")),
+                         ("platform.c",), 2048, 16 << 10, (("f_cpu", "16000000"),)),
+}
+STACK_RESERVE = 384  # bytes of the 2 KB kept for the stack, printf and the controller's locals
+RUN_TIMEOUT_S = 300
+
+
+def target(name: str) -> Target:
+    try:
+        return TARGETS[name]
+    except KeyError:
+        raise FspgenError(f"unknown --target {name!r}; choose one of: {', '.join(TARGETS)}") from None
+

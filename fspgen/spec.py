@@ -1,0 +1,204 @@
+"""The walker's interface in numbers: one definition that every part derives from.
+
+What a controller reads and writes is fixed by DESIGN.md (contracts 1-3); this module is the
+only place that spells it out. The environment fills observations with these offsets, Dim-X
+gathers leg-centric rows with them, a Policy sizes itself from them, the exporters print
+them into the generated code's context, and the harness sizes buffers and test vectors
+with them. Nothing here imports more than the standard library and numpy, so every
+command can use it without paying for Box2D, sympy or torch.
+
+Observation (global, ``obs_dim(N) = 15 + 5N`` values)
+-----------------------------------------------------
+``[CLOCK]``                          sin(omega * (t mod P)), the gait clock
+``[HULL_START : HULL_START + 4]``    hull angle, angular velocity, vx, vy
+``[leg_start(i) : leg_start(i) + 5]`` leg i: hip angle, hip speed, knee angle, knee speed, contact
+``[lidar_start(N) : obs_dim(N)]``    10 lidar fractions
+
+Action (``act_dim(N) = 2N`` values): ``[hip_0, knee_0, hip_1, knee_1, ...]`` in [-1, 1].
+
+Leg-centric observation (Dim-X, ``LEG_OBS_DIM = 20`` values)
+-------------------------------------------------------------
+``[clock with the leg's phase, hull(4), leg_i(5), lidar(10)]``; inputs ``LEG_LOCAL_INPUTS``
+differ between legs, the others are the same for every leg of a step.
+
+Clock
+-----
+``omega = 2*pi/P`` for a whole period of P steps; the angle is ``omega * (t mod P)``, so it is
+exact for every t (a float counter would lose the phase after a few hours of walking).
+
+Finish rule
+-----------
+Every backend ends an action the same way: a non-finite value becomes 0, then it is clipped to
+``[ACTION_LOW, ACTION_HIGH]``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from .errors import FspgenError
+
+ENV_ID = "fspgen/MultiLegWalker-v0"
+
+# -- sizes -------------------------------------------------------------------------------------------
+MAX_LEGS = 128
+MAX_EPISODE_STEPS = 1000
+"""Length of an evaluation episode (the paper's "distance traversed in 1000 steps")."""
+DEFAULT_PERIOD = 60
+"""Gait clock period in steps (omega = 2*pi/60)."""
+
+TORQUE_COSTS = ("sum", "per_pair")
+"""How the torque cost is charged: "sum" over every joint (paper eq. 17), "per_pair" divided by N/2."""
+
+HULL_DIM = 4
+LEG_DIM = 5
+LIDAR_DIM = 10
+JOINTS_PER_LEG = 2
+
+# -- global observation ------------------------------------------------------------------------------
+CLOCK = 0
+HULL_START = 1
+LEGS_START = HULL_START + HULL_DIM
+
+
+def leg_start(leg: Any) -> Any:
+    """Index of leg ``leg``'s first value in the global observation (works on numpy arrays)."""
+    return LEGS_START + LEG_DIM * leg
+
+
+def lidar_start(legs: int) -> int:
+    return LEGS_START + LEG_DIM * legs
+
+
+def obs_dim(legs: int) -> int:
+    return lidar_start(legs) + LIDAR_DIM
+
+
+def act_dim(legs: int) -> int:
+    return JOINTS_PER_LEG * legs
+
+
+# -- leg-centric observation (Dim-X) -----------------------------------------------------------------
+LEG_OBS_HULL = 1
+LEG_OBS_LEG = LEG_OBS_HULL + HULL_DIM
+LEG_OBS_LIDAR = LEG_OBS_LEG + LEG_DIM
+LEG_OBS_DIM = LEG_OBS_LIDAR + LIDAR_DIM
+LEG_ACT_DIM = JOINTS_PER_LEG
+LEG_LOCAL_INPUTS = frozenset({CLOCK, *range(LEG_OBS_LEG, LEG_OBS_LIDAR)})
+"""Leg-centric inputs that differ between legs: the phased clock and the leg's joint state."""
+
+
+def leg_input_source(k: int, legs: int) -> tuple[str, int]:
+    """Where leg-centric input ``k`` comes from: ("clock", 0), ("shared", global index) or
+    ("leg", offset within the leg's block)."""
+    if k == CLOCK:
+        return "clock", 0
+    if k < LEG_OBS_LEG:
+        return "shared", HULL_START + (k - LEG_OBS_HULL)
+    if k < LEG_OBS_LIDAR:
+        return "leg", k - LEG_OBS_LEG
+    return "shared", lidar_start(legs) + (k - LEG_OBS_LIDAR)
+
+
+def leg_gather_index(legs: int) -> np.ndarray:
+    """(legs, 20) index that gathers every leg-centric row from a global observation.
+
+    Column 0 (the clock) is a placeholder: the phased clock is computed, not gathered.
+    """
+    idx = np.empty((legs, LEG_OBS_DIM), dtype=np.intp)
+    idx[:, CLOCK] = CLOCK
+    idx[:, LEG_OBS_HULL:LEG_OBS_LEG] = np.arange(HULL_START, HULL_START + HULL_DIM)
+    idx[:, LEG_OBS_LEG:LEG_OBS_LIDAR] = leg_start(np.arange(legs))[:, None] + np.arange(LEG_DIM)
+    idx[:, LEG_OBS_LIDAR:] = lidar_start(legs) + np.arange(LIDAR_DIM)
+    return idx
+
+
+# -- names -------------------------------------------------------------------------------------------
+HULL_NAMES = ("hull_angle", "hull_angvel", "hull_vx", "hull_vy")
+LEG_NAMES = ("hip_angle", "hip_speed", "knee_angle", "knee_speed", "contact")
+LIDAR_NAMES = tuple(f"lidar{i}" for i in range(LIDAR_DIM))
+JOINT_NAMES = ("hip", "knee")
+LEG_INPUT_NAMES = ("clock", *HULL_NAMES, *LEG_NAMES, *LIDAR_NAMES)
+
+
+def input_names(dimx: bool, legs: int) -> list[str]:
+    """Readable name of every policy input s0, s1, ... (leg-centric with Dim-X, else the global obs)."""
+    if dimx:
+        return list(LEG_INPUT_NAMES)
+    return ["clock", *HULL_NAMES, *(f"{n}_{i}" for i in range(legs) for n in LEG_NAMES), *LIDAR_NAMES]
+
+
+def action_names(dimx: bool, legs: int) -> list[str]:
+    """Readable name of every policy output (hip/knee with Dim-X, hip_i/knee_i without)."""
+    if dimx:
+        return list(JOINT_NAMES)
+    return [f"{j}_{i}" for i in range(legs) for j in JOINT_NAMES]
+
+
+def input_group(name: str) -> str:
+    """clock / hull / leg / lidar: the sensor an input comes from."""
+    if name == "clock":
+        return "clock"
+    if name.startswith("hull"):
+        return "hull"
+    return "lidar" if name.startswith("lidar") else "leg"
+
+
+# -- checks ------------------------------------------------------------------------------------------
+def check_legs(legs: Any) -> int:
+    """The leg count, or a FspgenError saying why it is impossible."""
+    if isinstance(legs, bool) or not isinstance(legs, (int, np.integer)):
+        raise FspgenError(f"legs must be an integer, got {legs!r}")
+    if legs < 2 or legs > MAX_LEGS or legs % 2:
+        raise FspgenError(f"legs must be an even number from 2 to {MAX_LEGS}, got {legs}")
+    return int(legs)
+
+
+def check_period(period: Any) -> int:
+    if isinstance(period, bool) or not isinstance(period, (int, np.integer)) or period < 2:
+        raise FspgenError(f"period must be a whole number of steps >= 2, got {period!r}")
+    return int(period)
+
+
+# -- clock -------------------------------------------------------------------------------------------
+def omega(period: int) -> float:
+    return 2 * math.pi / period
+
+
+def period_from_omega(value: Any) -> int:
+    """The integer period P with omega = 2*pi/P, or a FspgenError if there is none."""
+    if not (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value > 0):
+        raise FspgenError(f"omega must be a positive number, got {value!r}")
+    period = round(2 * math.pi / value)
+    if period < 2 or abs(omega(period) - value) > 1e-9 * value:
+        raise FspgenError(f"omega must be 2*pi/P for a whole number of steps P, got {value!r}")
+    return period
+
+
+def clock_angle(t: Any, period: int) -> Any:
+    """omega * (t mod P): the clock's angle at step t, exact for every t (scalars or arrays)."""
+    return omega(period) * (t % period)
+
+
+def clock(t: int, period: int) -> float:
+    """obs[CLOCK] at step t."""
+    return math.sin(clock_angle(t, period))
+
+
+# -- finish rule -------------------------------------------------------------------------------------
+ACTION_LOW, ACTION_HIGH = -1.0, 1.0
+
+
+def finish(values: np.ndarray) -> np.ndarray:
+    """The last step in every backend: non-finite -> 0, then clip to [-1, 1]."""
+    values = np.where(np.isfinite(values), values, 0.0)
+    return np.clip(values, ACTION_LOW, ACTION_HIGH)
+
+
+def finish_scalar(v: float) -> float:
+    if not math.isfinite(v):
+        return 0.0
+    return ACTION_LOW if v < ACTION_LOW else ACTION_HIGH if v > ACTION_HIGH else v

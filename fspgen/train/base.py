@@ -1,0 +1,159 @@
+"""What every training method shares: the ``Trainer`` interface and the run loop around it.
+
+A method implements ``Trainer`` (one iteration at a time, its own checkpoint, its best policy
+so far); ``run`` owns everything a user relies on being the same for every method: the run
+directory rules, ``--resume``, the time budget, metrics.csv, a checkpoint after every
+iteration, Ctrl-C and SIGTERM (checkpoint, then a resume command), the time-to-walk against
+the paper's Table I, and the closing summary (SB3's ``BaseAlgorithm.learn`` shape).
+"""
+
+from __future__ import annotations
+
+import csv
+import dataclasses
+import json
+import signal
+from abc import ABC, abstractmethod
+from pathlib import Path
+from typing import Any
+
+from tqdm import tqdm
+
+from ..errors import FspgenError
+from ..paper import walk_distance
+from .config import TrainConfig
+
+CHECKPOINT = "checkpoint.pt"
+
+
+class Trainer(ABC):
+    """One training run in one run directory."""
+
+    metrics: list[str]         # metrics.csv columns, in order
+    config: TrainConfig
+    wall: float                # seconds of training so far, over every resume
+    walked_at: float | None    # wall seconds when the held-out distance first reached Table I
+    iteration: int
+
+    def __init__(self, config: TrainConfig) -> None:
+        config.check()
+        self.config = config
+        self.dir = Path(config.output)
+        self.wall = 0.0
+        self.walked_at = None
+        self.iteration = 0
+
+    @abstractmethod
+    def iterate(self) -> dict[str, Any] | None:
+        """Do one unit of work; its metrics row (with ``seconds``), or None when only the state changed."""
+
+    @abstractmethod
+    def done(self) -> str | None:
+        """Why the run should stop now (besides the time budget), or None."""
+
+    @abstractmethod
+    def save_checkpoint(self) -> None:
+        """Everything needed to resume exactly (and refresh policy.json)."""
+
+    @abstractmethod
+    def load_checkpoint(self) -> None: ...
+
+    @abstractmethod
+    def summary(self) -> list[str]:
+        """Closing lines: what was trained, where the policy is."""
+
+    def start(self) -> None:
+        """Acquire workers and the like, after a resume has restored the state."""
+
+    def close(self) -> None:
+        """Release what ``start`` acquired."""
+
+    @staticmethod
+    def saved_config(run_dir: Path) -> dict[str, Any]:
+        """The configuration stored in a run's checkpoint (for ``--resume``)."""
+        raise NotImplementedError
+
+
+def _write_metrics_row(path: Path, fields: list[str], row: dict) -> None:
+    new = not path.exists()
+    with path.open("a", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=fields)
+        if new:
+            w.writeheader()
+        w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
+
+
+class _Stop(Exception):
+    """SIGTERM, raised in the main loop so that it ends like Ctrl-C."""
+
+
+def _on_sigterm(signum, frame):  # noqa: ARG001 (signal handler signature)
+    raise _Stop
+
+
+def run(trainer_cls: type[Trainer], config: TrainConfig) -> int:
+    """Train (or resume) one run to its budget; the process exit status."""
+    out = Path(config.output)
+    if config.resume:
+        if (out / CHECKPOINT).exists():
+            config = config.merged_with_saved(trainer_cls.saved_config(out))
+        else:
+            raise FspgenError(f"--resume: no {CHECKPOINT} in {out}")
+    elif (out / CHECKPOINT).exists():
+        raise FspgenError(f"{out} already holds a run; use --resume to continue it or pick another -o")
+    if out.exists() and not out.is_dir():
+        raise FspgenError(f"-o {out}: exists and is not a directory")
+    trainer = trainer_cls(config)
+    out.mkdir(parents=True, exist_ok=True)
+    if config.resume:
+        trainer.load_checkpoint()
+    trainer.start()
+    (out / "config.json").write_text(json.dumps(dataclasses.asdict(config), indent=2))
+    walk = walk_distance(config.legs)
+    previous = signal.signal(signal.SIGTERM, _on_sigterm)
+    bar = tqdm(initial=trainer.iteration, desc=f"{config.method} {config.legs} legs", unit="it", dynamic_ncols=True)
+    reason, in_step = None, False
+    try:
+        while True:
+            reason = trainer.done()
+            if reason is None and trainer.wall >= config.time_budget * 60:
+                reason = f"time budget of {config.time_budget:g} min spent"
+            if reason is not None:
+                break
+            in_step = True
+            row = trainer.iterate()
+            in_step = False
+            if row is None:
+                continue
+            trainer.wall += row["seconds"]
+            row["wall_seconds"] = trainer.wall
+            held_out = row.get("best_validation_distance", "")
+            if trainer.walked_at is None and held_out != "" and held_out >= walk:
+                trainer.walked_at = round(trainer.wall, 1)
+            _write_metrics_row(out / "metrics.csv", trainer.metrics, row)
+            bar.n = trainer.iteration
+            bar.set_postfix(phase=row.get("phase", ""), held_out=f"{held_out:.1f}m" if held_out != "" else "-",
+                            wall=f"{trainer.wall / 60:.1f}min", s_it=f"{row['seconds']:.1f}")
+            bar.refresh()
+            if trainer.iteration % config.checkpoint_every == 0 or row.get("phase") == "polish":
+                trainer.save_checkpoint()
+    except (KeyboardInterrupt, _Stop) as stop:
+        bar.close()
+        if not in_step:  # a half-done iteration is not saved: resuming redoes it exactly
+            trainer.save_checkpoint()
+        trainer.close()
+        signal.signal(signal.SIGTERM, previous)
+        what = "terminated" if isinstance(stop, _Stop) else "interrupted"
+        print(f"{what} at iteration {trainer.iteration}; best policy in {out / 'policy.json'}, "
+              f"resume with: fspgen train --resume -o {out}")
+        return 130
+    bar.close()
+    signal.signal(signal.SIGTERM, previous)
+    trainer.save_checkpoint()
+    trainer.close()
+    print(f"stopped: {reason}; {trainer.wall / 60:.1f} min, {trainer.iteration} iterations")
+    for line in trainer.summary():
+        print(line)
+    print(f"time-to-walk {trainer.walked_at / 60:.1f} min (held-out distance ≥ {walk} m, paper Table I)"
+          if trainer.walked_at is not None else f"held-out distance never reached {walk} m (paper Table I)")
+    return 0

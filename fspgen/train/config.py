@@ -1,0 +1,145 @@
+"""Typed training configurations, and the command-line flags derived from them.
+
+A method's settings are a dataclass (``TrainConfig`` and a subclass per method), not an
+argparse Namespace: the trainer reads typed fields, a checkpoint stores ``asdict(config)``, and
+the CLI's ``fspgen train`` flags are generated from the fields of every registered method
+(``add_arguments``), so a new method's options appear without editing the CLI.
+
+Field metadata (``option(...)``): ``help``; ``choices``; ``flag`` (a short alias such as
+``-o``); ``fixed`` (kept from the first start on ``--resume``; a different value given then is
+refused); ``cli=False`` (set by the registry, not a flag).
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+from dataclasses import dataclass, field, fields
+from typing import Any
+
+from ..errors import FspgenError
+from ..spec import check_legs
+
+
+def option(default: Any, help: str, *, choices: tuple | None = None, flag: str | None = None,  # noqa: A002
+           fixed: bool = False, cli: bool = True, metavar: str | None = None) -> Any:
+    """A config field with its command-line description."""
+    return field(default=default, metadata={"help": help, "choices": choices, "flag": flag, "fixed": fixed,
+                                            "cli": cli, "metavar": metavar})
+
+
+@dataclass
+class TrainConfig:
+    """Settings every method has: what to train, where, for how long."""
+
+    method: str = option("fsp-dimx", "training method", fixed=True)
+    legs: int = option(4, "number of legs (even, 2…128)", fixed=True)
+    output: str = option("runs/train", "run directory", flag="-o")
+    resume: bool = option(False, "continue the run in --output from its checkpoint")
+    seed: int = option(0, "random seed of the run", fixed=True)
+    time_budget: float = option(20.0, "wall time of the whole run in minutes", metavar="MINUTES")
+    workers: int = option(0, "evaluator processes (0: one per core)")
+    checkpoint_every: int = option(1, "iterations between checkpoints; an interrupt inside an iteration "
+                                   "resumes from the last one")
+
+    def check(self) -> None:
+        """Refuse impossible settings with a FspgenError naming the flag."""
+        check_legs(self.legs)
+        if not (self.time_budget > 0 and math.isfinite(self.time_budget)):
+            raise FspgenError(f"--time-budget must be a positive number, got {self.time_budget}")
+        at_least(self, 0, "workers")
+        at_least(self, 1, "checkpoint_every")
+
+    # -- resume ----------------------------------------------------------------------------------
+    def merged_with_saved(self, saved: dict[str, Any]) -> "TrainConfig":
+        """The configuration of a resumed run: the run's own settings (``fixed`` fields) from its first
+        start, every other field from this command line where it was given (differs from the default),
+        else as saved. A fixed field given with another value is refused: silently training a
+        different run than the user asked for is worse than an error."""
+        known = {f.name: f for f in fields(self)}
+        out = {}
+        for name, f in known.items():
+            mine, default = getattr(self, name), _default(f)
+            if name in ("resume", "output") or name not in saved:
+                out[name] = mine
+            elif f.metadata.get("fixed"):
+                if f.metadata.get("cli", True) and mine != default and mine != saved[name]:
+                    raise FspgenError(f"--resume: {flag_name(name)} {mine} contradicts the run in {self.output} "
+                                      f"({flag_name(name)} {saved[name]}); drop the flag or train into another -o")
+                out[name] = saved[name]
+            else:
+                out[name] = mine if mine != default else saved[name]
+        return dataclasses.replace(self, **out)
+
+
+def _default(f: dataclasses.Field) -> Any:
+    return f.default_factory() if f.default is dataclasses.MISSING else f.default  # type: ignore[misc]
+
+
+def flag_name(name: str) -> str:
+    return "--" + name.replace("_", "-")
+
+
+def at_least(config: Any, low: float, *names: str) -> None:
+    for name in names:
+        value = getattr(config, name)
+        if value < low:
+            raise FspgenError(f"{flag_name(name)} must be at least {low:g}, got {value}")
+
+
+def _arg_type(f: dataclasses.Field) -> type:
+    value = _default(f)
+    if isinstance(value, bool):
+        return bool
+    for t in (int, float, str):
+        if f.type in (t, t.__name__) or isinstance(value, t):
+            return t
+    if f.type in ("float | None", "int | None"):
+        return float if f.type.startswith("float") else int
+    return str
+
+
+def add_arguments(parser: argparse.ArgumentParser, classes: list[type[TrainConfig]], methods: tuple[str, ...]) -> None:
+    """One flag per field of every config class (a shared field once), grouped by the class that declares it."""
+    seen: set[str] = set()
+    owners: list[type] = []
+    for cls in classes:
+        owners += [k for k in reversed(cls.__mro__) if dataclasses.is_dataclass(k) and k not in owners]
+    for owner in owners:
+        declared = [f for f in fields(owner) if f.name in owner.__dict__.get("__annotations__", {})]
+        title = "run" if owner is TrainConfig else owner.__name__.removesuffix("Config")
+        group = parser.add_argument_group(f"{title} options", (owner.__doc__ or "").strip().splitlines()[0])
+        for f in declared:
+            if f.name in seen or not f.metadata.get("cli", True):
+                continue
+            seen.add(f.name)
+            names = [flag_name(f.name)] + ([f.metadata["flag"]] if f.metadata.get("flag") else [])
+            kind = _arg_type(f)
+            kwargs: dict[str, Any] = {"dest": f.name, "default": _default(f), "help": f.metadata.get("help")}
+            if f.name == "method":
+                kwargs["choices"] = methods
+            elif f.metadata.get("choices"):
+                kwargs["choices"] = f.metadata["choices"]
+            if f.metadata.get("metavar"):
+                kwargs["metavar"] = f.metadata["metavar"]
+            if kind is bool:
+                group.add_argument(*names, action="store_true", **kwargs)
+            else:
+                group.add_argument(*names, type=kind, **kwargs)
+
+
+def from_namespace(cls: type[TrainConfig], ns: argparse.Namespace, defaults: dict[str, Any],
+                   **preset: Any) -> TrainConfig:
+    """The config of ``cls`` from parsed flags. A flag that belongs to another method and was given
+    (differs from its default, ``defaults``) is refused: it would be silently ignored otherwise."""
+    mine = {f.name for f in fields(cls)}
+    for name, value in vars(ns).items():
+        if name not in mine and name in defaults and value != defaults[name]:
+            raise FspgenError(f"{flag_name(name)} does not apply to --method {ns.method}")
+    return cls(**{name: getattr(ns, name) for name in mine if hasattr(ns, name) and name not in preset}, **preset)
+
+
+def defaults_of(classes: list[type[TrainConfig]]) -> dict[str, Any]:
+    """Field name -> default over several config classes (the command line's defaults)."""
+    return {f.name: _default(f) for cls in classes for f in fields(cls) if f.metadata.get("cli", True)}

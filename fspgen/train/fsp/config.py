@@ -1,0 +1,87 @@
+"""FSP's settings (paper §III-C) and the constant-fitting polish, as a typed config."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ...dimx import PATTERNS
+from ...errors import FspgenError
+from ...spec import DEFAULT_PERIOD, TORQUE_COSTS
+from ..config import TrainConfig, at_least, option
+
+OBJECTIVES = ("walk", "return", "progress", "distance")
+
+
+@dataclass
+class FSPConfig(TrainConfig):
+    """FSP: an RNN samples all expressions jointly; risk-seeking policy gradient with entropy bonus."""
+
+    dimx: bool = option(True, "leg-level expressions shared by every leg (set by --method)", cli=False, fixed=True)
+    iterations: int = option(1000, "most search iterations (the time budget usually ends the search first)")
+    target_distance: float | None = option(None, "stop once the best policy's held-out distance reaches this",
+                                           metavar="METRES")
+    batch_size: int = option(128, "policies sampled per iteration", fixed=True)
+    episodes: int = option(2, "episodes per policy (N_E)", fixed=True)
+    episode_steps: int = option(500, "training episode length (evaluation uses the full episode)", fixed=True)
+    stall_steps: int = option(100, "end a training episode after this many steps without 0.1 m of progress "
+                              "(0: never)")
+    objective: str = option("walk", "what the gradient and the selection maximise: walk (distance, halved for an "
+                            "episode that falls; in the held-out selection a fall counts as -50 m), the env's "
+                            "return (the paper), progress (the return without the fall penalty; a fall still "
+                            "ends the episode), or distance", choices=OBJECTIVES, fixed=True)
+    validate_episodes: int = option(8, "held-out full episodes that pick the best policy (0: pick by training "
+                                    "return)", fixed=True)
+    validate_top: int = option(2, "batch leaders validated per iteration", fixed=True)
+    epsilon: float = option(0.1, "risk-seeking quantile")
+    entropy_weight: float = option(0.01, "beta")
+    entropy_gamma: float = option(0.7, "per-position entropy discount")
+    lr: float = option(5e-3, "Adam learning rate of the generator")
+    hidden: int = option(32, "RNN cell size", fixed=True)
+    cell: str = option("lstm", "RNN cell", choices=("lstm", "gru"), fixed=True)
+    min_len: int = option(4, "shortest expression in tokens", fixed=True)
+    max_len: int = option(30, "longest expression in tokens", fixed=True)
+    soft_len: float = option(10.0, "soft length prior's centre")
+    constants: str = option("0.1,1.0,5.0", "comma-separated constant tokens", fixed=True)
+    input_prior: str = option("grouped", "grouped: each sensor (clock, hull, leg joints, lidar) gets the same share "
+                              "of input samples; uniform: each input does (the 10 lidar rays then take half)",
+                              choices=("grouped", "uniform"), fixed=True)
+    phases: str = option("alternating", f"Dim-X phases: a pattern ({', '.join(PATTERNS)}), 'learn', or "
+                         "comma-separated radians", fixed=True)
+    period: int = option(DEFAULT_PERIOD, "clock period in steps", fixed=True)
+    torque_cost: str = option("per_pair", "torque cost: sum over joints (paper eq. 17) or per leg pair",
+                              choices=TORQUE_COSTS, fixed=True)
+    fit: str = option("ars", "ars: fit constants and input gains of the best structure after the search "
+                      "(the polish); none: the paper's FSP, constants as sampled", choices=("ars", "none"), fixed=True)
+    fit_top: int = option(0, "new structures of each batch to fit during the search (0: none; fitting inside "
+                          "the search costs iterations, see the README's A/B table)", fixed=True)
+    fit_steps: int = option(8, "ARS steps per fitted structure during the search", fixed=True)
+    fit_directions: int = option(8, "ARS antithetic directions per step", fixed=True)
+    fit_keep: int = option(4, "ARS directions kept per step (top b)", fixed=True)
+    fit_step_size: float = option(0.05, "ARS alpha, relative to each parameter's scale", fixed=True)
+    fit_noise: float = option(0.05, "ARS nu, relative to each parameter's scale", fixed=True)
+    fit_episodes: int = option(1, "full episodes per ARS candidate", fixed=True)
+    polish_fraction: float = option(0.25, "share of --time-budget spent fitting the best structure alone "
+                                    "after the search")
+    polish_steps: int = option(0, "most ARS steps of the polish (0: until the budget)")
+    validate_every: int = option(5, "polish: validate the fit every this many steps", fixed=True)
+
+    def check(self) -> None:
+        super().check()
+        at_least(self, 1, "iterations", "batch_size", "episodes", "episode_steps", "hidden", "min_len", "max_len",
+                 "period", "validate_top", "fit_steps", "fit_directions", "fit_keep", "fit_episodes",
+                 "validate_every")
+        at_least(self, 0, "validate_episodes", "fit_top", "polish_steps", "stall_steps")
+        if self.fit_keep > self.fit_directions:
+            raise FspgenError(f"--fit-keep {self.fit_keep} exceeds --fit-directions {self.fit_directions}")
+        for name in ("fit_step_size", "fit_noise"):
+            if not (getattr(self, name) > 0 and math.isfinite(getattr(self, name))):
+                raise FspgenError(f"--{name.replace('_', '-')} must be a positive number, got {getattr(self, name)}")
+        if not 0 <= self.polish_fraction < 1:
+            raise FspgenError(f"--polish-fraction must be in [0, 1), got {self.polish_fraction}")
+        if self.target_distance is not None and not math.isfinite(self.target_distance):
+            raise FspgenError(f"--target-distance must be a finite number, got {self.target_distance}")
+        if not 0 < self.epsilon <= 1:
+            raise FspgenError(f"--epsilon must be in (0, 1], got {self.epsilon}")
+        if self.min_len > self.max_len:
+            raise FspgenError(f"--min-len {self.min_len} exceeds --max-len {self.max_len}")

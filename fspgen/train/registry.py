@@ -1,0 +1,54 @@
+"""The registry of training methods: ``--method`` name -> its package and configuration.
+
+A method is a package ``train/<method>/`` whose ``__init__.py`` (light: no torch) defines
+``METHODS``, a dict ``name -> MethodInfo``; its trainer module is imported only when a run
+starts. A new method is its folder plus one line in ``PACKAGES``: the CLI's flags, ``--method``
+choices and the experiment runner read everything from here (SB3's one package per algorithm
+over a common base, rl-zoo's table of aliases).
+"""
+
+from __future__ import annotations
+
+import importlib
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
+
+from ..errors import FspgenError
+
+if TYPE_CHECKING:
+    from .base import Trainer
+    from .config import TrainConfig
+
+PACKAGES: tuple[str, ...] = (
+    "fspgen.train.fsp",
+)
+
+
+@dataclass(frozen=True)
+class MethodInfo:
+    """One ``--method`` value."""
+
+    name: str
+    summary: str
+    config: type["TrainConfig"]
+    trainer: str                                   # "module:Class", imported when a run starts
+    preset: dict[str, Any] = field(default_factory=dict)  # config fields the name fixes (e.g. dimx=True)
+
+    def trainer_class(self) -> type["Trainer"]:
+        module, _, cls = self.trainer.partition(":")
+        return getattr(importlib.import_module(module), cls)
+
+
+def methods() -> dict[str, MethodInfo]:
+    """Every registered method, in registry order."""
+    out: dict[str, MethodInfo] = {}
+    for package in PACKAGES:
+        out |= importlib.import_module(package).METHODS
+    return out
+
+
+def get(name: str) -> MethodInfo:
+    known = methods()
+    if name not in known:
+        raise FspgenError(f"unknown --method {name!r}; this version has: {', '.join(known)}")
+    return known[name]
