@@ -14,6 +14,7 @@ import argparse
 
 import numpy as np
 
+from fspgen import spec
 from fspgen.policy import Policy
 from fspgen.rollout import rollout
 
@@ -28,7 +29,7 @@ def main() -> None:
     ep = rollout(env, policy.act, seed=args.seed, record=True)
     obs, act = np.array(ep.observations), np.array(ep.actions)
     n = policy.legs
-    legs = obs[:, 5:5 + 5 * n].reshape(len(obs), n, 5)
+    legs = obs[:, spec.LEGS_START:spec.lidar_start(n)].reshape(len(obs), n, spec.LEG_DIM)
     hip_speed, knee_speed = np.abs(legs[:, :, 1]), np.abs(legs[:, :, 3])
     vx = obs[:, 3] / (0.3 * (600 / 30) / 50)  # obs[3] = 0.3 * vx * (VIEWPORT_W / SCALE) / FPS
     print(f"{n} legs, seed {args.seed}: {ep.distance:.1f} m in {ep.steps} steps, mean hull speed "

@@ -8,7 +8,7 @@ from fspgen.gaits import hand_gait
 def test_help_lists_every_command(cli):
     r = cli("--help")
     assert r.returncode == 0
-    for cmd in ("train", "eval", "show", "export", "verify", "bench", "env"):
+    for cmd in ("train", "eval", "show", "export", "verify", "mcu", "bench", "env"):
         assert cmd in r.stdout
 
 

@@ -62,7 +62,7 @@ def test_samples_obey_constraints():
     for pol in s.tokens:
         Program.from_lists(pol, 20)
         for expr in pol:
-            assert 4 <= len(expr) <= 12 or (len(expr) < 4 and False)
+            assert 4 <= len(expr) <= 12
             assert any(t.startswith("s") for t in expr)
             for a, b in zip(expr, expr[1:]):
                 assert (a, b) not in {("exp", "log"), ("log", "exp")}
@@ -76,7 +76,9 @@ def test_samples_obey_constraints():
 
 
 def test_seeded_sampling_is_reproducible():
+    torch.manual_seed(3)
     g = PolicyGenerator(Library(n_inputs=20), 2)
     a = g.sample(10, generator=torch.Generator().manual_seed(5)).tokens
     b = g.sample(10, generator=torch.Generator().manual_seed(5)).tokens
-    assert a == b and np.any([x != y for x, y in zip(a, g.sample(10).tokens)])
+    c = g.sample(10, generator=torch.Generator().manual_seed(6)).tokens
+    assert a == b and a != c

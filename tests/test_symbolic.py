@@ -135,7 +135,7 @@ def test_simplified_form_agrees(program):
 def test_protected_branches_exactly():
     p = Program.from_lists([["div", "s0", "s1"], ["log", "s0"], ["exp", "s0"]], 2)
     X = np.array([[1.0, DIV_EPS], [1.0, math.nextafter(DIV_EPS, 1)], [LOG_EPS, 1.0], [EXP_MAX, 0.0],
-                  [math.nextafter(EXP_MAX, 100), 0.0], [float("nan"), float("nan")]])
+                  [EXP_MAX + 5.0, 0.0], [float("nan"), float("nan")]])
     with np.errstate(all="ignore"):
         raw = np.stack([
             np.array([interpret(t, r) for r in X]) for t in p.trees], axis=-1)
@@ -143,7 +143,7 @@ def test_protected_branches_exactly():
     assert raw[1, 0] == pytest.approx(1 / DIV_EPS)           # just above -> real division
     assert raw[2, 1] == 0.0                                  # |a| == eps -> fallback
     assert raw[3, 2] == pytest.approx(math.exp(EXP_MAX))     # at the bound -> exp
-    assert raw[4, 2] == math.exp(EXP_MAX)                    # past it -> saturated
+    assert raw[4, 2] == math.exp(EXP_MAX) != math.exp(EXP_MAX + 5.0)  # past it -> saturated, not exp
     assert raw[5].tolist() == [1.0, 0.0, math.exp(EXP_MAX)]  # NaN fails every guard
     assert finish(np.array([np.inf, -np.nan, 3.0, -0.5])).tolist() == [0.0, 0.0, 1.0, -0.5]
 

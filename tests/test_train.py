@@ -61,18 +61,20 @@ def test_cache_never_changes_a_result():
     r1, d1 = cached.evaluate(pols, phases)
     r2, d2 = cached.evaluate(pols, phases)
     assert cached.cache_hits == 2 + 4  # the repeat and the reordered product; then all four
-    fresh = JointEvaluator(spec, (1, 2), max_steps=150)
+    steps = []
     for k, p in enumerate(pols):
         fr, fd = JointEvaluator(spec, (1, 2), max_steps=150).evaluate([p], [phases[k]])  # alone, fresh
         own = run_task(Task(tuple(map(tuple, p)), tuple(phases[k]), spec, (1, 2), 150, 0, 0.1))  # its own spelling
         assert fr[0] == r1[k] == r2[k] == own.ret and fd[0] == d1[k] == d2[k] == own.distance
+        steps.append(own.steps)
+    assert cached.env_steps == steps[0] + steps[1]  # only the two distinct policies were simulated
     pool = JointEvaluator(spec, (1, 2), max_steps=150, backend=ProcessBackend(2))
     try:
         rp, dp = pool.evaluate(pols, phases)
     finally:
         pool.backend.close()
     assert rp.tolist() == r1.tolist() and dp.tolist() == d1.tolist()
-    assert fresh.env_steps == 0 and isinstance(fresh.backend, InlineBackend)
+    assert isinstance(cached.backend, InlineBackend)
 
 
 def test_bad_training_arguments(tmp_path, cli):

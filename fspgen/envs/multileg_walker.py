@@ -4,9 +4,15 @@ The observation and action layout (DESIGN.md contract 1) and the clock are those
 ``fspgen.spec``: clock, hull (stock scaling), one 5-value block per leg, 10 lidar
 fractions; actions ``[hip_0, knee_0, hip_1, ...]`` in [-1, 1].
 
-With ``legs=2`` every quantity except ``obs[0]`` is computed with the stock
+With ``legs=2`` every quantity except the clock is computed with the stock
 expressions, in the stock order, on a world built and destroyed in the stock
 order, so it equals gymnasium's BipedalWalker-v3 bit for bit.
+
+Version history
+---------------
+* v0: BipedalWalker-v3's body, terrain, reward and lidar for 2…128 legs; clock input at
+  ``obs[0]``; per-pair torque cost option; runway extended 3x from 4 legs on; fresh Box2D
+  world per reset optional (``fresh_world``).
 """
 
 from __future__ import annotations

@@ -303,7 +303,7 @@ class FSPTrainer(Trainer):
             if self.best is None or S[b] > self.best["score"]:
                 self._set_best(tokens[b], phases[b], names[b], S[b], R[b], D[b])
             return 0
-        # a candidate is worth 1000-step episodes only if it is among the best seen on the training ones
+        # a candidate is worth full-length episodes only if it is among the best seen on the training ones
         floor = sorted(self.validated_train_scores, reverse=True)[4 * a.validate_top - 1] \
             if len(self.validated_train_scores) >= 4 * a.validate_top else -np.inf
         seen, chosen = set(), []
