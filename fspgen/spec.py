@@ -50,6 +50,8 @@ MAX_EPISODE_STEPS = 1000
 DEFAULT_PERIOD = 60
 """Gait clock period in steps (omega = 2*pi/60)."""
 
+FALL_REWARD = -100.0
+"""BipedalWalker-v3's reward for the step that falls (it replaces that step's reward)."""
 TORQUE_COSTS = ("sum", "per_pair")
 """How the torque cost is charged: "sum" over every joint (paper eq. 17), "per_pair" divided by N/2."""
 

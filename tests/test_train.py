@@ -8,7 +8,8 @@ import pytest
 
 from fspgen.train import config_from_argv
 from fspgen.train.evaluator import EnvSpec, InlineBackend, JointEvaluator, ProcessBackend, Task, run_task
-from fspgen.train.fsp.trainer import FSPTrainer, selection_score
+from fspgen.train.fsp.trainer import FSPTrainer
+from fspgen.train.objectives import selection_score
 from fspgen.gaits import HIP, KNEE
 from fspgen.policy import Policy
 

@@ -28,13 +28,12 @@ from gymnasium import spaces
 
 from .. import spec
 from ..errors import FspgenError
-from ..spec import DEFAULT_PERIOD, MAX_LEGS, TORQUE_COSTS, check_legs, period_from_omega  # noqa: F401 (re-exported)
+from ..spec import DEFAULT_PERIOD, FALL_REWARD, MAX_LEGS, TORQUE_COSTS, check_legs, period_from_omega  # noqa: F401
 from . import terrain as T
 from .body import HULL_TAG, INITIAL_RANDOM, LEG_H, MOTORS_TORQUE, SPEED_HIP, SPEED_KNEE, body_length, build_body
 
 FPS = 50
 RUNWAY_MARGIN = 40  # terrain steps (18.7 m) ahead of the hull by which the runway extension must exist
-FALL_REWARD = -100.0  # BipedalWalker-v3's reward for the step that falls (it replaces that step's reward)
 
 
 class _Contacts(contactListener):

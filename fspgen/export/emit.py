@@ -9,6 +9,7 @@ its spelling through ``ExportTarget`` hooks and its templates.
 from __future__ import annotations
 
 import math
+import re
 from pathlib import Path
 
 import jinja2
@@ -20,6 +21,17 @@ from ..symbolic.tokens import OPERATORS
 from .lowering import Lowered, lower
 from .printer import ExprPrinter
 from .target import ExportTarget
+
+
+_SAFE = re.compile(r"[^A-Za-z0-9._+-]")
+
+
+def comment_text(text: str, limit: int = 80) -> str:
+    """Text from the input (a file name) made safe for any comment or docstring of any target:
+    letters, digits and ``._+-`` kept, everything else (quotes, ``*/``, backslashes, newlines,
+    non-ASCII) replaced by ``_``, cut to ``limit`` characters. Nothing from a file reaches
+    generated code any other way."""
+    return _SAFE.sub("_", text)[:limit]
 
 
 def template_environment(folder: Path) -> jinja2.Environment:
@@ -67,7 +79,7 @@ def context(policy: Policy, target: ExportTarget, prefix: str, source: str, low:
 
     phases = list(policy.phases) if policy.dimx else []
     return {
-        "prefix": prefix, "PREFIX": prefix.upper(), "version": __version__, "source": Path(source).name,
+        "prefix": prefix, "PREFIX": prefix.upper(), "version": __version__, "source": comment_text(Path(source).name),
         "digest": low.digest, "legs": policy.legs, "obs_dim": policy.obs_dim, "act_dim": policy.act_dim,
         "joints_per_leg": spec.JOINTS_PER_LEG, "period": policy.period, "omega": number(policy.omega),
         "theta": target.theta(prefix), "action_low": number(spec.ACTION_LOW), "action_high": number(spec.ACTION_HIGH),

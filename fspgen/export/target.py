@@ -32,6 +32,7 @@ Controller = Callable[[np.ndarray, int], np.ndarray]
 """(raw observation, step counter t) -> global action, as ``Policy.act``."""
 
 _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
+MAX_PREFIX = 40
 
 
 class ExportTarget(ABC):
@@ -75,6 +76,8 @@ class ExportTarget(ABC):
         return {}
 
     def check_prefix(self, prefix: str) -> None:
+        if len(prefix) > MAX_PREFIX:
+            raise FspgenError(f"--prefix is {len(prefix)} characters long; at most {MAX_PREFIX}")
         if not _IDENT.match(prefix):
             raise FspgenError(f"--prefix must be an identifier (letters, digits, underscore), got {prefix!r}")
         if keyword.iskeyword(prefix):

@@ -14,11 +14,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import FspgenError
 from .tokens import OPERATORS
 
 
 def float32_literal(value: float) -> str:
-    """Shortest decimal that reads back to the same float32, with C's F suffix."""
+    """Shortest decimal that reads back to the same float32, with C's F suffix.
+
+    A value outside float32's range is refused: printed, it would be ``inf`` (no C literal)."""
+    if not abs(value) <= float(np.finfo(np.float32).max):
+        raise FspgenError(f"the constant {value!r} is outside float32's range (|x| <= 3.4e38); "
+                          "the C export cannot represent it")
     v = np.float32(value)
     text = np.format_float_positional(v, unique=True, trim="0") if 1e-4 <= abs(v) < 1e7 or v == 0 else \
         np.format_float_scientific(v, unique=True, trim="0")

@@ -20,6 +20,7 @@ two and the saturation bound of ``exp`` is small, so that:
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -97,21 +98,25 @@ def input_name(i: int) -> str:
     return f"s{i}"
 
 
+_INPUT = re.compile(r"s(0|[1-9][0-9]{0,5})\Z")
+_CONSTANT = re.compile(r"[+-]?([0-9]+(\.[0-9]*)?|\.[0-9]+)([eE][+-]?[0-9]{1,3})?\Z")
+MAX_CONSTANT_CHARS = 40
+"""Constants are ASCII decimals: an optional sign, digits with an optional point (or a point and
+digits), an optional exponent of at most three digits, at most 40 characters in all. No spaces,
+underscores, non-ASCII digits, ``inf`` or ``nan`` (each of which ``float()`` would accept)."""
+
+
 def parse_input(token: str) -> int | None:
-    """Index of an input token ``sK``, or None when the token is no input."""
-    if len(token) > 1 and token[0] == "s" and token[1:].isdigit() and (token[1] != "0" or len(token) == 2):
-        return int(token[1:])
-    return None
+    """Index of an input token ``sK`` (ASCII digits, no leading zero), or None when the token is no input."""
+    m = _INPUT.match(token)
+    return int(m.group(1)) if m else None
 
 
 def parse_constant(token: str) -> float | None:
-    """Value of a decimal constant token, or None when the token is no number."""
-    if not token or token[0] not in "0123456789.-+":
+    """Value of a decimal constant token (the grammar of ``MAX_CONSTANT_CHARS``'s note), or None."""
+    if len(token) > MAX_CONSTANT_CHARS or not _CONSTANT.match(token):
         return None
-    try:
-        return float(token)
-    except ValueError:
-        return None
+    return float(token)
 
 
 def arity(token: str) -> int:

@@ -30,6 +30,7 @@ class Trainer(ABC):
     """One training run in one run directory."""
 
     metrics: list[str]         # metrics.csv columns, in order
+    checkpoint_name: str = CHECKPOINT
     config: TrainConfig
     wall: float                # seconds of training so far, over every resume
     walked_at: float | None    # wall seconds when the held-out distance first reached Table I
@@ -94,12 +95,13 @@ def _on_sigterm(signum, frame):  # noqa: ARG001 (signal handler signature)
 def run(trainer_cls: type[Trainer], config: TrainConfig) -> int:
     """Train (or resume) one run to its budget; the process exit status."""
     out = Path(config.output)
+    checkpoint = out / trainer_cls.checkpoint_name
     if config.resume:
-        if (out / CHECKPOINT).exists():
+        if checkpoint.exists():
             config = config.merged_with_saved(trainer_cls.saved_config(out))
         else:
-            raise FspgenError(f"--resume: no {CHECKPOINT} in {out}")
-    elif (out / CHECKPOINT).exists():
+            raise FspgenError(f"--resume: no {checkpoint.name} in {out}")
+    elif checkpoint.exists():
         raise FspgenError(f"{out} already holds a run; use --resume to continue it or pick another -o")
     if out.exists() and not out.is_dir():
         raise FspgenError(f"-o {out}: exists and is not a directory")
@@ -133,7 +135,7 @@ def run(trainer_cls: type[Trainer], config: TrainConfig) -> int:
             _write_metrics_row(out / "metrics.csv", trainer.metrics, row)
             bar.n = trainer.iteration
             bar.set_postfix(phase=row.get("phase", ""), held_out=f"{held_out:.1f}m" if held_out != "" else "-",
-                            wall=f"{trainer.wall / 60:.1f}min", s_it=f"{row['seconds']:.1f}")
+                            wall=f"{trainer.wall / 60:.1f}min", s_it=f"{row['seconds']:.1f}", refresh=False)
             bar.refresh()
             if trainer.iteration % config.checkpoint_every == 0 or row.get("phase") == "polish":
                 trainer.save_checkpoint()

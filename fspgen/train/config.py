@@ -103,6 +103,12 @@ def _arg_type(f: dataclasses.Field) -> type:
 def add_arguments(parser: argparse.ArgumentParser, classes: list[type[TrainConfig]], methods: tuple[str, ...]) -> None:
     """One flag per field of every config class (a shared field once), grouped by the class that declares it."""
     seen: set[str] = set()
+    for cls in classes:  # a flag shared by several methods must mean the same for all of them
+        for f in fields(cls):
+            first = next(f2 for c in classes for f2 in fields(c) if f2.name == f.name)
+            if _default(first) != _default(f):
+                raise TypeError(f"{cls.__name__}.{f.name}: default {_default(f)!r} differs from "
+                                f"{_default(first)!r} of the same flag in another method; rename one")
     owners: list[type] = []
     for cls in classes:
         owners += [k for k in reversed(cls.__mro__) if dataclasses.is_dataclass(k) and k not in owners]

@@ -14,6 +14,7 @@ It is the hot loop of training, so:
 
 from __future__ import annotations
 
+import json
 import multiprocessing as mp
 import os
 import signal
@@ -180,3 +181,22 @@ class JointEvaluator:
         """Mean return and mean distance of every policy, in order."""
         results = self.results(policies, phases)
         return np.array([r.ret for r in results]), np.array([r.distance for r in results])
+
+
+def cache_to_json(cache: dict[Task, Result]) -> str:
+    """The evaluation cache as JSON text (checkpoints hold no pickles: they are read back on --resume)."""
+    return json.dumps([[[list(e) for e in t.expressions], None if t.phases is None else list(t.phases),
+                        [t.env.legs, t.env.period, t.env.torque_cost], list(t.seeds), t.max_steps, t.stall_steps,
+                        t.stall_distance, [r.ret, r.distance, r.steps, r.falls]] for t, r in cache.items()])
+
+
+def cache_from_json(text: str) -> dict[Task, Result]:
+    """Inverse of ``cache_to_json``; raises ValueError/TypeError on anything else."""
+    out: dict[Task, Result] = {}
+    for exprs, phases, env, seeds, max_steps, stall_steps, stall_distance, res in json.loads(text):
+        task = Task(tuple(tuple(str(tok) for tok in e) for e in exprs),
+                    None if phases is None else tuple(float(p) for p in phases),
+                    EnvSpec(int(env[0]), int(env[1]), str(env[2])), tuple(int(x) for x in seeds), int(max_steps),
+                    int(stall_steps), float(stall_distance))
+        out[task] = Result(float(res[0]), float(res[1]), int(res[2]), float(res[3]))
+    return out

@@ -21,6 +21,7 @@ if TYPE_CHECKING:
 
 PACKAGES: tuple[str, ...] = (
     "fspgen.train.fsp",
+    "fspgen.train.linear",
 )
 
 

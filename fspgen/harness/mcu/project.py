@@ -13,7 +13,7 @@ from ... import __version__
 from ...errors import FspgenError
 from ...export import export
 from ...export.lowering import Lowered, lower
-from ...export.emit import table_rows, template_environment
+from ...export.emit import comment_text, table_rows, template_environment
 from ...policy import Policy
 from ...symbolic.syntax import C99
 from ..recording import OPEN_LOOP_TOLERANCE, PREFIX, T_MAX, record
@@ -76,7 +76,7 @@ def project(policy: Policy, target_name: str, out_dir: Path, source: str = "poli
     t, o, a = make_vectors(policy, tgt, count, obs, ts, recording)
     env = template_environment(MCU_DIR)
     ctx = {"prefix": PREFIX, "PREFIX": PREFIX.upper(), "version": __version__, "target": tgt.name,
-           "source": Path(source).name, "digest": low.digest, "count": len(t),
+           "source": comment_text(Path(source).name), "digest": low.digest, "count": len(t),
            "tolerance": C99.number(OPEN_LOOP_TOLERANCE), "obs_dim": policy.obs_dim, "act_dim": policy.act_dim,
            "t_rows": table_rows([f"{int(v)}UL" for v in t]), "obs_rows": [_float_row(r) for r in o],
            "act_rows": [_float_row(r) for r in a], "strict_flags": " ".join(STRICT_FLAGS),

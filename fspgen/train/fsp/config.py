@@ -9,8 +9,7 @@ from ...dimx import PATTERNS
 from ...errors import FspgenError
 from ...spec import DEFAULT_PERIOD, TORQUE_COSTS
 from ..config import TrainConfig, at_least, option
-
-OBJECTIVES = ("walk", "return", "progress", "distance")
+from ..objectives import OBJECTIVES
 
 
 @dataclass

@@ -31,7 +31,6 @@ resume exactly: generator, optimiser, RNG states, evaluation cache, best).
 
 from __future__ import annotations
 
-import pickle
 import time
 from collections.abc import Callable
 from dataclasses import asdict
@@ -42,16 +41,16 @@ import torch
 
 from ... import __version__
 from ...dimx import PATTERNS, input_names, phase_pattern
-from ...envs.multileg_walker import FALL_REWARD
 from ...errors import FspgenError
 from ...policy import Policy
 from ...spec import LEG_ACT_DIM, LEG_OBS_DIM, MAX_EPISODE_STEPS, act_dim, obs_dim
 from ...symbolic import Library
 from ...symbolic.program import canonical_tokens
 from ..base import CHECKPOINT, Trainer
-from ..evaluator import EnvSpec, JointEvaluator, Result, make_backend
+from ..evaluator import EnvSpec, JointEvaluator, Result, cache_from_json, cache_to_json, make_backend
 from ..fitting import ARSConfig, ARSFitter, parametrize
 from ..generator import GeneratorConfig, PolicyGenerator
+from ..objectives import objective, selection_score
 from ..priors import input_prior
 from .config import FSPConfig
 
@@ -60,34 +59,6 @@ METRICS = ["iteration", "best_return", "best_distance", "best_validation_return"
            "batch_mean_distance", "quantile_return", "entropy", "loss", "seconds", "env_steps", "cache_hits",
            "phase_pattern", "phase", "wall_seconds", "fitted", "fit_validation_distance"]
 LEARNABLE = list(PATTERNS)
-
-
-def objective(results: list[Result], kind: str) -> np.ndarray:
-    """Per-policy score the trainer maximises (see --objective)."""
-    if kind == "walk":
-        return np.array([r.distance * (1.0 - 0.5 * r.falls) for r in results])
-    if kind == "distance":
-        return np.array([r.distance for r in results])
-    if kind == "progress":
-        return np.array([r.ret - FALL_REWARD * r.falls for r in results])
-    return np.array([r.ret for r in results])
-
-
-FALL_COST_M = 50.0
-"""Selection under ``walk``: a held-out episode that falls counts as -50 m instead of its distance."""
-
-
-def selection_score(results: list[Result], kind: str) -> np.ndarray:
-    """Held-out score that picks policy.json: the objective, with falls made costly under ``walk``.
-
-    The search may trade a fall for distance (it needs the gradient from walkers that fall), the
-    policy a user gets should not: with the objective's halving, a 65 m gait that fell in 16 of
-    100 episodes beat every upright one (8 legs). Result holds means, so a falling episode's
-    distance is approximated by the mean distance.
-    """
-    if kind != "walk":
-        return objective(results, kind)
-    return np.array([r.distance - (r.distance + FALL_COST_M) * r.falls for r in results])
 
 
 def _phases_arg(text: str, legs: int) -> str | list[float]:
@@ -359,7 +330,7 @@ class FSPTrainer(Trainer):
         state = {"iteration": self.iteration, "best": self.best, "generator": self.generator.state_dict(),
                  "phase_logits": self.phase_logits.detach().clone(), "optim": self.optim.state_dict(),
                  "torch_rng": torch.get_rng_state(), "sample_rng": self.torch_gen.get_state(),
-                 "cache": pickle.dumps(self.evaluator.cache), "validation_cache": pickle.dumps(self.validator.cache),
+                 "cache": cache_to_json(self.evaluator.cache), "validation_cache": cache_to_json(self.validator.cache),
                  "validated_train_scores": self.validated_train_scores, "config": asdict(self.config),
                  "fitted": sorted(self.fitted, key=repr), "fits": self.fits, "phase": self.phase, "wall": self.wall,
                  "walked_at": self.walked_at, "fit_env_steps": self.fit_env_steps,
@@ -370,14 +341,34 @@ class FSPTrainer(Trainer):
         tmp.replace(self.dir / CHECKPOINT)
 
     @staticmethod
-    def saved_config(run_dir: Path) -> dict:
-        return torch.load(run_dir / CHECKPOINT, weights_only=False)["config"]
+    def read_checkpoint(path: Path) -> dict:
+        """The checkpoint's state, loaded without unpickling code (``weights_only``); a damaged,
+        truncated or foreign file is refused in one line."""
+        if not path.exists():
+            raise FspgenError(f"--resume: no {CHECKPOINT} in {path.parent}")
+        try:
+            state = torch.load(path, weights_only=True)
+        except Exception as err:  # noqa: BLE001 (whatever torch raises, the file is not ours)
+            raise FspgenError(f"{path}: not a readable fspgen checkpoint ({type(err).__name__}); "
+                              "it may be truncated or tampered with") from None
+        if not isinstance(state, dict) or not isinstance(state.get("config"), dict):
+            raise FspgenError(f"{path}: not an fspgen FSP checkpoint")
+        return state
+
+    @classmethod
+    def saved_config(cls, run_dir: Path) -> dict:
+        return cls.read_checkpoint(run_dir / CHECKPOINT)["config"]
 
     def load_checkpoint(self) -> None:
         path = self.dir / CHECKPOINT
-        if not path.exists():
-            raise FspgenError(f"--resume: no {CHECKPOINT} in {self.dir}")
-        state = torch.load(path, weights_only=False)
+        state = self.read_checkpoint(path)
+        try:
+            self._restore(state)
+        except (KeyError, TypeError, ValueError, IndexError, RuntimeError) as err:
+            raise FspgenError(f"{path}: damaged or incompatible checkpoint ({type(err).__name__}: "
+                              f"{str(err).splitlines()[0][:120] if str(err) else 'no detail'})") from None
+
+    def _restore(self, state: dict) -> None:
         self.iteration, self.best = state["iteration"], state["best"]
         self.generator.load_state_dict(state["generator"])
         with torch.no_grad():
@@ -385,16 +376,14 @@ class FSPTrainer(Trainer):
         self.optim.load_state_dict(state["optim"])
         torch.set_rng_state(state["torch_rng"])
         self.torch_gen.set_state(state["sample_rng"])
-        self.evaluator.cache = pickle.loads(state["cache"])
-        self.validator.cache = pickle.loads(state["validation_cache"])
+        self.evaluator.cache = cache_from_json(state["cache"])
+        self.validator.cache = cache_from_json(state["validation_cache"])
         self.validated_train_scores = list(state["validated_train_scores"])
-        self.fitted = set(state["fitted"])
+        self.fitted = {(tuple(map(tuple, s)), None if p is None else tuple(p)) for s, p in state["fitted"]}
         self.fits, self.phase, self.wall = state["fits"], state["phase"], state["wall"]
         self.walked_at, self.fit_env_steps = state["walked_at"], state["fit_env_steps"]
         self.polisher = None if state["polisher"] is None else ARSFitter.from_state(state["polisher"])
         self.polish_id, self.polish_steps = state["polish_id"], state["polish_steps"]
-
-
 
     # -- the run loop's hooks (train/base.py) -------------------------------------------------------
     def start(self) -> None:

@@ -1,0 +1,47 @@
+"""The linear ARS baseline's settings."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ...errors import FspgenError
+from ...spec import DEFAULT_PERIOD, TORQUE_COSTS
+from ..config import TrainConfig, at_least, option
+from ..objectives import OBJECTIVES
+
+
+@dataclass
+class LinearConfig(TrainConfig):
+    """Linear: ARS (V1-t, noise in units of each input's spread) on a linear law per joint."""
+
+    dimx: bool = option(True, "leg-level law shared by every leg (set by --method)", cli=False, fixed=True)
+    ars_steps: int = option(100000, "most ARS steps (the time budget usually ends the run first)")
+    ars_directions: int = option(8, "ARS antithetic directions per step", fixed=True)
+    ars_keep: int = option(4, "ARS directions kept per step (top b)", fixed=True)
+    ars_step_size: float = option(0.02, "ARS alpha", fixed=True)
+    ars_noise: float = option(0.03, "ARS nu, in units of each input's spread", fixed=True)
+    ars_episodes: int = option(1, "full episodes per ARS candidate", fixed=True)
+    stall_steps: int = option(100, "end a training episode after this many steps without 0.1 m of progress "
+                              "(0: never)")
+    ars_objective: str = option("progress", "what ARS maximises (see --objective; the best law is always picked "
+                                "by held-out distance with falls costly). progress: a law that starts at zero "
+                                "falls at once, and only the return's shaping tells better falls from worse",
+                                choices=OBJECTIVES, fixed=True)
+    validate_episodes: int = option(8, "held-out full episodes that pick the best policy", fixed=True)
+    validate_every: int = option(5, "validate the current law every this many steps", fixed=True)
+    phases: str = option("alternating", "Dim-X phases: a pattern or comma-separated radians", fixed=True)
+    period: int = option(DEFAULT_PERIOD, "clock period in steps", fixed=True)
+    torque_cost: str = option("per_pair", "torque cost: sum over joints (paper eq. 17) or per leg pair",
+                              choices=TORQUE_COSTS, fixed=True)
+
+    def check(self) -> None:
+        super().check()
+        at_least(self, 1, "ars_steps", "ars_directions", "ars_keep", "ars_episodes", "validate_episodes",
+                 "validate_every", "period")
+        at_least(self, 0, "stall_steps")
+        if self.ars_keep > self.ars_directions:
+            raise FspgenError(f"--ars-keep {self.ars_keep} exceeds --ars-directions {self.ars_directions}")
+        for name in ("ars_step_size", "ars_noise"):
+            if not (getattr(self, name) > 0 and math.isfinite(getattr(self, name))):
+                raise FspgenError(f"--{name.replace('_', '-')} must be a positive number, got {getattr(self, name)}")

@@ -1,0 +1,185 @@
+"""ARS on a linear law per joint: ``a_j = clip(b_j + sum_k w_jk * s_k)``.
+
+The law is a token list from the start (a balanced ``add`` tree of ``mul(w, sK)`` terms and a
+bias, so a 128-leg global law of 655 inputs nests 11 deep, not 655), and ``fitting.ARSFitter``
+tunes its numbers on fresh terrain seeds, as the FSP polish does: ARS V1-t, every number starting
+at 0 and explored in units of 1. (V2's state normalisation, with the noise in units of each input's
+spread along hand-gait rollouts, was measured worse here: the lidar's small spread makes its
+weights' noise 50x larger; see README.) The best law by held-out score is policy.json; the
+checkpoint is JSON (no pickles).
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import numpy as np
+
+from ... import __version__
+from ...dimx import PATTERNS, phase_pattern
+from ...errors import FspgenError
+from ...policy import Policy
+from ...spec import LEG_ACT_DIM, LEG_OBS_DIM, MAX_EPISODE_STEPS, act_dim, obs_dim
+from ..base import Trainer
+from ..evaluator import EnvSpec, JointEvaluator, Result, make_backend
+from ..fitting import ARSConfig, ARSFitter, parametrize
+from ..objectives import objective, selection_score
+from .config import LinearConfig
+
+METRICS = ["iteration", "ars_mean", "ars_best", "best_validation_return", "best_validation_distance",
+           "best_validation_score", "validated", "seconds", "env_steps", "wall_seconds"]
+SELECTION = "walk"
+"""The held-out selection is that of ``--objective walk``: distance, a fall costing 50 m."""
+
+
+def balanced_sum(terms: list[list[str]]) -> list[str]:
+    """Prefix tokens of the sum of ``terms`` as a balanced tree of ``add``."""
+    if len(terms) == 1:
+        return terms[0]
+    mid = len(terms) // 2
+    return ["add", *balanced_sum(terms[:mid]), *balanced_sum(terms[mid:])]
+
+
+def linear_law(n_inputs: int) -> list[str]:
+    """``b + sum_k w_k s_k`` with every number a constant token (0 to start)."""
+    return balanced_sum([["0.0"]] + [["mul", "0.0", f"s{k}"] for k in range(n_inputs)])
+
+
+def _phases(text: str, legs: int) -> list[float]:
+    if text in PATTERNS:
+        return phase_pattern(text, legs).tolist()
+    try:
+        return phase_pattern([float(v) for v in text.split(",")], legs).tolist()
+    except ValueError:
+        raise FspgenError(f"--phases: {text!r} is neither a pattern ({', '.join(PATTERNS)}) nor a list of "
+                          "numbers") from None
+
+
+class LinearTrainer(Trainer):
+    """One linear-ARS run in one run directory."""
+
+    metrics = METRICS
+    checkpoint_name = "checkpoint.json"
+
+    def __init__(self, config: LinearConfig) -> None:
+        super().__init__(config)
+        c = config
+        self.phases = _phases(c.phases, c.legs) if c.dimx else None
+        n_in = LEG_OBS_DIM if c.dimx else obs_dim(c.legs)
+        n_out = LEG_ACT_DIM if c.dimx else act_dim(c.legs)
+        template, theta = parametrize([linear_law(n_in)] * n_out, input_gains=False, output_gain=False)
+        self.fitter = ARSFitter(template, theta, ARSConfig(c.ars_directions, c.ars_keep, c.ars_step_size,
+                                                           c.ars_noise), seed=c.seed)
+        self.spec = EnvSpec(c.legs, c.period, c.torque_cost)
+        held_out = np.random.SeedSequence([c.seed, 1]).generate_state(c.validate_episodes) % (2 ** 31)
+        self.validator = JointEvaluator(self.spec, tuple(int(s) for s in held_out), max_steps=MAX_EPISODE_STEPS,
+                                        stall_steps=c.stall_steps)
+        self.backend = None
+        self.best: dict | None = None
+        self.env_steps = 0
+
+    # -- the run loop's hooks ---------------------------------------------------------------------
+    def start(self) -> None:
+        self.backend = self.validator.backend = make_backend(self.config.workers)
+
+    def close(self) -> None:
+        if self.backend is not None:
+            self.backend.close()
+
+    def _score(self, policies: list, step: int) -> np.ndarray:
+        c = self.config
+        seeds = tuple(int(x) for x in np.random.SeedSequence([c.seed, 2, step]).generate_state(c.ars_episodes)
+                      % (2 ** 31))
+        ev = JointEvaluator(self.spec, seeds, max_steps=MAX_EPISODE_STEPS, stall_steps=c.stall_steps,
+                            backend=self.backend)
+        results = ev.results(policies, [self.phases] * len(policies))
+        self.env_steps += ev.env_steps
+        return objective(results, c.ars_objective)
+
+    def iterate(self) -> dict:
+        c = self.config
+        t0 = time.perf_counter()
+        steps0 = self.env_steps + self.validator.env_steps
+        stats = self.fitter.step(self._score)
+        self.iteration += 1
+        validated = 0
+        if self.iteration % c.validate_every == 0 or self.best is None:
+            policy = self.fitter.policy()
+            held: Result = self.validator.results([policy], [self.phases])[0]
+            score = float(selection_score([held], SELECTION)[0])
+            validated = 1
+            if self.best is None or score > self.best["validation_score"]:
+                self.best = {"expressions": policy, "validation_score": score, "validation_return": held.ret,
+                             "validation_distance": held.distance, "iteration": self.iteration}
+                self.save_policy()
+        best = self.best
+        return {"iteration": self.iteration, "ars_mean": stats["mean"], "ars_best": stats["best"],
+                "best_validation_return": best["validation_return"],
+                "best_validation_distance": best["validation_distance"],
+                "best_validation_score": best["validation_score"], "validated": validated,
+                "seconds": time.perf_counter() - t0, "env_steps": self.env_steps + self.validator.env_steps - steps0}
+
+    def done(self) -> str | None:
+        return "ARS steps done" if self.iteration >= self.config.ars_steps else None
+
+    def summary(self) -> list[str]:
+        b = self.best
+        if b is None:
+            raise FspgenError("no policy was evaluated; raise --time-budget or --ars-steps")
+        return [f"{self.iteration} ARS steps",
+                f"best: held-out {self.config.validate_episodes}×{MAX_EPISODE_STEPS} steps: distance "
+                f"{b['validation_distance']:.2f} m, return {b['validation_return']:.1f} -> {self.dir / 'policy.json'}"]
+
+    # -- persistence ------------------------------------------------------------------------------
+    def best_policy(self) -> Policy:
+        c, b = self.config, self.best
+        meta = {"method": c.method, "seed": c.seed, "iterations": self.iteration, "best_iteration": b["iteration"],
+                "validation_return": b["validation_return"], "validation_distance": b["validation_distance"],
+                "validation_episodes": c.validate_episodes, "objective": c.ars_objective,
+                "wall_seconds": round(self.wall, 1), "time_to_walk_seconds": self.walked_at,
+                "fspgen_version": __version__,
+                "args": {k: v for k, v in asdict(c).items() if isinstance(v, (int, float, str, bool))}}
+        return Policy(legs=c.legs, expressions=b["expressions"], dimx=c.dimx, phases=self.phases, period=c.period,
+                      torque_cost=c.torque_cost, meta=meta)
+
+    def save_policy(self) -> None:
+        self.best_policy().save(self.dir / "policy.json")
+
+    def save_checkpoint(self) -> None:
+        if self.best is not None:
+            self.save_policy()
+        state = {"format": "fspgen-linear-checkpoint", "config": asdict(self.config), "iteration": self.iteration,
+                 "best": self.best, "fitter": self.fitter.state(), "wall": self.wall, "walked_at": self.walked_at,
+                 "env_steps": self.env_steps, "validation_cache": None}
+        tmp = self.dir / (self.checkpoint_name + ".tmp")
+        tmp.write_text(json.dumps(state))
+        tmp.replace(self.dir / self.checkpoint_name)
+
+    @classmethod
+    def read_checkpoint(cls, path: Path) -> dict:
+        if not path.exists():
+            raise FspgenError(f"--resume: no {cls.checkpoint_name} in {path.parent}")
+        try:
+            state = json.loads(path.read_text(encoding="utf-8"))
+        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+            raise FspgenError(f"{path}: not a readable fspgen checkpoint ({type(err).__name__})") from None
+        if not isinstance(state, dict) or state.get("format") != "fspgen-linear-checkpoint":
+            raise FspgenError(f"{path}: not an fspgen linear checkpoint")
+        return state
+
+    @classmethod
+    def saved_config(cls, run_dir: Path) -> dict:
+        return cls.read_checkpoint(run_dir / cls.checkpoint_name)["config"]
+
+    def load_checkpoint(self) -> None:
+        path = self.dir / self.checkpoint_name
+        state = self.read_checkpoint(path)
+        try:
+            self.iteration, self.best, self.wall = int(state["iteration"]), state["best"], float(state["wall"])
+            self.walked_at, self.env_steps = state["walked_at"], int(state["env_steps"])
+            self.fitter = ARSFitter.from_state(state["fitter"])
+        except (KeyError, TypeError, ValueError) as err:
+            raise FspgenError(f"{path}: damaged checkpoint ({type(err).__name__})") from None

@@ -1,0 +1,40 @@
+"""What a trainer maximises, and what picks the policy a user gets: shared by every method."""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+import numpy as np
+
+from ..spec import FALL_REWARD
+
+if TYPE_CHECKING:
+    from .evaluator import Result
+
+OBJECTIVES = ("walk", "return", "progress", "distance")
+FALL_COST_M = 50.0
+"""Selection under ``walk``: a held-out episode that falls counts as -50 m instead of its distance."""
+
+
+def objective(results: "list[Result]", kind: str) -> np.ndarray:
+    """Per-policy score the trainer maximises (see --objective)."""
+    if kind == "walk":
+        return np.array([r.distance * (1.0 - 0.5 * r.falls) for r in results])
+    if kind == "distance":
+        return np.array([r.distance for r in results])
+    if kind == "progress":
+        return np.array([r.ret - FALL_REWARD * r.falls for r in results])
+    return np.array([r.ret for r in results])
+
+
+def selection_score(results: "list[Result]", kind: str) -> np.ndarray:
+    """Held-out score that picks policy.json: the objective, with falls made costly under ``walk``.
+
+    The search may trade a fall for distance (it needs the gradient from walkers that fall), the
+    policy a user gets should not: with the objective's halving, a 65 m gait that fell in 16 of
+    100 episodes beat every upright one (8 legs). Result holds means, so a falling episode's
+    distance is approximated by the mean distance.
+    """
+    if kind != "walk":
+        return objective(results, kind)
+    return np.array([r.distance - (r.distance + FALL_COST_M) * r.falls for r in results])

@@ -1,0 +1,60 @@
+"""The method registry: every method trains through the same run loop, its flags come from its config."""
+
+import csv
+import json
+
+from fspgen.policy import Policy
+from fspgen.train import config_from_argv, registry
+from fspgen.train.linear.trainer import balanced_sum, linear_law
+
+LINEAR = ["--legs", "4", "--ars-directions", "2", "--ars-keep", "1", "--validate-every", "1",
+          "--validate-episodes", "1", "--workers", "1", "--stall-steps", "30"]
+
+
+def test_registry_builds_the_flags_and_refuses_foreign_ones(cli):
+    assert {"fsp", "fsp-dimx", "linear", "linear-dimx"} <= set(registry.methods())
+    r = cli("train", "--help")
+    assert "FSP options" in r.stdout and "Linear options" in r.stdout and "--ars-steps" in r.stdout
+    cfg = config_from_argv(["--method", "linear", "--legs", "2"])
+    assert type(cfg).__name__ == "LinearConfig" and cfg.dimx is False
+    r = cli("train", "--method", "linear-dimx", "--batch-size", "4", "-o", "unused")
+    assert r.returncode == 2 and "--batch-size does not apply to --method linear-dimx" in r.stderr
+    r = cli("train", "--method", "nn", "-o", "unused")
+    assert r.returncode == 2 and "invalid choice" in r.stderr
+
+
+def test_linear_law_is_a_shallow_expression():
+    law = linear_law(655)  # a 128-leg global observation
+    assert law.count("mul") == 655 and law.count("add") == 655
+    depth, best = 0, 0
+    stack = []
+    for tok in law:  # prefix depth: operators push, leaves pop
+        stack.append(2 if tok in ("add", "mul") else 0)
+        while stack and stack[-1] == 0:
+            stack.pop()
+            if stack:
+                stack[-1] -= 1
+        best = max(best, len(stack))
+    assert best <= 12
+    assert balanced_sum([["s0"]]) == ["s0"]
+
+
+def test_linear_methods_train_resume_and_are_exported(tmp_path, cli):
+    whole, part = tmp_path / "whole", tmp_path / "part"
+    for method in ("linear-dimx", "linear"):
+        out = tmp_path / method
+        r = cli("train", "--method", method, *LINEAR, "--ars-steps", "2", "-o", str(out))
+        assert r.returncode == 0, r.stderr
+        policy = Policy.load(out / "policy.json")
+        assert policy.dimx == (method == "linear-dimx") and policy.meta["method"] == method
+        assert cli("eval", str(out / "policy.json"), "--episodes", "1", "--json").returncode == 0
+        assert cli("export", "--lang", "c", str(out / "policy.json"), "-o", str(out / "c")).returncode == 0
+    assert cli("train", "--method", "linear-dimx", *LINEAR, "--ars-steps", "4", "-o", str(whole)).returncode == 0
+    assert cli("train", "--method", "linear-dimx", *LINEAR, "--ars-steps", "2", "-o", str(part)).returncode == 0
+    r = cli("train", "--method", "linear-dimx", *LINEAR, "--ars-steps", "4", "--resume", "-o", str(part))
+    assert r.returncode == 0, r.stderr
+    rows = lambda d: [{k: v for k, v in row.items() if k not in ("seconds", "wall_seconds")}  # noqa: E731
+                      for row in csv.DictReader((d / "metrics.csv").open())]
+    assert rows(part) == rows(whole) and [r["iteration"] for r in rows(part)] == ["1", "2", "3", "4"]
+    assert json.loads((part / "policy.json").read_text())["expressions"] == \
+        json.loads((whole / "policy.json").read_text())["expressions"]
