@@ -11,7 +11,10 @@ from ..spec import FALL_REWARD
 if TYPE_CHECKING:
     from .evaluator import Result
 
-OBJECTIVES = ("walk", "return", "progress", "distance")
+OBJECTIVES = ("walk", "return", "progress", "distance", "return30")
+SOFT_FALL_REWARD = -30.0
+"""``return30``: the env's return with a fall costing 30 instead of 100 (ARS on linear laws learns to walk
+with it where the full penalty makes standing still the optimum and no penalty rewards lunging)."""
 FALL_COST_M = 50.0
 """Selection under ``walk``: a held-out episode that falls counts as -50 m instead of its distance."""
 
@@ -24,6 +27,8 @@ def objective(results: "list[Result]", kind: str) -> np.ndarray:
         return np.array([r.distance for r in results])
     if kind == "progress":
         return np.array([r.ret - FALL_REWARD * r.falls for r in results])
+    if kind == "return30":
+        return np.array([r.ret + (SOFT_FALL_REWARD - FALL_REWARD) * r.falls for r in results])
     return np.array([r.ret for r in results])
 
 

@@ -24,9 +24,9 @@ class LinearConfig(TrainConfig):
     ars_episodes: int = option(1, "full episodes per ARS candidate", fixed=True)
     stall_steps: int = option(100, "end a training episode after this many steps without 0.1 m of progress "
                               "(0: never)")
-    ars_objective: str = option("progress", "what ARS maximises (see --objective; the best law is always picked "
-                                "by held-out distance with falls costly). progress: a law that starts at zero "
-                                "falls at once, and only the return's shaping tells better falls from worse",
+    ars_objective: str = option("return30", "what ARS maximises (see --objective; the best law is always picked "
+                                "by held-out distance with falls costly). return30: the env's return with a fall "
+                                "costing 30 instead of 100 (bench/fit_ab.py's best for linear laws)",
                                 choices=OBJECTIVES, fixed=True)
     validate_episodes: int = option(8, "held-out full episodes that pick the best policy", fixed=True)
     validate_every: int = option(5, "validate the current law every this many steps", fixed=True)
