@@ -19,6 +19,7 @@ import numpy as np
 from . import spec
 from .dimx import DimX
 from .errors import FspgenError
+from .reading import load_json_file
 from .spec import DEFAULT_PERIOD, ENV_ID, LEG_ACT_DIM, LEG_OBS_DIM, TORQUE_COSTS, check_legs, period_from_omega
 from .symbolic import Program, compile_program
 
@@ -28,6 +29,7 @@ if TYPE_CHECKING:
 FORMAT = "fspgen-policy"
 VERSION = 1
 _FIELDS = {"format", "version", "env", "dimx", "expressions", "meta"}
+MAX_PHASE = 1000.0
 
 
 @dataclass
@@ -50,6 +52,9 @@ class Policy:
                 raise FspgenError(f"dimx.phases: {phases.size} phases for {self.legs} legs, need one per leg")
             if not np.all(np.isfinite(phases)):
                 raise FspgenError("dimx.phases: every phase must be a finite number")
+            if np.any(np.abs(phases) > MAX_PHASE):
+                raise FspgenError(f"dimx.phases: every phase must lie within ±{MAX_PHASE:g} rad (reduce it modulo "
+                                  "2*pi): a larger one swamps the clock's angle in floating point")
             self.phases = [float(p) for p in phases]
         n_in, n_out = self.input_dim, self.output_dim
         if len(self.expressions) != n_out:
@@ -173,17 +178,8 @@ class Policy:
 
     @classmethod
     def load(cls, path: str | Path) -> "Policy":
-        path = Path(path)
-        try:
-            text = path.read_text()
-        except FileNotFoundError:
-            raise FspgenError(f"{path}: no such policy file") from None
-        except OSError as err:
-            raise FspgenError(f"{path}: cannot read ({err.strerror})") from None
-        try:
-            doc = json.loads(text)
-        except json.JSONDecodeError as err:
-            raise FspgenError(f"{path}: not valid JSON (line {err.lineno}, column {err.colno}: {err.msg})") from None
+        """Read and validate a policy.json (bounded, strict UTF-8 JSON: see ``reading.py``)."""
+        doc = load_json_file(path)
         try:
             return cls.from_dict(doc)
         except FspgenError as err:

@@ -37,7 +37,7 @@ def test_render_draws_every_leg(legs):
     assert span_m >= body_length(legs)
 
 
-@pytest.mark.parametrize("legs", [2, 8])
+@pytest.mark.parametrize("legs", LEG_COUNTS)
 def test_passes_gymnasium_env_checker(legs):
     check_env(MultiLegWalker(legs=legs), skip_render_check=True)
 

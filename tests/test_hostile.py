@@ -93,3 +93,63 @@ def test_bad_prefixes_are_refused(lang, prefix, why):
 def test_policy_round_trip_still_exact():
     p = hand_gait(4)
     assert Policy.from_dict(json.loads(json.dumps(p.to_dict()))).expressions == p.expressions
+
+
+def _policy_file(tmp_path, text, name="p.json"):
+    path = tmp_path / name
+    path.write_bytes(text if isinstance(text, bytes) else text.encode())
+    return path
+
+
+GOOD = json.dumps(hand_gait(2).to_dict())
+
+
+@pytest.mark.parametrize("content,why", [
+    (b"", "not valid JSON"),
+    ("\u00e9".encode("latin-1"), "not UTF-8"),
+    (GOOD.encode("utf-16"), "not UTF-8"),
+    ("[" * 100000 + "]" * 100000, "nested"),
+    (GOOD.replace('"legs": 2', '"legs": ' + "9" * 5000), "characters"),
+    (GOOD.replace('"legs": 2', '"legs": 2, "legs": 128'), "duplicate key"),
+    (GOOD.replace('"omega": 0.10471975511965977', '"omega": NaN'), "NaN"),
+    (GOOD.replace("[0.0, 3.141592653589793]", "[0.0, 1e20]"), "phases"),
+])
+def test_malformed_policy_files_get_one_line(tmp_path, cli, content, why):
+    path = _policy_file(tmp_path, content)
+    for cmd in ("show", "export"):
+        extra = ["--lang", "c", "-o", str(tmp_path / "o")] if cmd == "export" else []
+        _one_line_error(cli(cmd, str(path), *extra), why)
+    assert not (tmp_path / "o").exists()
+
+
+def test_special_files_and_deep_expressions(tmp_path, cli):
+    (tmp_path / "zero.json").symlink_to("/dev/zero")
+    _one_line_error(cli("show", str(tmp_path / "zero.json")), "not a regular file")
+    for depth in (200, 5000):
+        doc = hand_gait(2).to_dict()
+        doc["expressions"][0] = ["sin"] * depth + ["s5"]
+        _one_line_error(cli("show", str(_policy_file(tmp_path, json.dumps(doc), f"d{depth}.json"))), "nested deeper")
+
+
+def test_outputs_are_all_or_nothing(tmp_path, cli):
+    gait = _policy_file(tmp_path, GOOD)
+    out = tmp_path / "out"
+    out.mkdir()
+    (out / "fsp_policy.c").mkdir()  # the .c cannot be written: the .h must not appear either
+    r = cli("export", "--lang", "c", str(gait), "-o", str(out))
+    _one_line_error(r, "cannot write")
+    assert sorted(p.name for p in out.iterdir()) == ["fsp_policy.c"]
+    _one_line_error(cli("export", "--lang", "c", str(gait), "-o", "/proc/fspgen-out"), "cannot")
+
+
+def test_train_refuses_foreign_or_impossible_output(tmp_path, cli):
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "policy.json").write_text(GOOD)
+    (other / "metrics.csv").write_text("iteration\n1\n")
+    _one_line_error(cli("train", *TINY, "-o", str(other)), "already holds a run")
+    afile = tmp_path / "afile"
+    afile.write_text("x")
+    _one_line_error(cli("train", *TINY, "-o", str(afile)), "not a directory")
+    _one_line_error(cli("train", *TINY, "--legs", "5", "-o", str(tmp_path / "new")), "legs")
+    assert not (tmp_path / "new").exists()

@@ -70,14 +70,17 @@ class MultiLegWalker(gym.Env):
         fresh_world: build a new Box2D world at every reset. The stock env reuses one
             world, and Box2D's broad-phase keeps traces of earlier episodes (proxy
             reuse changes the contact order), so an episode's outcome depends slightly
-            on what ran before it. The evaluator needs outcomes that are a function of
-            (policy, seed) alone and sets this; the default keeps stock behaviour.
+            on what ran before it (gymnasium's ``check_env`` catches it at 32 and 128
+            legs). Default (None): a fresh world for every leg count but 2, where the
+            stock env's reuse is kept so that legs=2 stays BipedalWalker-v3 episode after
+            episode. The evaluator always sets it: outcomes there must be a function of
+            (policy, seed) alone.
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": FPS}
 
     def __init__(self, legs: int = 2, period: int = DEFAULT_PERIOD, torque_cost: str = "sum",
-                 render_mode: str | None = None, fresh_world: bool = False) -> None:
+                 render_mode: str | None = None, fresh_world: bool | None = None) -> None:
         self.legs = check_legs(legs)
         if torque_cost not in TORQUE_COSTS:
             raise FspgenError(f"torque_cost must be one of {TORQUE_COSTS}, got {torque_cost!r}")
@@ -87,7 +90,7 @@ class MultiLegWalker(gym.Env):
         self.omega = spec.omega(self.period)
         self.torque_cost = torque_cost
         self.render_mode = render_mode
-        self.fresh_world = fresh_world
+        self.fresh_world = self.legs != 2 if fresh_world is None else bool(fresh_world)
         self.obs_dim = spec.obs_dim(self.legs)
         self.act_dim = spec.act_dim(self.legs)
         pairs = self.legs // 2

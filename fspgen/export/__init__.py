@@ -12,7 +12,6 @@ from __future__ import annotations
 from pathlib import Path
 from typing import TYPE_CHECKING
 
-from ..errors import FspgenError
 from . import targets
 
 if TYPE_CHECKING:
@@ -36,15 +35,6 @@ def export(policy: "Policy", lang: str, out_dir: Path, prefix: str = "fsp_policy
 
     ``lowered`` lets a caller that exports one policy several times simplify it once.
     """
-    files = render(policy, lang, prefix, source, lowered)
-    out_dir = Path(out_dir)
-    try:
-        out_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise FspgenError(f"{out_dir}: cannot create output folder ({err.strerror})") from None
-    paths = []
-    for name, text in files.items():
-        path = out_dir / name
-        path.write_text(text)
-        paths.append(path)
-    return paths
+    from ..writing import write_files
+
+    return write_files(Path(out_dir), render(policy, lang, prefix, source, lowered))

@@ -89,6 +89,8 @@ def context(policy: Policy, target: ExportTarget, prefix: str, source: str, low:
         "phase_sin_rows": table_rows([number(math.sin(p)) for p in phases]),
         "raw_equations": low.raw_equations, "simplified_equations": low.simplified_equations,
         "tokens_before": low.tokens_before, "tokens_after": low.tokens_after,
+        "simplify_note": (f"a{', a'.join(map(str, low.timed_out))}: simplification ran past its budget; "
+                          "exported exactly as trained") if low.timed_out else "",
         "helpers": _helpers(target, prefix), "shared_lines": shared_lines, "local_lines": local_lines,
         "outputs": [printer(e) for e in low.outputs], **target.extra_context(policy, prefix),
     }

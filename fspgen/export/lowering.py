@@ -33,6 +33,7 @@ class Lowered:
     tokens_before: list[int]
     tokens_after: list[int]
     digest: str
+    timed_out: list[int]                      # outputs whose simplification ran out of time (kept exact)
 
 
 def policy_digest(policy: Policy) -> str:
@@ -60,5 +61,6 @@ def lower(policy: Policy) -> Lowered:
     return Lowered(
         policy=policy, inputs=used, shared=shared, local=local, outputs=list(reduced),
         raw_equations=policy.program.infix(), simplified_equations=[sp.sstr(e) for e in simp.simplified],
-        tokens_before=simp.tokens_before, tokens_after=simp.tokens_after, digest=policy_digest(policy))
+        tokens_before=simp.tokens_before, tokens_after=simp.tokens_after, digest=policy_digest(policy),
+        timed_out=[j for j, late in enumerate(simp.timed_out) if late])
 

@@ -60,16 +60,27 @@ def canonical_tokens(tokens: Sequence[str]) -> tuple[str, ...]:
     return take()
 
 
+MAX_DEPTH = 48
+"""Deepest expression accepted: every evaluator and printer recurses on depth, and the compiled
+evaluator's source nests parentheses (Python's parser stops at 200)."""
+MAX_TOKENS = 8192
+"""Longest expression accepted (a 128-leg global linear law has about 2,000 tokens)."""
+
+
 def parse_expression(tokens: Sequence[str], n_inputs: int | None = None, where: str = "expression") -> Node:
     """Parse one pre-order token list; FspgenError names the position and the reason."""
     if isinstance(tokens, (str, bytes)) or not isinstance(tokens, Sequence):
         raise FspgenError(f"{where}: must be a list of tokens, got {type(tokens).__name__}")
     if len(tokens) == 0:
         raise FspgenError(f"{where}: is empty")
+    if len(tokens) > MAX_TOKENS:
+        raise FspgenError(f"{where}: {len(tokens)} tokens, at most {MAX_TOKENS}")
     pos = 0
 
-    def take() -> Node:
+    def take(depth: int = 1) -> Node:
         nonlocal pos
+        if depth > MAX_DEPTH:
+            raise FspgenError(f"{where}: nested deeper than {MAX_DEPTH} levels")
         if pos >= len(tokens):
             raise FspgenError(f"{where}: incomplete, an operator is missing {len(tokens) - pos + 1} or more arguments")
         tok = tokens[pos]
@@ -79,7 +90,7 @@ def parse_expression(tokens: Sequence[str], n_inputs: int | None = None, where: 
             raise FspgenError(f"{where}[{here}]: token must be a string, got {tok!r}")
         op = OPERATORS.get(tok)
         if op is not None:
-            return Node("op", tok, tuple(take() for _ in range(op.arity)))
+            return Node("op", tok, tuple(take(depth + 1) for _ in range(op.arity)))
         idx = parse_input(tok)
         if idx is not None:
             if n_inputs is not None and idx >= n_inputs:

@@ -10,6 +10,9 @@ every threshold; otherwise the original is kept.
 
 from __future__ import annotations
 
+import signal
+import threading
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -121,6 +124,11 @@ def count_tokens(expr: sp.Expr) -> int:
     return 1 + sum(count_tokens(a) for a in expr.args)
 
 
+SIMPLIFY_SECONDS = 2.0
+"""Wall-time budget of sympy's rewrites per expression: ``simplify`` of 20 nested sin/exp does not
+finish in a minute. Past it the exact, unsimplified form is kept (and reported)."""
+
+
 @dataclass
 class Simplified:
     original: list[sp.Expr]
@@ -128,32 +136,66 @@ class Simplified:
     accepted: list[bool]
     tokens_before: list[int]
     tokens_after: list[int]
+    timed_out: list[bool]
 
 
-def _simplify_one(expr: sp.Expr) -> sp.Expr:
+class _OutOfTime(Exception):
+    pass
+
+
+@contextmanager
+def _time_limit(seconds: float):
+    """Raise _OutOfTime in this block after ``seconds`` (a SIGALRM timer; main thread only, else no limit)."""
+    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "setitimer"):
+        yield
+        return
+
+    def expire(signum, frame):  # noqa: ARG001
+        raise _OutOfTime
+
+    previous = signal.signal(signal.SIGALRM, expire)
+    signal.setitimer(signal.ITIMER_REAL, seconds)
+    try:
+        yield
+    finally:
+        signal.setitimer(signal.ITIMER_REAL, 0)
+        signal.signal(signal.SIGALRM, previous)
+
+
+def _simplify_one(expr: sp.Expr, seconds: float) -> tuple[sp.Expr, bool]:
+    """(smallest candidate, whether the budget ran out)."""
     candidates = [expr]
-    for rewrite in (lambda e: sp.simplify(e, ratio=1.0), sp.expand, sp.factor_terms):
-        try:
-            candidates.append(rewrite(expr))
-        except Exception:  # noqa: BLE001 (a rewrite that fails is just not a candidate)
-            continue
-    return min(candidates, key=count_tokens)
+    try:
+        with _time_limit(seconds):
+            for rewrite in (lambda e: sp.simplify(e, ratio=1.0), sp.expand, sp.factor_terms):
+                try:
+                    candidates.append(rewrite(expr))
+                except _OutOfTime:
+                    raise
+                except Exception:  # noqa: BLE001 (a rewrite that fails is just not a candidate)
+                    continue
+    except _OutOfTime:
+        return expr, True
+    return min(candidates, key=count_tokens), False
 
 
-def simplify_program(program: Program, probes: int = 2000, tolerance: float = 1e-6) -> Simplified:
-    """Simplify every expression; keep the original where the numeric guard disagrees."""
+def simplify_program(program: Program, probes: int = 2000, tolerance: float = 1e-6,
+                     seconds: float = SIMPLIFY_SECONDS) -> Simplified:
+    """Simplify every expression; keep the original where the numeric guard disagrees or time runs out."""
     syms = input_symbols(program.n_inputs)
     original = [to_sympy(t, syms) for t in program.trees]
     X = probe_points(program.n_inputs, probes)
     reference = evaluate(program, X)
-    simplified, accepted = [], []
+    simplified, accepted, timed_out = [], [], []
     for j, expr in enumerate(original):
-        cand = _simplify_one(expr)
-        ok = np.allclose(numeric([cand], program.n_inputs)(X)[:, 0], reference[:, j], rtol=tolerance, atol=tolerance)
+        cand, late = _simplify_one(expr, seconds)
+        ok = not late and np.allclose(numeric([cand], program.n_inputs)(X)[:, 0], reference[:, j],
+                                      rtol=tolerance, atol=tolerance)
         simplified.append(cand if ok else expr)
         accepted.append(bool(ok))
+        timed_out.append(late)
     return Simplified(original, simplified, accepted,
-                      [len(e) for e in program.expressions], [count_tokens(e) for e in simplified])
+                      [len(e) for e in program.expressions], [count_tokens(e) for e in simplified], timed_out)
 
 
 def to_latex(expr: sp.Expr) -> str:

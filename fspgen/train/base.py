@@ -43,6 +43,7 @@ class Trainer(ABC):
         self.wall = 0.0
         self.walked_at = None
         self.iteration = 0
+        self.rows_written = 0  # metrics.csv rows the checkpoint accounts for (saved with it)
 
     @abstractmethod
     def iterate(self) -> dict[str, Any] | None:
@@ -75,6 +76,20 @@ class Trainer(ABC):
         raise NotImplementedError
 
 
+RUN_FILES = ("policy.json", "metrics.csv", "config.json")
+
+
+def _truncate_metrics(path: Path, rows: int) -> None:
+    """Drop metrics rows the checkpoint does not account for (written after it, before a kill)."""
+    if not path.exists():
+        return
+    lines = path.read_text().splitlines(keepends=True)
+    if len(lines) > rows + 1:
+        tmp = path.with_suffix(".csv.tmp")
+        tmp.write_text("".join(lines[: rows + 1]))
+        tmp.replace(path)
+
+
 def _write_metrics_row(path: Path, fields: list[str], row: dict) -> None:
     new = not path.exists()
     with path.open("a", newline="") as f:
@@ -101,14 +116,20 @@ def run(trainer_cls: type[Trainer], config: TrainConfig) -> int:
             config = config.merged_with_saved(trainer_cls.saved_config(out))
         else:
             raise FspgenError(f"--resume: no {checkpoint.name} in {out}")
-    elif checkpoint.exists():
+    elif checkpoint.exists() or any((out / name).exists() for name in RUN_FILES):
         raise FspgenError(f"{out} already holds a run; use --resume to continue it or pick another -o")
     if out.exists() and not out.is_dir():
         raise FspgenError(f"-o {out}: exists and is not a directory")
     trainer = trainer_cls(config)
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise FspgenError(f"-o {out}: cannot create the run directory ({err.strerror or err})") from None
     if config.resume:
         trainer.load_checkpoint()
+        _truncate_metrics(out / "metrics.csv", trainer.rows_written)
+    else:
+        trainer.save_checkpoint()  # from the first moment a run has files, it has a checkpoint to resume
     trainer.start()
     (out / "config.json").write_text(json.dumps(dataclasses.asdict(config), indent=2))
     walk = walk_distance(config.legs)
@@ -122,10 +143,12 @@ def run(trainer_cls: type[Trainer], config: TrainConfig) -> int:
                 reason = f"time budget of {config.time_budget:g} min spent"
             if reason is not None:
                 break
+            # an interrupt from here to the row on disk leaves the last checkpoint as it was: resuming
+            # redoes this iteration exactly (and drops a row written without its checkpoint)
             in_step = True
             row = trainer.iterate()
-            in_step = False
             if row is None:
+                in_step = False
                 continue
             trainer.wall += row["seconds"]
             row["wall_seconds"] = trainer.wall
@@ -133,6 +156,8 @@ def run(trainer_cls: type[Trainer], config: TrainConfig) -> int:
             if trainer.walked_at is None and held_out != "" and held_out >= walk:
                 trainer.walked_at = round(trainer.wall, 1)
             _write_metrics_row(out / "metrics.csv", trainer.metrics, row)
+            trainer.rows_written += 1
+            in_step = False
             bar.n = trainer.iteration
             bar.set_postfix(phase=row.get("phase", ""), held_out=f"{held_out:.1f}m" if held_out != "" else "-",
                             wall=f"{trainer.wall / 60:.1f}min", s_it=f"{row['seconds']:.1f}", refresh=False)

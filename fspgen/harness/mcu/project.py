@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import re
-import shutil
 import subprocess
 from pathlib import Path
 
@@ -11,11 +10,12 @@ import numpy as np
 
 from ... import __version__
 from ...errors import FspgenError
-from ...export import export
+from ...export import render
 from ...export.lowering import Lowered, lower
 from ...export.emit import comment_text, table_rows, template_environment
 from ...policy import Policy
 from ...symbolic.syntax import C99
+from ...writing import write_files
 from ..recording import OPEN_LOOP_TOLERANCE, PREFIX, T_MAX, record
 from ..toolchain import STRICT_FLAGS, require, run
 from .targets import RUN_TIMEOUT_S, STACK_RESERVE, Target, target
@@ -72,7 +72,7 @@ def project(policy: Policy, target_name: str, out_dir: Path, source: str = "poli
     tgt = target(target_name)
     check_fits(policy, tgt)
     low = lowered or lower(policy)
-    paths = export(policy, "c", out_dir, PREFIX, source, lowered=low)
+    files: dict[str, str | bytes] = dict(render(policy, "c", PREFIX, source, lowered=low))
     t, o, a = make_vectors(policy, tgt, count, obs, ts, recording)
     env = template_environment(MCU_DIR)
     ctx = {"prefix": PREFIX, "PREFIX": PREFIX.upper(), "version": __version__, "target": tgt.name,
@@ -84,15 +84,11 @@ def project(policy: Policy, target_name: str, out_dir: Path, source: str = "poli
     rendered = {"main.c": "common/main.c.j2", "vectors.h": "common/vectors.h.j2",
                 "Makefile": f"{tgt.family}/Makefile.j2"}
     for name, tpl in rendered.items():
-        (out_dir / name).write_text(env.get_template(tpl).render(**ctx))
-        paths.append(out_dir / name)
-    for name in ("platform.h",):
-        shutil.copyfile(MCU_DIR / "common" / name, out_dir / name)
-        paths.append(out_dir / name)
+        files[name] = env.get_template(tpl).render(**ctx)
+    files["platform.h"] = (MCU_DIR / "common" / "platform.h").read_bytes()
     for name in tgt.static_files:
-        shutil.copyfile(MCU_DIR / tgt.family / name, out_dir / name)
-        paths.append(out_dir / name)
-    return paths
+        files[name] = (MCU_DIR / tgt.family / name).read_bytes()
+    return write_files(out_dir, files)
 
 
 _SUMMARY = re.compile(r"fspgen-mcu .*")

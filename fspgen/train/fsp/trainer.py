@@ -335,7 +335,7 @@ class FSPTrainer(Trainer):
                  "fitted": sorted(self.fitted, key=repr), "fits": self.fits, "phase": self.phase, "wall": self.wall,
                  "walked_at": self.walked_at, "fit_env_steps": self.fit_env_steps,
                  "polisher": None if self.polisher is None else self.polisher.state(),
-                 "polish_id": self.polish_id, "polish_steps": self.polish_steps}
+                 "polish_id": self.polish_id, "polish_steps": self.polish_steps, "rows_written": self.rows_written}
         tmp = self.dir / (CHECKPOINT + ".tmp")
         torch.save(state, tmp)
         tmp.replace(self.dir / CHECKPOINT)
@@ -384,6 +384,7 @@ class FSPTrainer(Trainer):
         self.walked_at, self.fit_env_steps = state["walked_at"], state["fit_env_steps"]
         self.polisher = None if state["polisher"] is None else ARSFitter.from_state(state["polisher"])
         self.polish_id, self.polish_steps = state["polish_id"], state["polish_steps"]
+        self.rows_written = int(state["rows_written"])
 
     # -- the run loop's hooks (train/base.py) -------------------------------------------------------
     def start(self) -> None:

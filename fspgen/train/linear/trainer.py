@@ -153,7 +153,7 @@ class LinearTrainer(Trainer):
             self.save_policy()
         state = {"format": "fspgen-linear-checkpoint", "config": asdict(self.config), "iteration": self.iteration,
                  "best": self.best, "fitter": self.fitter.state(), "wall": self.wall, "walked_at": self.walked_at,
-                 "env_steps": self.env_steps, "validation_cache": None}
+                 "env_steps": self.env_steps, "rows_written": self.rows_written}
         tmp = self.dir / (self.checkpoint_name + ".tmp")
         tmp.write_text(json.dumps(state))
         tmp.replace(self.dir / self.checkpoint_name)
@@ -181,5 +181,6 @@ class LinearTrainer(Trainer):
             self.iteration, self.best, self.wall = int(state["iteration"]), state["best"], float(state["wall"])
             self.walked_at, self.env_steps = state["walked_at"], int(state["env_steps"])
             self.fitter = ARSFitter.from_state(state["fitter"])
+            self.rows_written = int(state["rows_written"])
         except (KeyError, TypeError, ValueError) as err:
             raise FspgenError(f"{path}: damaged checkpoint ({type(err).__name__})") from None

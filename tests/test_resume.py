@@ -1,0 +1,63 @@
+"""Kill a run at different moments, resume it each time: the result is the uninterrupted run's.
+
+Timing columns (seconds, wall_seconds) and the wall-time fields of policy.json's meta are the only
+differences allowed: they measure the machine, not the run.
+"""
+
+import csv
+import json
+import signal
+import subprocess
+import sys
+import time
+
+from test_train import TINY
+
+RUN = [*TINY, "--iterations", "6", "--seed", "3"]
+TIMING = {"seconds", "wall_seconds"}
+
+
+def _rows(run):
+    with (run / "metrics.csv").open() as f:
+        return [{k: v for k, v in row.items() if k not in TIMING} for row in csv.DictReader(f)]
+
+
+def _policy(run):
+    doc = json.loads((run / "policy.json").read_text())
+    for key in ("wall_seconds", "time_to_walk_seconds"):
+        doc["meta"].pop(key, None)
+    for key in ("resume", "output"):  # how the run was started, not what it computed
+        doc["meta"]["args"].pop(key, None)
+    return doc
+
+
+def _start(run, resume):
+    cmd = [sys.executable, "-m", "fspgen.cli", "train", *RUN, "-o", str(run)] + (["--resume"] if resume else [])
+    return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+
+
+def _count_rows(run):
+    try:
+        return max(0, len((run / "metrics.csv").read_text().splitlines()) - 1)
+    except OSError:
+        return 0
+
+
+def test_kill_and_resume_at_five_moments_matches_an_uninterrupted_run(tmp_path, cli):
+    whole = tmp_path / "whole"
+    assert cli("train", *RUN, "-o", str(whole)).returncode == 0
+    run = tmp_path / "killed"
+    # SIGKILL right after row k reached the disk (before or after its checkpoint, whichever the
+    # moment hits), then SIGINT and SIGTERM in mid-run
+    plan = [(1, signal.SIGKILL), (2, signal.SIGKILL), (3, signal.SIGINT), (4, signal.SIGKILL), (5, signal.SIGTERM)]
+    for k, sig in plan:
+        proc = _start(run, resume=(run / "checkpoint.pt").exists())
+        deadline = time.time() + 120
+        while _count_rows(run) < k and proc.poll() is None and time.time() < deadline:
+            time.sleep(0.005)
+        proc.send_signal(sig)
+        proc.wait(timeout=60)
+    r = cli("train", *RUN, "--resume", "-o", str(run))
+    assert r.returncode == 0, r.stderr
+    assert _rows(run) == _rows(whole)
+    assert _policy(run) == _policy(whole)
