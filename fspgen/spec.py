@@ -140,6 +140,23 @@ def action_names(dimx: bool, legs: int) -> list[str]:
     return [f"{j}_{i}" for i in range(legs) for j in JOINT_NAMES]
 
 
+HULL_RANGES = ((-1.0, 1.0), (-1.0, 1.0), (-1.0, 1.0), (-1.0, 1.0))
+LEG_RANGES = ((-1.5, 1.5), (-1.5, 1.5), (-0.5, 2.5), (-1.5, 1.5), (0.0, 1.0))
+LIDAR_RANGE = (0.0, 1.0)
+
+
+def input_ranges(dimx: bool, legs: int) -> list[tuple[float, float]]:
+    """A box around the values each policy input takes while walking (the clock: [-1, 1]).
+
+    Hull values are the stock scaled readings (an upright walker stays well inside [-1, 1]), joint
+    angles in radians (the knee reading is offset by +1), speeds relative to the motor limit,
+    contact 0/1, lidar fractions. The exporter's float32 check samples this box.
+    """
+    per_leg = list(LEG_RANGES)
+    legs_part = per_leg if dimx else per_leg * legs
+    return [(-1.0, 1.0), *HULL_RANGES, *legs_part, *([LIDAR_RANGE] * LIDAR_DIM)]
+
+
 def input_group(name: str) -> str:
     """clock / hull / leg / lidar: the sensor an input comes from."""
     if name == "clock":

@@ -1,6 +1,7 @@
 """Hostile input: what a file or a flag can try, and the one-line refusal (or correct result) it gets."""
 
 import json
+import time
 import subprocess
 import sys
 
@@ -153,3 +154,23 @@ def test_train_refuses_foreign_or_impossible_output(tmp_path, cli):
     _one_line_error(cli("train", *TINY, "-o", str(afile)), "not a directory")
     _one_line_error(cli("train", *TINY, "--legs", "5", "-o", str(tmp_path / "new")), "legs")
     assert not (tmp_path / "new").exists()
+
+
+@pytest.mark.parametrize("expr", [["sin", "mul", "s5", "mul", "5.0", "mul", "5.0", "mul", "5.0", "mul", "5.0",
+                                   "mul", "5.0", "mul", "5.0", "5.0"],
+                                  ["sin", "exp", "exp", "exp", "s7"]])
+def test_ill_conditioned_expressions_are_refused_for_float32(tmp_path, cli, expr):
+    doc = hand_gait(2).to_dict()
+    doc["expressions"][0] = expr
+    path = _policy_file(tmp_path, json.dumps(doc), "ill.json")
+    _one_line_error(cli("export", "--lang", "c", str(path), "-o", str(tmp_path / "o")), "float32")
+    assert cli("export", "--lang", "python", str(path), "-o", str(tmp_path / "o")).returncode == 0
+
+
+def test_simplification_budget_keeps_show_fast(tmp_path, cli):
+    doc = hand_gait(2).to_dict()
+    doc["expressions"][0] = ["sin", "exp"] * 10 + ["s5"]
+    path = _policy_file(tmp_path, json.dumps(doc), "nest.json")
+    t0 = time.perf_counter()
+    r = cli("show", str(path))
+    assert r.returncode == 0 and "budget" in r.stdout and time.perf_counter() - t0 < 20

@@ -8,6 +8,7 @@
  * Simplified (11+42 -> 9+40 tokens):
  *   a0 = 0.86419198068*s0*pexp(sin(1.20248*s0))
  *   a1 = 1.44482*cos(pdiv(-1.68858*s0*(0.381363*s0*s1*(-0.588690905274*s0 + 0.641439*plog(1.14879*s0) + 1.21222) - pdiv(plog(0.899008*s0), plog(plog(0.716062*s0)))), 1.0723*s0))
+ * Note: float32 matches the policy within 2.7e-06 on the states of 2 recorded episodes, but knee differs by 0.0089 elsewhere in the sensor box (e.g. s0=-0.5149, s1=0.6915)
  */
 #include <math.h>
 #include <stdint.h>

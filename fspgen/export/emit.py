@@ -89,8 +89,8 @@ def context(policy: Policy, target: ExportTarget, prefix: str, source: str, low:
         "phase_sin_rows": table_rows([number(math.sin(p)) for p in phases]),
         "raw_equations": low.raw_equations, "simplified_equations": low.simplified_equations,
         "tokens_before": low.tokens_before, "tokens_after": low.tokens_after,
-        "simplify_note": (f"a{', a'.join(map(str, low.timed_out))}: simplification ran past its budget; "
-                          "exported exactly as trained") if low.timed_out else "",
+        "notes": [f"a{', a'.join(map(str, low.timed_out))}: simplification ran past its budget; "
+                  "exported exactly as trained"] if low.timed_out else [],
         "helpers": _helpers(target, prefix), "shared_lines": shared_lines, "local_lines": local_lines,
         "outputs": [printer(e) for e in low.outputs], **target.extra_context(policy, prefix),
     }
@@ -100,6 +100,10 @@ def render_files(policy: Policy, target: ExportTarget, prefix: str, source: str,
                  lowered: Lowered | None = None) -> dict[str, str]:
     """File name -> text of ``target``'s export of ``policy`` (deterministic for a given policy)."""
     target.check_prefix(prefix)
-    ctx = context(policy, target, prefix, source, lowered or lower(policy))
+    low = lowered or lower(policy)
+    note = target.check(low)
+    ctx = context(policy, target, prefix, source, low)
+    if note:
+        ctx["notes"].append(note)
     env = template_environment(target.template_dir)
     return {prefix + suffix: env.get_template(tpl).render(**ctx) for tpl, suffix in target.files}

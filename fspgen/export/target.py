@@ -71,6 +71,11 @@ class ExportTarget(ABC):
     def theta(self, prefix: str) -> str:
         """The clock angle at step ``t``: the language's spelling of ``spec.clock_angle``."""
 
+    def check(self, lowered: "Lowered") -> str | None:
+        """Refuse (FspgenError) a program this target cannot print faithfully, or return a note for the
+        file's header comment; the default accepts every program."""
+        return None
+
     def extra_context(self, policy: "Policy", prefix: str) -> dict[str, Any]:
         """Template variables only this target uses."""
         return {}

@@ -56,6 +56,11 @@ class CTarget(ExportTarget):
         return (["const float clock_sin = f32_sin(theta);", "const float clock_cos = f32_cos(theta);"],
                 f"clock_sin * {P}_ROM_FLOAT(&{P}_PHASE_COS[leg]) + clock_cos * {P}_ROM_FLOAT(&{P}_PHASE_SIN[leg])")
 
+    def check(self, lowered) -> str | None:
+        from ...fidelity import check_float32
+
+        return check_float32(lowered)
+
     def check_prefix(self, prefix: str) -> None:
         super().check_prefix(prefix)
         if prefix in RESERVED:
