@@ -22,7 +22,9 @@ from pathlib import Path
 
 from fspgen.paper import TABLE_I_FSP_DIMX
 from fspgen.policy import Policy
-from fspgen.shipped import ROOT, export_files
+from fspgen.shipped import export_files
+
+ROOT = Path(__file__).resolve().parents[1]
 
 AVR_MAX_LEGS = 32  # the ATmega328P's 2 KB RAM holds the buffers up to 32 legs
 

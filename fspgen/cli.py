@@ -105,6 +105,13 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_experiment(args: argparse.Namespace) -> int:
+    from .experiment.run import experiment
+
+    return experiment(args.methods, args.legs, args.seeds, args.budget, Path(args.output), args.set,
+                      args.episodes, gifs=not args.no_gifs)
+
+
 def _cmd_train(args: argparse.Namespace) -> int:
     from .train import run_training
 
@@ -167,6 +174,21 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--repeats", type=int, default=7)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("experiment", help="the paper's grid: Tables I-III and Figures 4-6 from one command")
+    p.add_argument("--methods", default="fsp-dimx,fsp", help="comma-separated --method names")
+    p.add_argument("--legs", default="2,4", help="comma-separated leg counts")
+    p.add_argument("--seeds", default="0", help="comma-separated seeds")
+    p.add_argument("--budget", choices=("smoke", "default", "paper"), default="smoke",
+                   help="smoke: minutes per cell for a first look; default: the README's tables; paper: 1000 "
+                   "iterations x batch 1000")
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override a training field in every cell (repeatable), e.g. --set time_budget=2")
+    p.add_argument("--episodes", type=int, default=None, help="evaluation episodes per cell (default: 10 for "
+                   "smoke, 100 otherwise)")
+    p.add_argument("--no-gifs", action="store_true", help="skip the walker GIFs")
+    p.add_argument("-o", "--output", default="runs/experiment")
+    p.set_defaults(func=_cmd_experiment)
 
     p = sub.add_parser("env", help="inspect an environment: dims, body, a rendered clip")
     p.add_argument("--legs", type=int, default=2)

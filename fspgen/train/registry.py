@@ -34,6 +34,10 @@ class MethodInfo:
     config: type["TrainConfig"]
     trainer: str                                   # "module:Class", imported when a run starts
     preset: dict[str, Any] = field(default_factory=dict)  # config fields the name fixes (e.g. dimx=True)
+    budgets: dict[str, dict[str, Any]] = field(default_factory=dict)
+    """``fspgen experiment --budget NAME`` -> config fields (smoke: minutes for a first look; default:
+    the README's tables; paper: the paper's budget)."""
+    batch_field: str | None = None                 # the config field that is the batch (s/iteration at 1000)
 
     def trainer_class(self) -> type["Trainer"]:
         module, _, cls = self.trainer.partition(":")

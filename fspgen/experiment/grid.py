@@ -1,0 +1,161 @@
+"""Running the cells of an experiment grid, resumably."""
+
+from __future__ import annotations
+
+import csv
+import json
+import signal
+import subprocess
+import sys
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from ..errors import FspgenError
+from ..spec import check_legs
+from ..train import registry
+
+BUDGETS = ("smoke", "default", "paper")
+EVAL_EPISODES = {"smoke": 10, "default": 100, "paper": 100}
+RESULT = "result.json"
+
+
+@dataclass(frozen=True)
+class Cell:
+    method: str
+    legs: int
+    seed: int
+
+    def folder(self, root: Path) -> Path:
+        return root / self.method / f"legs{self.legs}" / f"seed{self.seed}"
+
+
+def parse_list(text: str, what: str, kind: type = str) -> list:
+    items = [t.strip() for t in text.split(",") if t.strip()]
+    if not items:
+        raise FspgenError(f"--{what}: give at least one value (comma-separated)")
+    try:
+        return [kind(t) for t in items]
+    except ValueError:
+        raise FspgenError(f"--{what}: {text!r} is not a comma-separated list of {kind.__name__}s") from None
+
+
+def grid(methods: str, legs: str, seeds: str) -> list[Cell]:
+    """The cells, after checking every name and number (unknown methods are refused, naming them)."""
+    names = parse_list(methods, "methods")
+    known = registry.methods()
+    unknown = [m for m in names if m not in known]
+    if unknown:
+        raise FspgenError(f"--methods: {', '.join(unknown)} not available in this version "
+                          f"(available: {', '.join(known)})")
+    leg_counts = [check_legs(n) for n in parse_list(legs, "legs", int)]
+    return [Cell(m, n, s) for m in names for n in leg_counts for s in parse_list(seeds, "seeds", int)]
+
+
+def parse_overrides(items: list[str]) -> dict[str, str]:
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip():
+            raise FspgenError(f"--set {item!r}: expected FIELD=VALUE, e.g. --set time_budget=2")
+        out[key.strip().replace("-", "_")] = value.strip()
+    return out
+
+
+def train_command(cell: Cell, folder: Path, budget: str, overrides: dict[str, str], resume: bool) -> list[str]:
+    info = registry.get(cell.method)
+    fields = {k: str(v) for k, v in info.budgets.get(budget, {}).items()} | overrides
+    cmd = [sys.executable, "-m", "fspgen", "train", "--method", cell.method, "--legs", str(cell.legs),
+           "--seed", str(cell.seed), "-o", str(folder)]
+    for key, value in fields.items():
+        cmd += [f"--{key.replace('_', '-')}", value]
+    return cmd + (["--resume"] if resume else [])
+
+
+def _run_child(cmd: list[str], log: Path) -> int:
+    """Run a child to its end; Ctrl-C/SIGTERM here stop it cleanly (it checkpoints) and stop us."""
+    with log.open("a") as out:
+        proc = subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT)
+
+        def forward(signum, frame):  # noqa: ARG001
+            proc.send_signal(signal.SIGTERM)
+
+        previous = signal.signal(signal.SIGTERM, forward)
+        try:
+            return proc.wait()
+        except KeyboardInterrupt:
+            proc.send_signal(signal.SIGTERM)
+            proc.wait()
+            raise
+        finally:
+            signal.signal(signal.SIGTERM, previous)
+
+
+def seconds_per_iteration(folder: Path, batch_field: str | None, config: dict[str, Any]) -> tuple[float | None, str]:
+    """Mean seconds of the search rows (scaled to a batch of 1000 where the method has a batch)."""
+    path = folder / "metrics.csv"
+    if not path.exists():
+        return None, ""
+    rows = [r for r in csv.DictReader(path.open()) if r.get("phase", "search") in ("search", "")]
+    secs = [float(r["seconds"]) for r in rows if r.get("seconds")]
+    if not secs:
+        return None, ""
+    mean = sum(secs) / len(secs)
+    if batch_field and config.get(batch_field):
+        return mean * 1000 / float(config[batch_field]), f"measured at batch {config[batch_field]}, scaled to 1000"
+    return mean, "per iteration as run"
+
+
+def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], episodes: int) -> dict:
+    """Train (or resume) one cell, then evaluate it; its result (also written to result.json)."""
+    from ..evaluation import evaluate_policy
+    from ..policy import Policy
+
+    folder = cell.folder(root)
+    done = folder / RESULT
+    if done.exists():
+        return json.loads(done.read_text())
+    info = registry.get(cell.method)
+    checkpoint = folder / info.trainer_class().checkpoint_name
+    folder.parent.mkdir(parents=True, exist_ok=True)
+    cmd = train_command(cell, folder, budget, overrides, resume=checkpoint.exists())
+    t0 = time.perf_counter()
+    code = _run_child(cmd, folder.parent / f"seed{cell.seed}.log")
+    if code == 130:
+        raise KeyboardInterrupt
+    if code != 0:
+        raise FspgenError(f"training {cell.method} at {cell.legs} legs, seed {cell.seed} failed (exit {code}); "
+                          f"see {folder.parent / f'seed{cell.seed}.log'}")
+    policy = Policy.load(folder / "policy.json")
+    config = json.loads((folder / "config.json").read_text())
+    ev = evaluate_policy(policy, episodes=episodes, progress=False)
+    s_it, s_it_note = seconds_per_iteration(folder, info.batch_field, config)
+    result = {"method": cell.method, "legs": cell.legs, "seed": cell.seed, "budget": budget,
+              "overrides": overrides, "command": " ".join(["fspgen", *cmd[3:]]).replace(" --resume", ""),
+              "wall_s": policy.meta.get("wall_seconds"), "iterations": policy.meta.get("iterations"),
+              "s_per_iteration": s_it, "s_per_iteration_note": s_it_note, "ns_per_step_c": c_ns_per_step(policy),
+              "train_and_eval_s": round(time.perf_counter() - t0, 1), **ev}
+    tmp = done.with_suffix(".tmp")
+    tmp.write_text(json.dumps(result, indent=2) + "\n")
+    tmp.replace(done)
+    return result
+
+
+def c_ns_per_step(policy) -> float | None:
+    """ns per control step of the policy's C export (host gcc -O2), or None without gcc."""
+    import shutil
+    import tempfile
+
+    from ..export import targets
+    from ..export.lowering import lower
+    from ..harness.recording import record
+
+    if shutil.which("gcc") is None:
+        return None
+    obs, _ = record(policy, seeds=1)
+    with tempfile.TemporaryDirectory(prefix="fspgen-exp-") as tmp:
+        try:
+            return targets.get("c").time_per_step(policy, obs, 5, Path(tmp), lower(policy))
+        except FspgenError:  # e.g. refused for float32: the table says "—"
+            return None

@@ -1,0 +1,89 @@
+"""results.csv and tables.md: our numbers beside the paper's, in the paper's layout."""
+
+from __future__ import annotations
+
+import csv
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+
+from .. import paper
+
+COLUMNS = ["method", "legs", "seed", "budget", "wall_s", "iterations", "s_per_iteration", "distance_mean",
+           "distance_std", "falls", "episodes", "ns_per_step_c", "command"]
+
+
+def write_csv(results: list[dict], path: Path) -> None:
+    with path.open("w", newline="") as f:
+        w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
+        w.writeheader()
+        for r in sorted(results, key=lambda r: (r["method"], r["legs"], r["seed"])):
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+
+
+def _by_cell(results: list[dict]) -> dict[tuple[str, int], list[dict]]:
+    out: dict[tuple[str, int], list[dict]] = defaultdict(list)
+    for r in results:
+        out[(r["method"], r["legs"])].append(r)
+    return out
+
+
+def _methods(results: list[dict]) -> list[str]:
+    """The paper's six rows in its order, then any other method run."""
+    ran = {r["method"] for r in results}
+    return list(paper.NAMES) + sorted(ran - set(paper.NAMES))
+
+
+def _fmt(v: float | None, digits: int = 1) -> str:
+    return "—" if v is None else f"{v:.{digits}f}"
+
+
+def _table(title: str, results: list[dict], ours, theirs: dict, digits: int = 1) -> list[str]:
+    cells = _by_cell(results)
+    head = "| Framework | " + " | ".join(str(n) for n in paper.LEGS) + " |"
+    lines = [f"### {title}", "", "Each cell: ours (paper). — : not run (ours) or not reported (paper).", "",
+             head, "|---|" + "---:|" * len(paper.LEGS)]
+    for m in _methods(results):
+        row = []
+        for n in paper.LEGS:
+            mine = ours(cells[(m, n)]) if (m, n) in cells else "—"
+            ref = theirs.get(m, {}).get(n)
+            row.append(f"{mine} ({_fmt(ref, digits)})" if m in theirs else mine)
+        lines.append(f"| {paper.NAMES.get(m, m)} | " + " | ".join(row) + " |")
+    return lines + [""]
+
+
+def _distance(rs: list[dict]) -> str:
+    d = np.array([r["distance_mean"] for r in rs])
+    falls = sum(r["falls"] for r in rs)
+    eps = sum(r["episodes"] for r in rs)
+    spread = f" ± {np.mean([r['distance_std'] for r in rs]):.1f}" if len(rs) == 1 else f" ± {d.std():.1f} (seeds)"
+    return f"{d.mean():.1f}{spread}, {falls}/{eps} falls"
+
+
+def _mean_of(key: str, digits: int):
+    def cell(rs: list[dict]) -> str:
+        vals = [r[key] for r in rs if r.get(key) is not None]
+        return _fmt(float(np.mean(vals)), digits) if vals else "—"
+    return cell
+
+
+def tables(results: list[dict], command: str) -> str:
+    lines = ["# fspgen experiment", "", f"Produced by `{command}`.", ""]
+    lines += _table("Table I: distance traversed in 1000 steps (m)", results, _distance, paper.TABLE_I)
+    lines += _table("Table II: seconds per training iteration (batch 1000 where the method has a batch)",
+                    results, _mean_of("s_per_iteration", 1), paper.TABLE_II)
+    lines[-1:] = ["Ours: the mean of the run's search iterations, measured at the cell's batch and scaled "
+                  "linearly to 1000 (the physics is linear in the batch); the linear baselines' is one ARS step.", ""]
+    lines += _table("Table III: nanoseconds per control step (C export, host gcc -O2)", results,
+                    _mean_of("ns_per_step_c", 1), paper.TABLE_III)
+    lines += ["### Budgets", "", "| method | legs | seed | budget | wall (min) | iterations | evaluation | command |",
+              "|---|---:|---:|---|---:|---:|---:|---|"]
+    for r in sorted(results, key=lambda r: (r["method"], r["legs"], r["seed"])):
+        wall = "—" if r.get("wall_s") is None else f"{r['wall_s'] / 60:.1f}"
+        lines.append(f"| {r['method']} | {r['legs']} | {r['seed']} | {r['budget']} | {wall} | {r.get('iterations')} | "
+                     f"{r['episodes']} episodes | `{r['command']}` |")
+    lines += ["", "Paper budgets: 1000 iterations × batch 1000 (DSP: 1000 per dimension), on the authors' "
+              "hardware; ours are stated per cell above."]
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,43 @@
+"""``fspgen experiment``: run the grid, then write results.csv, tables.md, the figures and GIFs."""
+
+from __future__ import annotations
+
+import shlex
+import sys
+from pathlib import Path
+
+from ..errors import FspgenError
+from .grid import EVAL_EPISODES, grid, parse_overrides, run_cell
+
+
+def experiment(methods: str, legs: str, seeds: str, budget: str, out: Path, overrides: list[str],
+               episodes: int | None = None, gifs: bool = True) -> int:
+    from .figures import draw, gifs as draw_gifs
+    from .report import tables, write_csv
+
+    cells = grid(methods, legs, seeds)
+    extra = parse_overrides(overrides)
+    episodes = episodes or EVAL_EPISODES[budget]
+    if episodes < 1:
+        raise FspgenError(f"--episodes must be at least 1, got {episodes}")
+    if out.exists() and not out.is_dir():
+        raise FspgenError(f"-o {out}: exists and is not a directory")
+    out.mkdir(parents=True, exist_ok=True)
+    results = []
+    for k, cell in enumerate(cells, 1):
+        done = (cell.folder(out) / "result.json").exists()
+        print(f"[{k}/{len(cells)}] {cell.method} {cell.legs} legs seed {cell.seed}: "
+              f"{'finished before, skipped' if done else 'training'}", flush=True)
+        r = run_cell(cell, out, budget, extra, episodes)
+        print(f"    {r['distance_mean']:.2f} ± {r['distance_std']:.2f} m, {r['falls']}/{r['episodes']} falls, "
+              f"C {r['ns_per_step_c'] or float('nan'):.1f} ns/step", flush=True)
+        results.append(r)
+    write_csv(results, out / "results.csv")
+    command = "fspgen " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else "fspgen experiment"
+    (out / "tables.md").write_text(tables(results, command))
+    written = [out / "results.csv", out / "tables.md", *draw(results, out)]
+    if gifs:
+        written += draw_gifs(results, out, out)
+    for path in written:
+        print(path)
+    return 0

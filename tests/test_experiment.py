@@ -1,0 +1,58 @@
+"""fspgen experiment on a cut-down grid: the files, their contents, and a rerun that redoes nothing."""
+
+import csv
+import signal
+import subprocess
+import sys
+import time
+
+ARGS = ["--budget", "smoke", "--set", "time_budget=0.1", "--set", "validate_episodes=1", "--set", "workers=1",
+        "--episodes", "2"]
+
+
+def test_experiment_writes_tables_figures_and_skips_finished_cells(tmp_path, cli):
+    out = tmp_path / "exp"
+    r = cli("experiment", "--methods", "fsp-dimx,linear-dimx", "--legs", "2", "--seeds", "0", *ARGS, "-o", str(out))
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = list(csv.DictReader((out / "results.csv").open()))
+    assert sorted(r["method"] for r in rows) == ["fsp-dimx", "linear-dimx"]
+    assert all(float(r["distance_mean"]) == float(r["distance_mean"]) and int(r["episodes"]) == 2 for r in rows)
+    tables = (out / "tables.md").read_text()
+    for title in ("Table I", "Table II", "Table III", "Budgets"):
+        assert title in tables
+    assert "(21.4)" in tables and "(193.9)" in tables and "(19.1)" in tables  # the paper beside ours
+    assert "— (21.5)" in tables  # NN not run: ours "—", the paper's value still shown
+    for name in ("fig4_distance.png", "fig5_train_time.png", "fig6_inference.png", "fsp-dimx_legs2.gif"):
+        assert (out / name).stat().st_size > 1000
+    result = out / "fsp-dimx" / "legs2" / "seed0" / "result.json"
+    stamp = result.stat().st_mtime_ns
+    again = cli("experiment", "--methods", "fsp-dimx", "--legs", "2", "--seeds", "0", *ARGS, "--no-gifs",
+                "-o", str(out))
+    assert again.returncode == 0 and "finished before, skipped" in again.stdout
+    assert result.stat().st_mtime_ns == stamp
+
+
+def test_interrupted_experiment_resumes_without_redoing_cells(tmp_path, cli):
+    out = tmp_path / "exp"
+    cmd = [sys.executable, "-m", "fspgen", "experiment", "--methods", "linear-dimx", "--legs", "2", "--seeds", "0,1",
+           *ARGS, "--set", "time_budget=0.3", "--no-gifs", "-o", str(out)]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    first = out / "linear-dimx" / "legs2" / "seed0" / "result.json"
+    second = out / "linear-dimx" / "legs2" / "seed1"
+    deadline = time.time() + 180
+    while not (first.exists() and (second / "metrics.csv").exists()) and time.time() < deadline:
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)
+    proc.communicate(timeout=120)
+    assert proc.returncode == 130 and first.exists() and not (second / "result.json").exists()
+    stamp = first.stat().st_mtime_ns
+    r = cli("experiment", "--methods", "linear-dimx", "--legs", "2", "--seeds", "0,1", *ARGS,
+            "--set", "time_budget=0.3", "--no-gifs", "-o", str(out))
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert first.stat().st_mtime_ns == stamp and (second / "result.json").exists()
+    assert "finished before, skipped" in r.stdout
+
+
+def test_unknown_methods_are_named(tmp_path, cli):
+    r = cli("experiment", "--methods", "fsp-dimx,nn,dsp", "-o", str(tmp_path / "x"))
+    assert r.returncode == 2 and "nn, dsp not available" in r.stderr and r.stderr.count("\n") == 1
