@@ -109,7 +109,7 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     from .experiment.run import experiment
 
     return experiment(args.methods, args.legs, args.seeds, args.budget, Path(args.output), args.set,
-                      args.episodes, gifs=not args.no_gifs)
+                      args.episodes, gifs=not args.no_gifs, backend=args.backend, address=args.address or None)
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
@@ -187,6 +187,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--episodes", type=int, default=None, help="evaluation episodes per cell (default: 10 for "
                    "smoke, 100 otherwise)")
     p.add_argument("--no-gifs", action="store_true", help="skip the walker GIFs")
+    p.add_argument("--backend", choices=("pool", "ray"), default="pool",
+                   help="ray: every cell is a Ray task of one CPU (run directories on a shared file system)")
+    p.add_argument("--address", default="", help="with --backend ray: the cluster (auto, HOST:PORT); empty: local")
     p.add_argument("-o", "--output", default="runs/experiment")
     p.set_defaults(func=_cmd_experiment)
 

@@ -81,7 +81,10 @@ def _run_child(cmd: list[str], log: Path) -> int:
         def forward(signum, frame):  # noqa: ARG001
             proc.send_signal(signal.SIGTERM)
 
-        previous = signal.signal(signal.SIGTERM, forward)
+        try:
+            previous = signal.signal(signal.SIGTERM, forward)
+        except ValueError:  # not the main thread (a Ray task): the worker's own handling applies
+            previous = None
         try:
             return proc.wait()
         except KeyboardInterrupt:
@@ -89,7 +92,8 @@ def _run_child(cmd: list[str], log: Path) -> int:
             proc.wait()
             raise
         finally:
-            signal.signal(signal.SIGTERM, previous)
+            if previous is not None:
+                signal.signal(signal.SIGTERM, previous)
 
 
 def seconds_per_iteration(folder: Path, batch_field: str | None, config: dict[str, Any]) -> tuple[float | None, str]:

@@ -10,8 +10,27 @@ from ..errors import FspgenError
 from .grid import EVAL_EPISODES, grid, parse_overrides, run_cell
 
 
+def _run_on_ray(cells, out: Path, budget: str, extra: dict, episodes: int, address: str | None) -> None:
+    """Every unfinished cell as a Ray task of one CPU (its training on one worker process, on its node).
+
+    The run directories must be on a file system every node sees (the usual shared home or NFS)."""
+    from ..train.ray_backend import _ray, connect
+
+    ray = _ray()
+    started = connect(address)
+    try:
+        task = ray.remote(num_cpus=1)(run_cell)
+        todo = [c for c in cells if not (c.folder(out) / "result.json").exists()]
+        print(f"scheduling {len(todo)} cells on Ray ({int(ray.cluster_resources().get('CPU', 1))} CPUs)", flush=True)
+        ray.get([task.remote(c, out, budget, {"workers": "1"} | extra, episodes) for c in todo])
+    finally:
+        if started:
+            ray.shutdown()
+
+
 def experiment(methods: str, legs: str, seeds: str, budget: str, out: Path, overrides: list[str],
-               episodes: int | None = None, gifs: bool = True) -> int:
+               episodes: int | None = None, gifs: bool = True, backend: str = "pool",
+               address: str | None = None) -> int:
     from .figures import draw, gifs as draw_gifs
     from .report import tables, write_csv
 
@@ -23,6 +42,8 @@ def experiment(methods: str, legs: str, seeds: str, budget: str, out: Path, over
     if out.exists() and not out.is_dir():
         raise FspgenError(f"-o {out}: exists and is not a directory")
     out.mkdir(parents=True, exist_ok=True)
+    if backend == "ray":
+        _run_on_ray(cells, out.resolve(), budget, extra, episodes, address)
     results = []
     for k, cell in enumerate(cells, 1):
         done = (cell.folder(out) / "result.json").exists()

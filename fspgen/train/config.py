@@ -39,7 +39,10 @@ class TrainConfig:
     resume: bool = option(False, "continue the run in --output from its checkpoint")
     seed: int = option(0, "random seed of the run", fixed=True)
     time_budget: float = option(20.0, "wall time of the whole run in minutes", metavar="MINUTES")
-    workers: int = option(0, "evaluator processes (0: one per core)")
+    workers: int = option(0, "evaluator processes, or Ray actors with --backend ray (0: one per core)")
+    backend: str = option("pool", "where policies are evaluated: pool (local processes) or ray (a Ray cluster; "
+                          'pip install "fspgen[ray]")', choices=("pool", "ray"))
+    address: str = option("", "with --backend ray: the cluster to join (auto, HOST:PORT); empty: start a local Ray")
     checkpoint_every: int = option(1, "iterations between checkpoints; an interrupt inside an iteration "
                                    "resumes from the last one")
 

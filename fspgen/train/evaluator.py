@@ -140,7 +140,15 @@ class ProcessBackend:
         self._pool.join()
 
 
-def make_backend(workers: int | None) -> Backend:
+BACKENDS = ("pool", "ray")
+
+
+def make_backend(workers: int | None, kind: str = "pool", address: str | None = None) -> Backend:
+    """``pool``: local worker processes (inline for one); ``ray``: Ray actors (``address`` None: a local Ray)."""
+    if kind == "ray":
+        from .ray_backend import RayBackend
+
+        return RayBackend(workers or 0, address)
     workers = workers or os.cpu_count() or 1
     return InlineBackend() if workers <= 1 else ProcessBackend(workers)
 

@@ -388,7 +388,7 @@ class FSPTrainer(Trainer):
 
     # -- the run loop's hooks (train/base.py) -------------------------------------------------------
     def start(self) -> None:
-        self.evaluator.backend = self.validator.backend = make_backend(self.config.workers)
+        self.evaluator.backend = self.validator.backend = make_backend(self.config.workers, self.config.backend, self.config.address or None)
 
     def close(self) -> None:
         self.evaluator.backend.close()

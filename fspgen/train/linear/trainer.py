@@ -83,7 +83,7 @@ class LinearTrainer(Trainer):
 
     # -- the run loop's hooks ---------------------------------------------------------------------
     def start(self) -> None:
-        self.backend = self.validator.backend = make_backend(self.config.workers)
+        self.backend = self.validator.backend = make_backend(self.config.workers, self.config.backend, self.config.address or None)
 
     def close(self) -> None:
         if self.backend is not None:

@@ -1,0 +1,33 @@
+"""--backend ray on a real local Ray: the same policy as the process pool, and a clear error without Ray."""
+
+import csv
+import json
+import subprocess
+import sys
+
+from test_train import TINY
+
+RUN = [*TINY, "--workers", "2", "--seed", "5"]
+TIMING = {"seconds", "wall_seconds"}
+
+
+def _rows(run):
+    return [{k: v for k, v in r.items() if k not in TIMING} for r in csv.DictReader((run / "metrics.csv").open())]
+
+
+def test_ray_backend_reproduces_the_pool(tmp_path, cli):
+    pool, ray = tmp_path / "pool", tmp_path / "ray"
+    assert cli("train", *RUN, "-o", str(pool)).returncode == 0
+    r = cli("train", *RUN, "--backend", "ray", "-o", str(ray))  # starts a local Ray with num_cpus=2
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert _rows(ray) == _rows(pool)
+    a, b = (json.loads((d / "policy.json").read_text()) for d in (pool, ray))
+    assert a["expressions"] == b["expressions"] and a["dimx"] == b["dimx"]
+    assert a["meta"]["validation_return"] == b["meta"]["validation_return"]
+
+
+def test_without_ray_the_error_says_how_to_install_it(tmp_path):
+    code = ("import sys; sys.modules['ray'] = None; from fspgen.cli import main; "
+            f"sys.exit(main(['train', *{RUN!r}, '--backend', 'ray', '-o', {str(tmp_path / 'x')!r}]))")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert r.returncode == 2 and 'pip install "fspgen[ray]"' in r.stderr and "Traceback" not in r.stderr
