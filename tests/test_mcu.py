@@ -35,7 +35,7 @@ def test_recorded_gait_passes_and_reports_size(tmp_path, target):
     project(hand_gait(4), target, tmp_path)
     result = run_project(tmp_path, target)
     assert result["pass"] and result["legs"] == 4 and result["vectors"] == 32
-    if target == "atmega328p":
+    if TARGETS[target].family == "avr":
         # four legs: four sinf calls (~1,700 cycles each) and a few float multiplies per leg
         assert 4 * 1500 < result["cycles_per_step"] <= result["cycles_max"] < 60000
         assert result["control_rate_hz"] == pytest.approx(16e6 / result["cycles_max"])
@@ -55,6 +55,13 @@ def test_a_wrong_reference_fails_on_target(tmp_path, target):
     assert not result["pass"]
     done = subprocess.run(["make", "-s", "-C", str(tmp_path), "run"], capture_output=True, text=True)
     assert done.returncode != 0 and "RESULT FAIL" in done.stdout + done.stderr
+
+
+def test_128_legs_run_on_the_atmega2560(tmp_path):
+    project(hand_gait(128), "atmega2560", tmp_path, count=4)
+    result = run_project(tmp_path, "atmega2560")
+    assert result["pass"] and result["legs"] == 128 and result["firmware_ram"] <= 8192 - 384
+    assert result["cycles_per_step"] > 128 * 1000  # soft float on 128 legs is measured, not guessed
 
 
 def test_too_many_legs_for_the_avr_is_one_clear_error(tmp_path, cli):

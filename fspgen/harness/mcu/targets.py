@@ -43,7 +43,12 @@ TARGETS = {
     "atmega328p": Target("atmega328p", "avr", "ATmega328P at 16 MHz (simavr, 32 KB flash, 2 KB RAM)",
                          (("avr-gcc", "gcc-avr"), ("avr-size", "binutils-avr"), ("simavr", "simavr"),
                           ("make", "make")),
-                         ("platform.c",), 2048, 16 << 10, (("f_cpu", "16000000"),)),
+                         ("platform.c",), 2048, 16 << 10, (("f_cpu", "16000000"), ("mcu", "atmega328p"))),
+    # 8 KB RAM holds the buffers of 128 legs; test vectors stay in the first 64 KB of flash (pgm_read_float's reach)
+    "atmega2560": Target("atmega2560", "avr", "ATmega2560 at 16 MHz (simavr, 256 KB flash, 8 KB RAM)",
+                         (("avr-gcc", "gcc-avr"), ("avr-size", "binutils-avr"), ("simavr", "simavr"),
+                          ("make", "make")),
+                         ("platform.c",), 8192, 32 << 10, (("f_cpu", "16000000"), ("mcu", "atmega2560"))),
 }
 STACK_RESERVE = 384  # bytes of the 2 KB kept for the stack, printf and the controller's locals
 RUN_TIMEOUT_S = 300
