@@ -75,7 +75,10 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     from .harness.verify import verify
     from .policy import Policy
 
-    return verify(Policy.load(args.policy), args.lang, args.json, seeds=args.seeds, mcu_targets=tuple(args.target))
+    if args.episodes < 0:
+        raise FspgenError(f"--episodes must be at least 0, got {args.episodes}")
+    return verify(Policy.load(args.policy), args.lang, args.json, seeds=args.seeds, mcu_targets=tuple(args.target),
+                  episodes=args.episodes)
 
 
 def _cmd_mcu(args: argparse.Namespace) -> int:
@@ -155,6 +158,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("policy")
     p.add_argument("--lang", choices=(*languages(), "all"), default="all")
     p.add_argument("--seeds", type=int, default=3, help="rollout seeds for the recorded observations")
+    p.add_argument("--episodes", type=int, default=0, help="also walk this many episodes with the export and the "
+                   "reference on the same seeds and compare the distance distributions (e.g. 100)")
     p.add_argument("--target", action="append", default=[], choices=sorted(TARGETS),
                    help="also run the test vectors on this emulated microcontroller (repeatable)")
     p.add_argument("--json", action="store_true")

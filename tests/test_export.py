@@ -124,3 +124,11 @@ def test_closed_loop_judges_actions_along_the_exports_own_trajectory(tmp_path):
 
     bad = closed_loop(policy, wrong_in_some_states, probes=1)
     assert not bad["pass"] and bad["max_abs_error_along_trajectory"] > 1e-3
+
+
+def test_verify_compares_distance_distributions(cli):
+    r = cli("verify", "exports/hand_gait_2/policy.json", "--lang", "c", "--seeds", "1", "--episodes", "3", "--json")
+    assert r.returncode == 0, r.stderr
+    dist = json.loads(r.stdout)["checks"]["c"]["distribution"]
+    assert dist["episodes"] == 3 and dist["pass"] and dist["max_abs_error_along_trajectories"] < 1e-4
+    assert dist["reference"]["ci95"][0] <= dist["reference"]["mean"] <= dist["reference"]["ci95"][1]

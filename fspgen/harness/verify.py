@@ -81,11 +81,48 @@ def closed_loop(policy: Policy, controller, seed: int = 0, steps: int = MAX_EPIS
             "first_divergence_step": first, "pass": along <= OPEN_LOOP_TOLERANCE}
 
 
+EVAL_SEED = 1000
+"""Distribution episodes use the evaluation seeds of ``fspgen eval`` (1000, 1001, ...)."""
+
+
+def _summary(distances: list[float], falls: int) -> dict:
+    d = np.array(distances)
+    half = 1.96 * d.std(ddof=1) / np.sqrt(len(d)) if len(d) > 1 else float("inf")
+    return {"mean": float(d.mean()), "std": float(d.std()), "falls": falls, "ci95": [float(d.mean() - half),
+                                                                                    float(d.mean() + half)]}
+
+
+def distribution(policy: Policy, controller, episodes: int, steps: int = MAX_EPISODE_STEPS) -> dict:
+    """The export and the reference each walk ``episodes`` episodes on the same seeds.
+
+    Pass/fail is on correctness, as in ``closed_loop``: along every episode of the export, its action
+    must be the reference's for the same observation and t. The outcome is reported: both distance
+    distributions, and whether the export's mean lies in the reference's 95 % confidence interval
+    (a chaotic walker makes single trajectories differ; the averages should not).
+    """
+    env_ref, env_exp = policy.make_env(), policy.make_env()
+    ref_d, exp_d, ref_f, exp_f, along = [], [], 0, 0, 0.0
+    for k in range(episodes):
+        ref = rollout(env_ref, policy.act, seed=EVAL_SEED + k, steps=steps)
+        exp = rollout(env_exp, controller, seed=EVAL_SEED + k, steps=steps, record=True)
+        along = max(along, max(float(np.max(np.abs(a - policy.act(o, t))))
+                               for t, (o, a) in enumerate(zip(exp.observations, exp.actions))))
+        ref_d.append(ref.distance)
+        exp_d.append(exp.distance)
+        ref_f += ref.fell
+        exp_f += exp.fell
+    r, e = _summary(ref_d, ref_f), _summary(exp_d, exp_f)
+    return {"episodes": episodes, "reference": r, "export": e, "max_abs_error_along_trajectories": along,
+            "export_mean_in_reference_ci95": bool(r["ci95"][0] <= e["mean"] <= r["ci95"][1]),
+            "pass": along <= OPEN_LOOP_TOLERANCE}
+
+
 def verify(policy: Policy, lang: str = "all", as_json: bool = False, seeds: int = 3,
-           mcu_targets: tuple[str, ...] = ()) -> int:
+           mcu_targets: tuple[str, ...] = (), episodes: int = 0) -> int:
     """Run every check; print a table (or JSON); exit status 0 only if all pass.
 
-    ``mcu_targets`` adds the on-target check of ``fspgen mcu`` for each named microcontroller.
+    ``mcu_targets`` adds the on-target check of ``fspgen mcu`` for each named microcontroller;
+    ``episodes`` > 0 adds the closed-loop ``distribution`` check over that many episodes.
     """
     for name in mcu_targets:
         target(name)  # unknown names fail before any work
@@ -98,6 +135,8 @@ def verify(policy: Policy, lang: str = "all", as_json: bool = False, seeds: int 
             controller = build_controller(policy, name, Path(tmp) / name, low)
             report["checks"][name] = {"open_loop": open_loop(policy, controller, obs, ts),
                                       "closed_loop": closed_loop(policy, controller)}
+            if episodes:
+                report["checks"][name]["distribution"] = distribution(policy, controller, episodes)
         for name in mcu_targets:
             folder = Path(tmp) / name
             project(policy, name, folder, lowered=low, recording=(obs, ts))
@@ -121,6 +160,14 @@ def _table(report: dict) -> str:
         for check, r in checks.items():
             if check == "on_target":
                 detail = r["details"]
+            elif check == "distribution":
+                ref, exp = r["reference"], r["export"]
+                inside = "inside" if r["export_mean_in_reference_ci95"] else "OUTSIDE"
+                detail = (f"{r['episodes']} episodes: reference {ref['mean']:.2f} ± {ref['std']:.2f} m "
+                          f"({ref['falls']} falls), export {exp['mean']:.2f} ± {exp['std']:.2f} m ({exp['falls']} "
+                          f"falls), export mean {inside} the reference's 95% CI "
+                          f"{ref['ci95'][0]:.2f}..{ref['ci95'][1]:.2f} m; max |Δa| along its episodes "
+                          f"{r['max_abs_error_along_trajectories']:.2e}")
             elif check == "open_loop":
                 detail = f"max |Δa| = {r['max_abs_error']:.2e} over {r['samples']} (tolerance {OPEN_LOOP_TOLERANCE:g})"
             else:
