@@ -66,7 +66,8 @@ def _cmd_export(args: argparse.Namespace) -> int:
     from .export import export
     from .policy import Policy
 
-    for path in export(Policy.load(args.policy), args.lang, Path(args.output), args.prefix, source=args.policy):
+    for path in export(Policy.load(args.policy), args.lang, Path(args.output), args.prefix, source=args.policy,
+                       layout=args.layout):
         print(path)
     return 0
 
@@ -152,6 +153,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--lang", choices=languages(), required=True)
     p.add_argument("-o", "--output", default="exports/policy")
     p.add_argument("--prefix", default="fsp_policy")
+    p.add_argument("--layout", choices=("plain", "cmake"), default="plain",
+                   help="cmake: also a CMakeLists.txt with a library target and an arm-none-eabi toolchain file")
     p.set_defaults(func=_cmd_export)
 
     p = sub.add_parser("verify", help="exported controller vs reference, open and closed loop")

@@ -34,6 +34,7 @@ def write_files(out_dir: Path, files: dict[str, str | bytes]) -> list[Path]:
     try:
         for name, content in files.items():
             target = staging / name
+            target.parent.mkdir(parents=True, exist_ok=True)
             if isinstance(content, bytes):
                 target.write_bytes(content)
             else:
@@ -43,6 +44,7 @@ def write_files(out_dir: Path, files: dict[str, str | bytes]) -> list[Path]:
                 raise IsADirectoryError(21, f"{name} is a folder")
         paths = []
         for name in files:
+            (out_dir / name).parent.mkdir(parents=True, exist_ok=True)
             os.replace(staging / name, out_dir / name)
             paths.append(out_dir / name)
         return paths

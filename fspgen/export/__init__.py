@@ -22,19 +22,19 @@ __all__ = ["export", "render", "targets"]
 
 
 def render(policy: "Policy", lang: str, prefix: str = "fsp_policy", source: str = "policy.json",
-           lowered: "Lowered | None" = None) -> dict[str, str]:
+           lowered: "Lowered | None" = None, layout: str = "plain") -> dict[str, str]:
     """File name -> text of the ``lang`` export of ``policy`` (deterministic for a given policy)."""
     from .emit import render_files
 
-    return render_files(policy, targets.get(lang), prefix, source, lowered)
+    return render_files(policy, targets.get(lang), prefix, source, lowered, layout)
 
 
 def export(policy: "Policy", lang: str, out_dir: Path, prefix: str = "fsp_policy",
-           source: str = "policy.json", lowered: "Lowered | None" = None) -> list[Path]:
+           source: str = "policy.json", lowered: "Lowered | None" = None, layout: str = "plain") -> list[Path]:
     """Write the controller files into ``out_dir``; returns their paths.
 
     ``lowered`` lets a caller that exports one policy several times simplify it once.
     """
     from ..writing import write_files
 
-    return write_files(Path(out_dir), render(policy, lang, prefix, source, lowered))
+    return write_files(Path(out_dir), render(policy, lang, prefix, source, lowered, layout))

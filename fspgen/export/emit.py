@@ -16,6 +16,7 @@ import jinja2
 import sympy as sp
 
 from .. import __version__, spec
+from ..errors import FspgenError
 from ..policy import Policy
 from ..symbolic.tokens import OPERATORS
 from .lowering import Lowered, lower
@@ -97,8 +98,10 @@ def context(policy: Policy, target: ExportTarget, prefix: str, source: str, low:
 
 
 def render_files(policy: Policy, target: ExportTarget, prefix: str, source: str,
-                 lowered: Lowered | None = None) -> dict[str, str]:
+                 lowered: Lowered | None = None, layout: str = "plain") -> dict[str, str]:
     """File name -> text of ``target``'s export of ``policy`` (deterministic for a given policy)."""
+    if layout not in target.layouts:
+        raise FspgenError(f"--layout {layout}: the {target.name} export offers {', '.join(target.layouts)}")
     target.check_prefix(prefix)
     low = lowered or lower(policy)
     note = target.check(low)
@@ -106,4 +109,5 @@ def render_files(policy: Policy, target: ExportTarget, prefix: str, source: str,
     if note:
         ctx["notes"].append(note)
     env = template_environment(target.template_dir)
-    return {prefix + suffix: env.get_template(tpl).render(**ctx) for tpl, suffix in target.files}
+    files = {prefix + suffix: env.get_template(tpl).render(**ctx) for tpl, suffix in target.files}
+    return files | {name: env.get_template(tpl).render(**ctx) for tpl, name in target.layouts[layout]}

@@ -30,6 +30,8 @@ class CTarget(ExportTarget):
     template_dir = Path(__file__).parent / "templates"
     bench_label = "C (gcc -O2)"
     bench_key = "c_host_O2"
+    layouts = {"plain": (), "cmake": (("CMakeLists.txt.j2", "CMakeLists.txt"),
+                                       ("cmake/arm-none-eabi.cmake.j2", "cmake/arm-none-eabi.cmake"))}
 
     def decl(self, name: str, value: str) -> str:
         return f"const float {name} = {value};"
@@ -55,6 +57,9 @@ class CTarget(ExportTarget):
         P = prefix.upper()
         return (["const float clock_sin = f32_sin(theta);", "const float clock_cos = f32_cos(theta);"],
                 f"clock_sin * {P}_ROM_FLOAT(&{P}_PHASE_COS[leg]) + clock_cos * {P}_ROM_FLOAT(&{P}_PHASE_SIN[leg])")
+
+    def extra_context(self, policy, prefix: str) -> dict:
+        return {"strict_flags": " ".join(STRICT_FLAGS)}
 
     def check(self, lowered) -> str | None:
         from ...fidelity import check_float32
