@@ -20,6 +20,7 @@
 #include <avr/pgmspace.h>
 #define FSP_POLICY_ROM PROGMEM                       /* constant tables stay in flash, not in 2 KB of RAM */
 #define FSP_POLICY_ROM_FLOAT(p) pgm_read_float(p)
+#define FSP_POLICY_ROM_BYTE(p) pgm_read_byte(p)
 static inline float f32_sin(float x) { return (float)sin((double)x); }
 static inline float f32_cos(float x) { return (float)cos((double)x); }
 static inline float f32_exp(float x) { return (float)exp((double)x); }
@@ -33,6 +34,7 @@ static inline float f32_log(float x) { return logf(x); }
 static inline float f32_abs(float x) { return fabsf(x); }
 #define FSP_POLICY_ROM
 #define FSP_POLICY_ROM_FLOAT(p) (*(p))
+#define FSP_POLICY_ROM_BYTE(p) (*(p))
 #endif
 
 /* Protected operators: exactly fspgen's semantics (see README, "The expression language"). */

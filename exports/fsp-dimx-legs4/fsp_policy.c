@@ -20,6 +20,7 @@
 #include <avr/pgmspace.h>
 #define FSP_POLICY_ROM PROGMEM                       /* constant tables stay in flash, not in 2 KB of RAM */
 #define FSP_POLICY_ROM_FLOAT(p) pgm_read_float(p)
+#define FSP_POLICY_ROM_BYTE(p) pgm_read_byte(p)
 static inline float f32_sin(float x) { return (float)sin((double)x); }
 static inline float f32_cos(float x) { return (float)cos((double)x); }
 static inline float f32_exp(float x) { return (float)exp((double)x); }
@@ -33,6 +34,7 @@ static inline float f32_log(float x) { return logf(x); }
 static inline float f32_abs(float x) { return fabsf(x); }
 #define FSP_POLICY_ROM
 #define FSP_POLICY_ROM_FLOAT(p) (*(p))
+#define FSP_POLICY_ROM_BYTE(p) (*(p))
 #endif
 
 /* Protected operators: exactly fspgen's semantics (see README, "The expression language"). */
@@ -49,14 +51,18 @@ static inline float fsp_policy_finish(float v)
 }
 
 static const float FSP_POLICY_OMEGA = 0.10471976F;  /* 2*pi/period */
-/* Per-leg phase offsets phi_i (radians), stored as cos(phi_i) and sin(phi_i):
+/* Per-leg phase offsets phi_i (radians):
  *   0.0F, 3.1415927F, 0.0F, 3.1415927F,
- */
-static const float FSP_POLICY_PHASE_COS[4] FSP_POLICY_ROM = {
-    1.0F, -1.0F, 1.0F, -1.0F,
+ * Only 2 distinct: the clock-only work is done once per distinct phase, stored as
+ * cos(phi) and sin(phi), and each leg looks its phase up in PHASE_INDEX. */
+static const float FSP_POLICY_PHASE_COS[2] FSP_POLICY_ROM = {
+    1.0F, -1.0F,
 };
-static const float FSP_POLICY_PHASE_SIN[4] FSP_POLICY_ROM = {
-    0.0F, 1.2246469e-16F, 0.0F, 1.2246469e-16F,
+static const float FSP_POLICY_PHASE_SIN[2] FSP_POLICY_ROM = {
+    0.0F, 1.2246469e-16F,
+};
+static const uint8_t FSP_POLICY_PHASE_INDEX[4] FSP_POLICY_ROM = {
+    0u, 1u, 0u, 1u,
 };
 
 void fsp_policy_step(uint32_t t, const float obs[FSP_POLICY_OBS_DIM], float act[FSP_POLICY_ACT_DIM])
@@ -66,13 +72,24 @@ void fsp_policy_step(uint32_t t, const float obs[FSP_POLICY_OBS_DIM], float act[
     const float clock_cos = f32_cos(theta);
     const float s11 = obs[26];
     const float s17 = obs[32];
+    float phase_values[2][2];
+    uint32_t phase;
+    for (phase = 0; phase < 2u; ++phase) {
+        const float s0 = clock_sin * FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE_COS[phase]) + clock_cos * FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE_SIN[phase]);
+        const float q0 = (1.11556F * fsp_policy_div(f32_sin((0.937333F * s11)), f32_sin((1.13738F * s0))));
+        const float q1 = ((1.01467F * s17 * fsp_policy_exp((0.897123F * s0))) - fsp_policy_exp((0.973866F * s0)));
+        phase_values[phase][0] = q0;
+        phase_values[phase][1] = q1;
+    }
     uint32_t leg;
     (void)theta;
     for (leg = 0; leg < FSP_POLICY_NUM_LEGS; ++leg) {
-        const float s0 = clock_sin * FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE_COS[leg]) + clock_cos * FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE_SIN[leg]);
+        const uint32_t leg_phase = FSP_POLICY_ROM_BYTE(&FSP_POLICY_PHASE_INDEX[leg]);
+        const float q0 = phase_values[leg_phase][0];
+        const float q1 = phase_values[leg_phase][1];
         const float s7 = obs[5u + 5u * leg + 2u];
-        act[2u * leg + 0u] = fsp_policy_finish((1.11556F * fsp_policy_div(f32_sin((0.937333F * s11)), f32_sin((1.13738F * s0)))));
-        act[2u * leg + 1u] = fsp_policy_finish((-1.12304F * f32_sin(((1.00282F * s7) + (1.01467F * s17 * fsp_policy_exp((0.897123F * s0))) - fsp_policy_exp((0.973866F * s0))))));
+        act[2u * leg + 0u] = fsp_policy_finish(q0);
+        act[2u * leg + 1u] = fsp_policy_finish((-1.12304F * f32_sin((q1 + (1.00282F * s7)))));
     }
     (void)obs;
 }

@@ -19,7 +19,7 @@ from .. import __version__, spec
 from ..errors import FspgenError
 from ..policy import Policy
 from ..symbolic.tokens import OPERATORS
-from .lowering import Lowered, lower
+from .lowering import Lowered, lower, phase_table
 from .printer import ExprPrinter
 from .target import ExportTarget
 
@@ -65,20 +65,31 @@ def context(policy: Policy, target: ExportTarget, prefix: str, source: str, low:
     printer = ExprPrinter(target.syntax, lambda s: names[s], lambda op: target.helper_name(prefix, op))
     clock_shared, leg_clock = target.leg_clock(prefix)
 
-    shared_lines, local_lines = [], []
+    hoisted = bool(low.phase)
+    shared_lines, phase_lines, local_lines = [], [], []
     if policy.dimx and spec.CLOCK in low.inputs:
         shared_lines.extend(clock_shared)
+    distinct, looked_up = phase_table(low) if hoisted else ([], [])
+    if looked_up:
+        local_lines.append(f"const uint32_t leg_phase = {prefix.upper()}_ROM_BYTE(&{prefix.upper()}_PHASE_INDEX[leg]);")
+    for k, sym in enumerate(looked_up):
+        local_lines.append(target.decl(sym.name, target.phase_load(prefix, k)))
     for i in low.inputs:
         names[sp.Symbol(f"s{i}", real=True)] = f"s{i}"
         per_leg = policy.dimx and i in spec.LEG_LOCAL_INPUTS
+        if hoisted and i == spec.CLOCK:
+            phase_lines.append(target.decl("s0", target.leg_clock(prefix, "phase")[1]))
+            continue
         line = target.decl(f"s{i}", target.input_expr(policy, i, prefix, leg_clock))
         (local_lines if per_leg else shared_lines).append(line)
-    for bucket, lines in ((low.shared, shared_lines), (low.local, local_lines)):
+    for bucket, lines in ((low.shared, shared_lines), (low.phase, phase_lines), (low.local, local_lines)):
         for sym, expr in bucket:
             names[sym] = sym.name
             lines.append(target.decl(sym.name, printer(expr)))
+    phase_stores = [f"phase_values[phase][{k}] = {sym.name};" for k, sym in enumerate(looked_up)]
 
     phases = list(policy.phases) if policy.dimx else []
+    table = distinct if hoisted else phases
     return {
         "prefix": prefix, "PREFIX": prefix.upper(), "version": __version__, "source": comment_text(Path(source).name),
         "digest": low.digest, "legs": policy.legs, "obs_dim": policy.obs_dim, "act_dim": policy.act_dim,
@@ -86,8 +97,11 @@ def context(policy: Policy, target: ExportTarget, prefix: str, source: str, low:
         "theta": target.theta(prefix), "action_low": number(spec.ACTION_LOW), "action_high": number(spec.ACTION_HIGH),
         "dimx": policy.dimx, "clock_used": spec.CLOCK in low.inputs,
         "phase_rows": table_rows([number(p) for p in phases]),
-        "phase_cos_rows": table_rows([number(math.cos(p)) for p in phases]),
-        "phase_sin_rows": table_rows([number(math.sin(p)) for p in phases]),
+        "phase_cos_rows": table_rows([number(math.cos(p)) for p in table]),
+        "phase_sin_rows": table_rows([number(math.sin(p)) for p in table]),
+        "hoisted": hoisted, "n_phases": len(table), "n_phase_values": max(1, len(looked_up)),
+        "phase_index_rows": table_rows([f"{distinct.index(p)}u" for p in phases], per_row=16) if hoisted else [],
+        "phase_lines": phase_lines, "phase_stores": phase_stores,
         "raw_equations": low.raw_equations, "simplified_equations": low.simplified_equations,
         "tokens_before": low.tokens_before, "tokens_after": low.tokens_after,
         "notes": [f"a{', a'.join(map(str, low.timed_out))}: simplification ran past its budget; "
@@ -103,7 +117,7 @@ def render_files(policy: Policy, target: ExportTarget, prefix: str, source: str,
     if layout not in target.layouts:
         raise FspgenError(f"--layout {layout}: the {target.name} export offers {', '.join(target.layouts)}")
     target.check_prefix(prefix)
-    low = lowered or lower(policy)
+    low = target.prepare(lowered or lower(policy))
     note = target.check(low)
     ctx = context(policy, target, prefix, source, low)
     if note:

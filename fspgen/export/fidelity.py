@@ -56,7 +56,7 @@ def float32_actions(low: Lowered, X: np.ndarray) -> np.ndarray:
         return np.broadcast_to(out.astype(np.float32, copy=False), (X.shape[0],))
 
     with np.errstate(all="ignore"):
-        for sym, expr in [*low.shared, *low.local]:
+        for sym, expr in [*low.shared, *low.phase, *low.local]:
             values[sym] = run(expr)
         raw = np.stack([run(e) for e in low.outputs], axis=-1)
     return spec.finish(raw.astype(np.float64))

@@ -4,13 +4,18 @@ Steps: sympy simplification (with its numeric guard), one ``cse`` over all
 expressions, then a split of the common subexpressions into those that are the
 same for every leg (hull, lidar: computed once per step) and those that depend on
 the leg (clock with phase, joint state: computed inside the leg loop).
+
+With Dim-X, ``hoist_phases`` goes one step further: the subexpressions that depend on the
+leg only through its clock ``s0`` (``sin(s0)``, ``exp(1.2*s0)``, ``1.5*s0``) are the same for
+every leg that shares a phase, so they become *phase temporaries*, computed once per distinct
+phase (2 for the alternating gait, whatever the leg count) and looked up per leg.
 """
 
 from __future__ import annotations
 
 import hashlib
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import sympy as sp
 
@@ -34,6 +39,7 @@ class Lowered:
     tokens_after: list[int]
     digest: str
     timed_out: list[int]                      # outputs whose simplification ran out of time (kept exact)
+    phase: list[tuple[sp.Symbol, sp.Expr]] = field(default_factory=list)  # per distinct phase (hoist_phases)
 
 
 def policy_digest(policy: Policy) -> str:
@@ -64,3 +70,69 @@ def lower(policy: Policy) -> Lowered:
         tokens_before=simp.tokens_before, tokens_after=simp.tokens_after, digest=policy_digest(policy),
         timed_out=[j for j, late in enumerate(simp.timed_out) if late])
 
+
+
+MAX_PHASE_TABLE = 64
+"""Most floats of the per-step phase table (distinct phases x values looked up per leg): 256 B of stack."""
+
+
+def phase_table(low: Lowered) -> tuple[list[float], list[sp.Symbol]]:
+    """(distinct phases, the phase values the per-leg code reads: ``s0`` and phase temporaries)."""
+    s0 = sp.Symbol("s0", real=True)
+    values = [s0] + [sym for sym, _ in low.phase]
+    used = set().union(*(e.free_symbols for _, e in low.local), *(e.free_symbols for e in low.outputs))
+    return list(dict.fromkeys(low.policy.phases)), [v for v in values if v in used]
+
+
+def hoist_phases(low: Lowered) -> Lowered:
+    """Move the clock-only work of every leg into phase temporaries ``q0, q1, ...`` (see the module doc).
+
+    A subexpression is clock-only when its free symbols are ``s0``, step-wide values (inputs and
+    temporaries computed once per step) or earlier phase temporaries, and it depends on ``s0``.
+    Maximal such subtrees are replaced; inside a sum or product the clock-only operands are
+    grouped into one temporary (a regrouping that changes float rounding only, ~1 ulp; the C
+    target's float32 check runs on the hoisted program).
+    """
+    policy = low.policy
+    if not policy.dimx or 0 not in low.inputs:
+        return low
+    s0 = sp.Symbol("s0", real=True)
+    syms = input_symbols(policy.input_dim)
+    leg_inputs = {syms[i] for i in LEG_LOCAL_INPUTS if i != 0}
+    local_syms = {sym for sym, _ in low.local}
+    clocky = {s0}
+    phase: list[tuple[sp.Symbol, sp.Expr]] = []
+    names = sp.numbered_symbols("q")
+
+    def clock_only(e: sp.Expr) -> bool:
+        free = e.free_symbols
+        return bool(free & clocky) and not (free & (leg_inputs | local_syms))
+
+    def hoist(e: sp.Expr) -> sp.Expr:
+        if e.is_Atom:
+            return e
+        if clock_only(e):
+            sym = next(names)
+            phase.append((sym, e))
+            clocky.add(sym)
+            return sym
+        if isinstance(e, (sp.Add, sp.Mul)):
+            inside = [a for a in e.args if not a.is_Number and clock_only(a)]
+            if len(inside) > 1 or (inside and not inside[0].is_Atom):
+                rest = [hoist(a) for a in e.args if a not in inside]
+                return e.func(hoist(e.func(*inside)), *rest)
+        return e.func(*[hoist(a) for a in e.args])
+
+    if len(set(policy.phases)) >= policy.legs:
+        return low                 # one phase per leg: nothing to share
+    local = []
+    for sym, expr in low.local:
+        if clock_only(expr):       # a CSE temporary that is clock-only itself
+            phase.append((sym, expr))
+            clocky.add(sym)
+            local_syms.discard(sym)
+        else:
+            local.append((sym, hoist(expr)))
+    hoisted = replace(low, local=local, outputs=[hoist(e) for e in low.outputs], phase=phase)
+    distinct, looked_up = phase_table(hoisted)
+    return hoisted if len(distinct) * max(1, len(looked_up)) <= MAX_PHASE_TABLE else low

@@ -66,8 +66,17 @@ class ExportTarget(ABC):
         """Read of the raw observation at ``index`` (an expression in the target language)."""
 
     @abstractmethod
-    def leg_clock(self, prefix: str) -> tuple[list[str], str]:
-        """(per-step lines, per-leg expression) of leg ``leg``'s clock, sin(theta + phi_leg)."""
+    def leg_clock(self, prefix: str, index: str = "leg") -> tuple[list[str], str]:
+        """(per-step lines, expression) of the clock sin(theta + phi) of the phase at ``index`` in the phase
+        tables (per leg, or per distinct phase when the program is hoisted)."""
+
+    def prepare(self, lowered: "Lowered") -> "Lowered":
+        """Target-specific rewriting of the lowered program before it is checked and printed (default: none)."""
+        return lowered
+
+    def phase_load(self, prefix: str, value: int) -> str:
+        """Per-leg read of value ``value`` of the leg's row in the per-step phase table (hoisted programs)."""
+        raise NotImplementedError(f"the {self.name} target does not hoist phases")
 
     @abstractmethod
     def theta(self, prefix: str) -> str:

@@ -51,12 +51,21 @@ class CTarget(ExportTarget):
     def theta(self, prefix: str) -> str:
         return f"(float)(t % {prefix.upper()}_PERIOD) * {prefix.upper()}_OMEGA"
 
-    def leg_clock(self, prefix: str) -> tuple[list[str], str]:
+    def leg_clock(self, prefix: str, index: str = "leg") -> tuple[list[str], str]:
         # sin(theta + phi) = sin(theta) cos(phi) + cos(theta) sin(phi): two sinf per step instead of
         # one per leg (about 1,700 cycles each on an AVR); float32 error stays ~1e-7
         P = prefix.upper()
         return (["const float clock_sin = f32_sin(theta);", "const float clock_cos = f32_cos(theta);"],
-                f"clock_sin * {P}_ROM_FLOAT(&{P}_PHASE_COS[leg]) + clock_cos * {P}_ROM_FLOAT(&{P}_PHASE_SIN[leg])")
+                f"clock_sin * {P}_ROM_FLOAT(&{P}_PHASE_COS[{index}]) + "
+                f"clock_cos * {P}_ROM_FLOAT(&{P}_PHASE_SIN[{index}])")
+
+    def prepare(self, lowered):
+        from ...lowering import hoist_phases
+
+        return hoist_phases(lowered)
+
+    def phase_load(self, prefix: str, value: int) -> str:
+        return f"phase_values[leg_phase][{value}]"
 
     def extra_context(self, policy, prefix: str) -> dict:
         return {"strict_flags": " ".join(STRICT_FLAGS)}

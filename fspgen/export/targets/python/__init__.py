@@ -51,8 +51,8 @@ class PythonTarget(ExportTarget):
     def theta(self, prefix: str) -> str:
         return "OMEGA * (t % PERIOD)"
 
-    def leg_clock(self, prefix: str) -> tuple[list[str], str]:
-        return [], "math.sin(theta + PHASE[leg])"
+    def leg_clock(self, prefix: str, index: str = "leg") -> tuple[list[str], str]:
+        return [], f"math.sin(theta + PHASE[{index}])"
 
     def extra_context(self, policy, prefix: str) -> dict:
         return {"prelude": MATH_PRELUDE.strip()}
