@@ -26,8 +26,8 @@ def _policy(run):
     doc = json.loads((run / "policy.json").read_text())
     for key in ("wall_seconds", "time_to_walk_seconds"):
         doc["meta"].pop(key, None)
-    for key in ("resume", "output"):  # how the run was started, not what it computed
-        doc["meta"]["args"].pop(key, None)
+    doc["meta"]["args"].pop("output")  # the two runs live in two folders
+    assert "resume" not in doc["meta"]["args"]
     return doc
 
 

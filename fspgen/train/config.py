@@ -54,6 +54,12 @@ class TrainConfig:
         at_least(self, 0, "workers")
         at_least(self, 1, "checkpoint_every")
 
+    def settings(self) -> dict[str, Any]:
+        """The run's settings for policy.json's meta: every scalar field but ``resume`` (how this process
+        was started, not what the run is, so a resumed run's policy.json equals an uninterrupted one's)."""
+        return {k: v for k, v in dataclasses.asdict(self).items()
+                if k != "resume" and isinstance(v, (int, float, str, bool))}
+
     # -- resume ----------------------------------------------------------------------------------
     def merged_with_saved(self, saved: dict[str, Any]) -> "TrainConfig":
         """The configuration of a resumed run: the run's own settings (``fixed`` fields) from its first

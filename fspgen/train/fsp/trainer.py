@@ -316,7 +316,7 @@ class FSPTrainer(Trainer):
                 "fitted": "fit" in best, "phase": self.phase, "wall_seconds": round(self.wall, 1),
                 "time_to_walk_seconds": self.walked_at,
                 "fspgen_version": __version__,
-                "args": {k: v for k, v in asdict(a).items() if isinstance(v, (int, float, str, bool))}}
+                "args": a.settings()}
         return Policy(legs=a.legs, expressions=best["expressions"], dimx=self.dimx, phases=best["phases"],
                       period=a.period, torque_cost=a.torque_cost, meta=meta)
 

@@ -141,7 +141,7 @@ class LinearTrainer(Trainer):
                 "validation_episodes": c.validate_episodes, "objective": c.ars_objective,
                 "wall_seconds": round(self.wall, 1), "time_to_walk_seconds": self.walked_at,
                 "fspgen_version": __version__,
-                "args": {k: v for k, v in asdict(c).items() if isinstance(v, (int, float, str, bool))}}
+                "args": c.settings()}
         return Policy(legs=c.legs, expressions=b["expressions"], dimx=c.dimx, phases=self.phases, period=c.period,
                       torque_cost=c.torque_cost, meta=meta)
 
