@@ -39,8 +39,9 @@ def test_recorded_gait_passes_and_reports_size(tmp_path, target):
         # four legs: four sinf calls (~1,700 cycles each) and a few float multiplies per leg
         assert 4 * 1500 < result["cycles_per_step"] <= result["cycles_max"] < 60000
         assert result["control_rate_hz"] == pytest.approx(16e6 / result["cycles_max"])
-    else:
-        assert "cycles_per_step" not in result  # QEMU does not model timing; no number is invented
+    else:  # QEMU does not model timing: instructions (from -icount), never cycles
+        assert "cycles_per_step" not in result and "control_rate_hz" not in result
+        assert 100 < result["instructions_per_step"] < 100000 and result["instructions_resolution"] == 40
 
 
 @pytest.mark.parametrize("target", ["cortex-m4", "atmega328p"])

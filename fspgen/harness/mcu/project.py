@@ -144,7 +144,11 @@ def run_project(project_dir: Path, target_name: str) -> dict:
               "controller_flash": controller["flash"], "controller_ram": controller["ram"],
               "firmware_flash": firmware["flash"], "firmware_ram": firmware["ram"],
               "pass": proc.returncode == 0 and "RESULT PASS" in text}
-    if "cycles_mean" in fields:
+    if "cycles_mean" in fields and tgt.instructions_per_tick:
+        # QEMU -icount: the counter ticks once per N instructions; no timing model, so no cycles or rate
+        result["instructions_per_step"] = int(fields["cycles_mean"]) * tgt.instructions_per_tick
+        result["instructions_resolution"] = tgt.instructions_per_tick
+    elif "cycles_mean" in fields:
         result["cycles_per_step"] = int(fields["cycles_mean"])
         result["cycles_max"] = int(fields["cycles_max"])
         hz = float(tgt.context.get("f_cpu", 0))
@@ -161,6 +165,9 @@ def describe(result: dict) -> str:
     parts = [f"{result['vectors']} vectors, max |Δa| = {result['max_abs_error']:.1e}",
              f"controller {result['controller_flash']} B flash / {result['controller_ram']} B RAM",
              f"firmware {result['firmware_flash']} B / {result['firmware_ram']} B"]
+    if "instructions_per_step" in result:
+        parts.append(f"≈{result['instructions_per_step']} instructions/step (QEMU -icount, "
+                     f"±{result['instructions_resolution']}; no cycle model)")
     if "cycles_per_step" in result:
         parts.append(f"{result['cycles_per_step']} cycles/step (max {result['cycles_max']}, "
                      f"{result['control_rate_hz']:.0f} Hz at 16 MHz)")

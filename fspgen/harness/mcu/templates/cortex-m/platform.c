@@ -1,11 +1,34 @@
 /* Cortex-M on QEMU: console and exit through semihosting (set up in startup.c).
- * QEMU does not model cycle timing, so no cycle counts are claimed here. */
+ * QEMU does not model cycle timing. Run with -icount shift=0 (the Makefile does), its virtual
+ * clock advances 1 ns per executed instruction, and SysTick, clocked from the 25 MHz SYSCLK of
+ * the MPS2 boards, ticks once per 40 instructions: platform_cycles() counts those ticks and the
+ * host turns them into instructions (fspgen mcu reports "instructions", never "cycles"). */
 #include "platform.h"
 
-void platform_init(void) {}
+#define SYST_CSR (*(volatile uint32_t *)0xE000E010u)
+#define SYST_RVR (*(volatile uint32_t *)0xE000E014u)
+#define SYST_CVR (*(volatile uint32_t *)0xE000E018u)
+#define SYST_MAX 0x00FFFFFFu
 
-int platform_counts_cycles(void) { return 0; }
+static uint32_t last_value, ticks;
 
-uint32_t platform_cycles(void) { return 0u; }
+void platform_init(void)
+{
+    SYST_RVR = SYST_MAX;
+    SYST_CVR = 0u;
+    SYST_CSR = 5u; /* enable, processor clock, no interrupt */
+    last_value = SYST_CVR;
+}
+
+int platform_counts_cycles(void) { return 1; }
+
+uint32_t platform_cycles(void)
+{
+    /* a 24-bit down-counter, extended in software: called at least once per 2^24 ticks */
+    const uint32_t now = SYST_CVR;
+    ticks += (last_value - now) & SYST_MAX;
+    last_value = now;
+    return ticks;
+}
 
 int platform_exit(int code) { return code; } /* startup.c hands main's value to exit() */
