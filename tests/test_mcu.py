@@ -41,7 +41,7 @@ def test_recorded_gait_passes_and_reports_size(tmp_path, target):
         assert result["control_rate_hz"] == pytest.approx(16e6 / result["cycles_max"])
     else:  # QEMU does not model timing: instructions (from -icount), never cycles
         assert "cycles_per_step" not in result and "control_rate_hz" not in result
-        assert 100 < result["instructions_per_step"] < 100000 and result["instructions_resolution"] == 40
+        assert 100 < result["instructions_per_step"] < 100000 and result["instructions_resolution"] in (40, 62.5)
 
 
 @pytest.mark.parametrize("target", ["cortex-m4", "atmega328p"])
@@ -90,3 +90,13 @@ def test_cli_verify_runs_on_target(cli):
     assert re.search(r"mcu:cortex-m4 +on_target +PASS", done.stdout)
     bad = cli("verify", "exports/hand_gait_2/policy.json", "--target", "pic16")
     assert bad.returncode == 2 and "invalid choice: 'pic16'" in bad.stderr
+
+
+def test_export_compiles_for_cortex_m0plus(tmp_path):
+    from fspgen.export import export
+    from fspgen.harness.toolchain import STRICT_FLAGS
+
+    c_file = next(p for p in export(PROTECTED, "c", tmp_path) if p.suffix == ".c")
+    r = subprocess.run(["arm-none-eabi-gcc", "-mcpu=cortex-m0plus", "-mthumb", *STRICT_FLAGS, "-O2", "-c",
+                        str(c_file), "-o", str(tmp_path / "m0plus.o")], capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr

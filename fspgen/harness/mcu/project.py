@@ -146,7 +146,7 @@ def run_project(project_dir: Path, target_name: str) -> dict:
               "pass": proc.returncode == 0 and "RESULT PASS" in text}
     if "cycles_mean" in fields and tgt.instructions_per_tick:
         # QEMU -icount: the counter ticks once per N instructions; no timing model, so no cycles or rate
-        result["instructions_per_step"] = int(fields["cycles_mean"]) * tgt.instructions_per_tick
+        result["instructions_per_step"] = round(int(fields["cycles_mean"]) * tgt.instructions_per_tick)
         result["instructions_resolution"] = tgt.instructions_per_tick
     elif "cycles_mean" in fields:
         result["cycles_per_step"] = int(fields["cycles_mean"])
@@ -167,7 +167,7 @@ def describe(result: dict) -> str:
              f"firmware {result['firmware_flash']} B / {result['firmware_ram']} B"]
     if "instructions_per_step" in result:
         parts.append(f"≈{result['instructions_per_step']} instructions/step (QEMU -icount, "
-                     f"±{result['instructions_resolution']}; no cycle model)")
+                     f"±{result['instructions_resolution']:g}; no cycle model)")
     if "cycles_per_step" in result:
         parts.append(f"{result['cycles_per_step']} cycles/step (max {result['cycles_max']}, "
                      f"{result['control_rate_hz']:.0f} Hz at 16 MHz)")

@@ -24,7 +24,7 @@ class Target:
     ram_bytes: int                   # of the real part, for the fit check
     vector_budget_bytes: int         # flash spent on embedded test vectors
     settings: tuple[tuple[str, str], ...] = ()
-    instructions_per_tick: int = 0   # >0: the emulator's counter ticks once per this many instructions (QEMU -icount)
+    instructions_per_tick: float = 0  # >0: the emulator's counter ticks once per this many instructions (QEMU -icount)
 
     @property
     def context(self) -> dict[str, str]:
@@ -35,16 +35,22 @@ ARM_TOOLS = (("arm-none-eabi-gcc", "gcc-arm-none-eabi"), ("arm-none-eabi-size", 
              ("qemu-system-arm", "qemu-system-arm"), ("make", "make"))
 MPS2_INSTRUCTIONS_PER_TICK = 40
 """QEMU -icount shift=0: 1 ns of virtual time per instruction; SysTick on the 25 MHz SYSCLK: 40 ns a tick."""
+MICROBIT_INSTRUCTIONS_PER_TICK = 62.5
+"""The microbit's SysTick runs at 16 MHz: 62.5 ns, so 62.5 instructions under -icount shift=0."""
 TARGETS = {
     "cortex-m4": Target("cortex-m4", "cortex-m", "Cortex-M4F (QEMU mps2-an386, hardware float32)", ARM_TOOLS,
                         ("platform.c", "startup.c", "mps2.ld"), 4 << 20, 256 << 10,
-                        (("machine", "mps2-an386"),
+                        (("machine", "mps2-an386"), ("linker_script", "mps2.ld"),
                          ("cpu_flags", "-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16")),
                         MPS2_INSTRUCTIONS_PER_TICK),
     "cortex-m3": Target("cortex-m3", "cortex-m", "Cortex-M3 (QEMU mps2-an385, software float)", ARM_TOOLS,
                         ("platform.c", "startup.c", "mps2.ld"), 4 << 20, 256 << 10,
-                        (("machine", "mps2-an385"), ("cpu_flags", "-mcpu=cortex-m3 -mthumb")),
+                        (("machine", "mps2-an385"), ("linker_script", "mps2.ld"), ("cpu_flags", "-mcpu=cortex-m3 -mthumb")),
                         MPS2_INSTRUCTIONS_PER_TICK),
+    "cortex-m0": Target("cortex-m0", "cortex-m", "Cortex-M0 (QEMU microbit: nRF51822, 256 KB flash, 16 KB RAM, "
+                        "software float)", ARM_TOOLS, ("platform.c", "startup.c", "microbit.ld"), 16 << 10, 32 << 10,
+                        (("machine", "microbit"), ("linker_script", "microbit.ld"),
+                         ("cpu_flags", "-mcpu=cortex-m0 -mthumb")), MICROBIT_INSTRUCTIONS_PER_TICK),
     "atmega328p": Target("atmega328p", "avr", "ATmega328P at 16 MHz (simavr, 32 KB flash, 2 KB RAM)",
                          (("avr-gcc", "gcc-avr"), ("avr-size", "binutils-avr"), ("simavr", "simavr"),
                           ("make", "make")),

@@ -1,8 +1,9 @@
 /* Cortex-M on QEMU: console and exit through semihosting (set up in startup.c).
  * QEMU does not model cycle timing. Run with -icount shift=0 (the Makefile does), its virtual
- * clock advances 1 ns per executed instruction, and SysTick, clocked from the 25 MHz SYSCLK of
- * the MPS2 boards, ticks once per 40 instructions: platform_cycles() counts those ticks and the
- * host turns them into instructions (fspgen mcu reports "instructions", never "cycles"). */
+ * clock advances 1 ns per executed instruction, and SysTick ticks once per 40 instructions on the
+ * MPS2 boards (25 MHz SYSCLK) and once per 62.5 on the microbit (16 MHz): platform_cycles() counts
+ * those ticks and the host turns them into instructions (fspgen mcu reports "instructions", never
+ * "cycles"). */
 #include "platform.h"
 
 #define SYST_CSR (*(volatile uint32_t *)0xE000E010u)
