@@ -40,18 +40,18 @@ def _cmd_env(args: argparse.Namespace) -> int:
 
 
 def _cmd_show(args: argparse.Namespace) -> int:
-    from .policy import Policy
+    from .policy import load_policy
     from .show import show
 
-    print(show(Policy.load(args.policy), latex=args.latex))
+    print(show(load_policy(args.policy), latex=args.latex))
     return 0
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
     from .evaluation import evaluate_policy
-    from .policy import Policy
+    from .policy import load_policy
 
-    policy = Policy.load(args.policy)
+    policy = load_policy(args.policy)
     result = evaluate_policy(policy, episodes=args.episodes, seed=args.seed, progress=not args.json)
     if args.json:
         print(json.dumps(result))
@@ -64,9 +64,9 @@ def _cmd_eval(args: argparse.Namespace) -> int:
 
 def _cmd_export(args: argparse.Namespace) -> int:
     from .export import export
-    from .policy import Policy
+    from .policy import load_policy
 
-    for path in export(Policy.load(args.policy), args.lang, Path(args.output), args.prefix, source=args.policy,
+    for path in export(load_policy(args.policy), args.lang, Path(args.output), args.prefix, source=args.policy,
                        layout=args.layout):
         print(path)
     return 0
@@ -74,20 +74,20 @@ def _cmd_export(args: argparse.Namespace) -> int:
 
 def _cmd_verify(args: argparse.Namespace) -> int:
     from .harness.verify import verify
-    from .policy import Policy
+    from .policy import load_policy
 
     if args.episodes < 0:
         raise FspgenError(f"--episodes must be at least 0, got {args.episodes}")
-    return verify(Policy.load(args.policy), args.lang, args.json, seeds=args.seeds, mcu_targets=tuple(args.target),
+    return verify(load_policy(args.policy), args.lang, args.json, seeds=args.seeds, mcu_targets=tuple(args.target),
                   episodes=args.episodes)
 
 
 def _cmd_mcu(args: argparse.Namespace) -> int:
     from .harness.mcu.project import describe, project, run_project
-    from .policy import Policy
+    from .policy import load_policy
 
     out = Path(args.output)
-    paths = project(Policy.load(args.policy), args.target, out, source=args.policy, count=args.vectors)
+    paths = project(load_policy(args.policy), args.target, out, source=args.policy, count=args.vectors)
     if not args.run:
         for path in paths:
             print(path)
@@ -103,9 +103,9 @@ def _cmd_mcu(args: argparse.Namespace) -> int:
 
 def _cmd_bench(args: argparse.Namespace) -> int:
     from .harness.bench import bench
-    from .policy import Policy
+    from .policy import load_policy
 
-    print(bench(Policy.load(args.policy), repeats=args.repeats, as_json=args.json))
+    print(bench(load_policy(args.policy), repeats=args.repeats, as_json=args.json))
     return 0
 
 

@@ -134,31 +134,7 @@ class Policy:
         unknown = set(doc) - _FIELDS
         if unknown:
             raise FspgenError(f"{sorted(unknown)[0]}: unknown field")
-        env = doc["env"]
-        if not isinstance(env, dict):
-            raise FspgenError("env: must be an object")
-        if env.get("id", ENV_ID) != ENV_ID:
-            raise FspgenError(f"env.id: unknown environment {env.get('id')!r}, expected {ENV_ID!r}")
-        try:
-            legs = check_legs(env.get("legs"))
-        except FspgenError as err:
-            raise FspgenError(f"env.legs: {err}") from None
-        if "omega" not in env and "period" not in env:
-            raise FspgenError("env.omega: required field is missing")
-        try:
-            period = period_from_omega(env["omega"]) if "omega" in env else None
-        except FspgenError as err:
-            raise FspgenError(f"env.omega: {err}") from None
-        if "period" in env:
-            p = env["period"]
-            if isinstance(p, bool) or not isinstance(p, int) or p < 2:
-                raise FspgenError(f"env.period: must be a whole number of steps >= 2, got {p!r}")
-            if period is not None and p != period:
-                raise FspgenError(f"env.period: {p} disagrees with env.omega (2*pi/omega = {2 * math.pi / env['omega']:g})")
-            period = p
-        torque_cost = env.get("torque_cost", "sum")
-        if torque_cost not in TORQUE_COSTS:
-            raise FspgenError(f"env.torque_cost: must be one of {TORQUE_COSTS}, got {torque_cost!r}")
+        legs, period, torque_cost = read_env_fields(doc)
         dimx = doc["dimx"]
         if not isinstance(dimx, dict) or not isinstance(dimx.get("enabled"), bool):
             raise FspgenError("dimx.enabled: must be true or false")
@@ -184,3 +160,46 @@ class Policy:
             return cls.from_dict(doc)
         except FspgenError as err:
             raise FspgenError(f"{path}: {err}") from None
+
+def read_env_fields(doc: dict) -> tuple[int, int, str]:
+    """(legs, period, torque_cost) from a policy file's ``env`` object, each field checked."""
+    env = doc.get("env")
+    if not isinstance(env, dict):
+        raise FspgenError("env: must be an object")
+    if env.get("id", ENV_ID) != ENV_ID:
+        raise FspgenError(f"env.id: unknown environment {env.get('id')!r}, expected {ENV_ID!r}")
+    try:
+        legs = check_legs(env.get("legs"))
+    except FspgenError as err:
+        raise FspgenError(f"env.legs: {err}") from None
+    if "omega" not in env and "period" not in env:
+        raise FspgenError("env.omega: required field is missing")
+    try:
+        period = period_from_omega(env["omega"]) if "omega" in env else None
+    except FspgenError as err:
+        raise FspgenError(f"env.omega: {err}") from None
+    if "period" in env:
+        p = env["period"]
+        if isinstance(p, bool) or not isinstance(p, int) or p < 2:
+            raise FspgenError(f"env.period: must be a whole number of steps >= 2, got {p!r}")
+        if period is not None and p != period:
+            raise FspgenError(f"env.period: {p} disagrees with env.omega (2*pi/omega = {2 * math.pi / env['omega']:g})")
+        period = p
+    torque_cost = env.get("torque_cost", "sum")
+    if torque_cost not in TORQUE_COSTS:
+        raise FspgenError(f"env.torque_cost: must be one of {TORQUE_COSTS}, got {torque_cost!r}")
+    return legs, period, torque_cost
+
+
+def load_policy(path: str | Path):
+    """A policy.json (``Policy``) or a neural-network policy file (``NNPolicy``), by its ``format``."""
+    from .nn_policy import FORMAT as NN_FORMAT, MAX_NN_BYTES, NNPolicy
+
+    doc = load_json_file(path, limit=MAX_NN_BYTES)
+    kind = doc.get("format") if isinstance(doc, dict) else None
+    try:
+        if kind == NN_FORMAT:
+            return NNPolicy.from_dict(doc)
+        return Policy.from_dict(doc)
+    except FspgenError as err:
+        raise FspgenError(f"{path}: {err}") from None

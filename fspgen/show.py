@@ -11,8 +11,21 @@ from .spec import LEG_INPUT_NAMES, action_names
 from .symbolic.sympy_bridge import SIMPLIFY_SECONDS, simplify_program, to_latex
 
 
+def show_nn(policy) -> str:
+    """A neural-network policy has no equations to show: its shape and size."""
+    sizes = " -> ".join(str(n) for n in [policy.input_dim] + [w.shape[0] for w in policy.weights])
+    what = "Dim-X: one network for every leg's 20-value observation" if policy.dimx else "global observation"
+    return (f"neural-network policy for {policy.legs} legs ({what})\n"
+            f"MLP {sizes}, ReLU hidden layers, tanh output: {policy.parameters} weights, "
+            f"{4 * policy.parameters} bytes as float32")
+
+
 def show(policy: Policy, latex: bool = False) -> str:
     """Text block: the equations before/after simplification, token counts, phases."""
+    from .nn_policy import NNPolicy
+
+    if isinstance(policy, NNPolicy):
+        return show_nn(policy)
     result = simplify_program(policy.program)
     lines = [f"policy for {policy.legs} legs, {'Dim-X' if policy.dimx else 'global observation'}, "
              f"clock omega = 2*pi/{policy.period}"]

@@ -24,6 +24,12 @@ __all__ = ["export", "render", "targets"]
 def render(policy: "Policy", lang: str, prefix: str = "fsp_policy", source: str = "policy.json",
            lowered: "Lowered | None" = None, layout: str = "plain") -> dict[str, str]:
     """File name -> text of the ``lang`` export of ``policy`` (deterministic for a given policy)."""
+    from ..nn_policy import NNPolicy
+
+    if isinstance(policy, NNPolicy):
+        from .nn import render_nn
+
+        return render_nn(policy, targets.get(lang), prefix, source, layout)
     from .emit import render_files
 
     return render_files(policy, targets.get(lang), prefix, source, lowered, layout)

@@ -21,12 +21,43 @@ from ..policy import Policy
 from .recording import machine, record
 
 
+def torch_actor_ns(policy, obs: np.ndarray, repeats: int) -> float:
+    """ns per step of the policy's MLP as a torch module, one observation at a time (the Dim-X actor
+    runs its legs as one batch of rows, as during training)."""
+    import time
+
+    import torch
+
+    layers = []
+    for k, (w, b) in enumerate(zip(policy.weights, policy.biases)):
+        lin = torch.nn.Linear(w.shape[1], w.shape[0])
+        with torch.no_grad():
+            lin.weight.copy_(torch.from_numpy(w))
+            lin.bias.copy_(torch.from_numpy(b))
+        layers += [lin, torch.nn.Tanh() if k == len(policy.weights) - 1 else torch.nn.ReLU()]
+    net = torch.nn.Sequential(*layers).float()
+    index = None
+    if policy.dimx:
+        from ..spec import leg_gather_index
+
+        index = torch.from_numpy(leg_gather_index(policy.legs))
+    rows = torch.from_numpy(obs.astype(np.float32))
+    per = []
+    with torch.no_grad():
+        for _ in range(repeats):
+            t0 = time.perf_counter_ns()
+            for r in rows:
+                net(r[index] if index is not None else r[None, :])
+            per.append((time.perf_counter_ns() - t0) / len(rows))
+    return float(np.median(per))
+
+
 def bench(policy: Policy, repeats: int = 7, as_json: bool = False) -> str:
     obs, _ = record(policy, seeds=1)
     timings: dict[str, float] = {}
     labels: dict[str, str] = {}
     with tempfile.TemporaryDirectory(prefix="fspgen-bench-") as tmp:
-        low = lower(policy)  # simplified once for every target
+        low = lower(policy) if hasattr(policy, "program") else None  # symbolic: simplified once
         for name in targets.names():
             target = targets.get(name)
             key = target.bench_key
@@ -34,6 +65,9 @@ def bench(policy: Policy, repeats: int = 7, as_json: bool = False) -> str:
             labels[key] = target.bench_label
     timings["in_package"] = time_rows(lambda t, row: policy.act(np.asarray(row), t), obs, repeats)
     labels["in_package"] = "in-package (numpy)"
+    if hasattr(policy, "weights"):  # a neural network: also its actor in torch, batch 1 (Table III's NN rows)
+        timings["torch_actor"] = torch_actor_ns(policy, obs, repeats)
+        labels["torch_actor"] = "TD3 actor in torch (batch 1)"
     result = {"machine": machine(), "legs": policy.legs, "steps": len(obs), "ns_per_step": timings}
     if as_json:
         return json.dumps(result)

@@ -128,7 +128,7 @@ def verify(policy: Policy, lang: str = "all", as_json: bool = False, seeds: int 
         target(name)  # unknown names fail before any work
     langs = list(targets.names()) if lang == "all" else [targets.get(lang).name]
     obs, ts = record(policy, seeds)
-    low = lower(policy)  # sympy simplification once, for every backend below
+    low = lower(policy) if hasattr(policy, "program") else None  # symbolic: simplified once for every backend
     report: dict = {"legs": policy.legs, "recorded_observations": len(obs), "checks": {}}
     with tempfile.TemporaryDirectory(prefix="fspgen-verify-") as tmp:
         for name in langs:

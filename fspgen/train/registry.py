@@ -22,6 +22,7 @@ if TYPE_CHECKING:
 PACKAGES: tuple[str, ...] = (
     "fspgen.train.fsp",
     "fspgen.train.linear",
+    "fspgen.train.nn",
 )
 
 

@@ -71,12 +71,21 @@ def project(policy: Policy, target_name: str, out_dir: Path, source: str = "poli
     """Write the complete project for ``target_name`` into ``out_dir``; returns the files written."""
     tgt = target(target_name)
     check_fits(policy, tgt)
-    low = lowered or lower(policy)
+    if hasattr(policy, "weights"):  # a neural network: its weights must fit the part's flash budget
+        need = 4 * policy.parameters
+        if need > tgt.nn_flash_bytes:
+            raise FspgenError(f"the network's {policy.parameters} float32 weights need {need} B of flash; the "
+                              f"{tgt.name} holds at most {tgt.nn_flash_bytes} B of constant tables")
+        low = None
+        digest = policy.digest()
+    else:
+        low = lowered or lower(policy)
+        digest = low.digest
     files: dict[str, str | bytes] = dict(render(policy, "c", PREFIX, source, lowered=low))
     t, o, a = make_vectors(policy, tgt, count, obs, ts, recording)
     env = template_environment(MCU_DIR)
     ctx = {"prefix": PREFIX, "PREFIX": PREFIX.upper(), "version": __version__, "target": tgt.name,
-           "source": comment_text(Path(source).name), "digest": low.digest, "count": len(t),
+           "source": comment_text(Path(source).name), "digest": digest, "count": len(t),
            "tolerance": C99.number(OPEN_LOOP_TOLERANCE), "obs_dim": policy.obs_dim, "act_dim": policy.act_dim,
            "t_rows": table_rows([f"{int(v)}UL" for v in t]), "obs_rows": [_float_row(r) for r in o],
            "act_rows": [_float_row(r) for r in a], "strict_flags": " ".join(STRICT_FLAGS),

@@ -24,6 +24,7 @@ class Target:
     ram_bytes: int                   # of the real part, for the fit check
     vector_budget_bytes: int         # flash spent on embedded test vectors
     settings: tuple[tuple[str, str], ...] = ()
+    nn_flash_bytes: int = 0          # most bytes of network weights (constant tables) the part takes
     instructions_per_tick: float = 0  # >0: the emulator's counter ticks once per this many instructions (QEMU -icount)
 
     @property
@@ -42,24 +43,27 @@ TARGETS = {
                         ("platform.c", "startup.c", "mps2.ld"), 4 << 20, 256 << 10,
                         (("machine", "mps2-an386"), ("linker_script", "mps2.ld"),
                          ("cpu_flags", "-mcpu=cortex-m4 -mthumb -mfloat-abi=hard -mfpu=fpv4-sp-d16")),
-                        MPS2_INSTRUCTIONS_PER_TICK),
+                        instructions_per_tick=MPS2_INSTRUCTIONS_PER_TICK, nn_flash_bytes=3 << 20),
     "cortex-m3": Target("cortex-m3", "cortex-m", "Cortex-M3 (QEMU mps2-an385, software float)", ARM_TOOLS,
                         ("platform.c", "startup.c", "mps2.ld"), 4 << 20, 256 << 10,
                         (("machine", "mps2-an385"), ("linker_script", "mps2.ld"), ("cpu_flags", "-mcpu=cortex-m3 -mthumb")),
-                        MPS2_INSTRUCTIONS_PER_TICK),
+                        instructions_per_tick=MPS2_INSTRUCTIONS_PER_TICK, nn_flash_bytes=3 << 20),
     "cortex-m0": Target("cortex-m0", "cortex-m", "Cortex-M0 (QEMU microbit: nRF51822, 256 KB flash, 16 KB RAM, "
                         "software float)", ARM_TOOLS, ("platform.c", "startup.c", "microbit.ld"), 16 << 10, 32 << 10,
                         (("machine", "microbit"), ("linker_script", "microbit.ld"),
-                         ("cpu_flags", "-mcpu=cortex-m0 -mthumb")), MICROBIT_INSTRUCTIONS_PER_TICK),
+                         ("cpu_flags", "-mcpu=cortex-m0 -mthumb")), instructions_per_tick=MICROBIT_INSTRUCTIONS_PER_TICK,
+                        nn_flash_bytes=160 << 10),
     "atmega328p": Target("atmega328p", "avr", "ATmega328P at 16 MHz (simavr, 32 KB flash, 2 KB RAM)",
                          (("avr-gcc", "gcc-avr"), ("avr-size", "binutils-avr"), ("simavr", "simavr"),
                           ("make", "make")),
-                         ("platform.c",), 2048, 16 << 10, (("f_cpu", "16000000"), ("mcu", "atmega328p"))),
+                         ("platform.c",), 2048, 16 << 10, (("f_cpu", "16000000"), ("mcu", "atmega328p")),
+                         nn_flash_bytes=12 << 10),
     # 8 KB RAM holds the buffers of 128 legs; test vectors stay in the first 64 KB of flash (pgm_read_float's reach)
     "atmega2560": Target("atmega2560", "avr", "ATmega2560 at 16 MHz (simavr, 256 KB flash, 8 KB RAM)",
                          (("avr-gcc", "gcc-avr"), ("avr-size", "binutils-avr"), ("simavr", "simavr"),
                           ("make", "make")),
-                         ("platform.c",), 8192, 32 << 10, (("f_cpu", "16000000"), ("mcu", "atmega2560"))),
+                         ("platform.c",), 8192, 32 << 10, (("f_cpu", "16000000"), ("mcu", "atmega2560")),
+                         nn_flash_bytes=24 << 10),  # with the vectors, inside pgm_read_float's first 64 KB
 }
 STACK_RESERVE = 384  # bytes of the 2 KB kept for the stack, printf and the controller's locals
 RUN_TIMEOUT_S = 300

@@ -1,0 +1,62 @@
+"""Exporting neural-network policies: the same targets, their ``nn_policy`` templates.
+
+A symbolic policy is lowered and printed expression by expression; an MLP is data, so its export
+is its weight tables (float32, each written so that it reads back to the same float32) and a loop
+per layer. The layouts, the clock rule, the finish rule and the file names are those of the
+symbolic export; ``verify`` and ``bench`` treat both kinds the same way.
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+from .. import __version__, spec
+from ..errors import FspgenError
+from ..nn_policy import NNPolicy
+from .emit import comment_text, table_rows, template_environment
+from .target import ExportTarget
+
+NN_TEMPLATES = {"c": (("policy.h.j2", ".h"), ("nn_policy.c.j2", ".c")), "python": (("nn_policy.py.j2", ".py"),)}
+
+
+def context(policy: NNPolicy, target: ExportTarget, prefix: str, source: str) -> dict:
+    number = target.syntax.number
+    layers = []
+    for k, (w, b) in enumerate(zip(policy.weights, policy.biases)):
+        last = k == len(policy.weights) - 1
+        layers.append({"in": w.shape[1], "out": w.shape[0],
+                       "weight_rows": table_rows([number(v) for v in w.ravel()], per_row=8),
+                       "bias_rows": table_rows([number(v) for v in b], per_row=8),
+                       "src": "x" if k == 0 else ("a" if k % 2 else "b"),
+                       "dst": "out" if last else ("a" if k % 2 == 0 else "b")})
+    phases = list(policy.phases) if policy.dimx else []
+    return {
+        "prefix": prefix, "PREFIX": prefix.upper(), "version": __version__, "source": comment_text(Path(source).name),
+        "digest": policy.digest(), "legs": policy.legs, "obs_dim": policy.obs_dim, "act_dim": policy.act_dim,
+        "period": policy.period, "omega": number(policy.omega), "theta": target.theta(prefix), "dimx": policy.dimx,
+        "action_low": number(spec.ACTION_LOW), "action_high": number(spec.ACTION_HIGH),
+        "sizes": [policy.input_dim] + [w.shape[0] for w in policy.weights], "parameters": policy.parameters,
+        "weight_bytes": 4 * policy.parameters, "max_width": max(w.shape[0] for w in policy.weights),
+        "layers": layers, "input_dim": policy.input_dim, "output_dim": policy.output_dim,
+        "phase_rows": table_rows([number(p) for p in phases]),
+        "phase_cos_rows": table_rows([number(math.cos(p)) for p in phases]),
+        "phase_sin_rows": table_rows([number(math.sin(p)) for p in phases]),
+        "hull_start": spec.HULL_START, "hull_dim": spec.HULL_DIM, "legs_start": spec.LEGS_START,
+        "leg_dim": spec.LEG_DIM, "lidar_start": spec.lidar_start(policy.legs), "lidar_dim": spec.LIDAR_DIM,
+        "leg_obs_hull": spec.LEG_OBS_HULL, "leg_obs_leg": spec.LEG_OBS_LEG, "leg_obs_lidar": spec.LEG_OBS_LIDAR,
+    }
+
+
+def render_nn(policy: NNPolicy, target: ExportTarget, prefix: str, source: str, layout: str) -> dict[str, str]:
+    files = NN_TEMPLATES.get(target.name)
+    if files is None:
+        raise FspgenError(f"the {target.name} target cannot export neural-network policies")
+    if layout not in target.layouts:
+        raise FspgenError(f"--layout {layout}: the {target.name} export offers {', '.join(target.layouts)}")
+    target.check_prefix(prefix)
+    ctx = context(policy, target, prefix, source)
+    env = template_environment(target.template_dir)
+    out = {prefix + suffix: env.get_template(tpl).render(**ctx) for tpl, suffix in files}
+    return out | {name: env.get_template(tpl).render(**(ctx | target.extra_context(policy, prefix)))
+                  for tpl, name in target.layouts[layout]}

@@ -1,0 +1,16 @@
+"""Neural-network baselines (paper §IV): TD3 from Stable-Baselines3, on the global observation
+(``nn``) or with one actor shared by every leg (``nn-dimx``). The result is an NN policy file
+(``fspgen/nn_policy.py``) that eval, bench, verify, export and mcu accept."""
+
+from ..registry import MethodInfo
+from .config import NNConfig
+
+_TRAINER = "fspgen.train.nn.trainer:NNTrainer"
+BUDGETS = {"smoke": {"timesteps": 3000, "validate_every": 1000, "validate_episodes": 2},
+           "default": {"timesteps": 50000, "time_budget": 30.0}, "paper": {"timesteps": 1000000, "time_budget": 100000.0}}
+METHODS = {
+    "nn": MethodInfo("nn", "TD3 (SB3, rl-zoo's BipedalWalker-v3 settings) on the global observation", NNConfig,
+                     _TRAINER, {"dimx": False}, BUDGETS),
+    "nn-dimx": MethodInfo("nn-dimx", "TD3 with one actor MLP shared by every leg (Dim-X), critic on the global "
+                          "observation", NNConfig, _TRAINER, {"dimx": True}, BUDGETS),
+}

@@ -1,0 +1,53 @@
+"""TD3's settings: rl-zoo's BipedalWalker-v3 hyper-parameters as the defaults."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ...errors import FspgenError
+from ...spec import DEFAULT_PERIOD, TORQUE_COSTS
+from ..config import TrainConfig, at_least, option
+
+
+@dataclass
+class NNConfig(TrainConfig):
+    """NN: TD3 from Stable-Baselines3 (rl-zoo's BipedalWalker-v3 hyper-parameters by default)."""
+
+    dimx: bool = option(True, "one actor shared by every leg (set by --method)", cli=False, fixed=True)
+    timesteps: int = option(1000000, "environment steps to train for (rl-zoo: 1M)")
+    net: str = option("400,300", "hidden layer widths of actor and critic", fixed=True)
+    learning_rate: float = option(1e-3, "Adam learning rate (actor and critic)", fixed=True)
+    gamma: float = option(0.98, "discount", fixed=True)
+    buffer_size: int = option(200000, "replay buffer transitions", fixed=True)
+    learning_starts: int = option(10000, "random-action steps before the first update", fixed=True)
+    action_noise: float = option(0.1, "std of the Gaussian exploration noise", fixed=True)
+    nn_batch_size: int = option(256, "minibatch of each gradient step", fixed=True)
+    train_freq: int = option(1, "environment steps between updates", fixed=True)
+    gradient_steps: int = option(1, "gradient steps per update", fixed=True)
+    chunk: int = option(1000, "environment steps per metrics row and checkpoint", fixed=True)
+    validate_every: int = option(5, "validate the actor on held-out episodes every this many chunks", fixed=True)
+    validate_episodes: int = option(8, "held-out full episodes that pick the best policy", fixed=True)
+    phases: str = option("alternating", "Dim-X phases: a pattern or comma-separated radians", fixed=True)
+    period: int = option(DEFAULT_PERIOD, "clock period in steps", fixed=True)
+    torque_cost: str = option("per_pair", "torque cost: sum over joints (paper eq. 17) or per leg pair",
+                              choices=TORQUE_COSTS, fixed=True)
+
+    def widths(self) -> list[int]:
+        try:
+            out = [int(v) for v in self.net.split(",")]
+        except ValueError:
+            raise FspgenError(f"--net: {self.net!r} is not a comma-separated list of widths") from None
+        if not out or any(not 1 <= w <= 4096 for w in out):
+            raise FspgenError(f"--net: widths must be from 1 to 4096, got {self.net!r}")
+        return out
+
+    def check(self) -> None:
+        super().check()
+        self.widths()
+        at_least(self, 1, "timesteps", "buffer_size", "nn_batch_size", "train_freq", "gradient_steps", "chunk",
+                 "validate_every", "validate_episodes", "period")
+        at_least(self, 0, "learning_starts")
+        if not 0 < self.gamma <= 1:
+            raise FspgenError(f"--gamma must be in (0, 1], got {self.gamma}")
+        if not self.learning_rate > 0 or not self.action_noise >= 0:
+            raise FspgenError("--learning-rate must be positive and --action-noise at least 0")

@@ -1,0 +1,291 @@
+"""TD3 (Stable-Baselines3) on the walker, globally or with one actor shared by every leg.
+
+``nn``: SB3's TD3 with its MLP policy on the global observation, rl-zoo's BipedalWalker-v3
+hyper-parameters. ``nn-dimx``: the critic still sees the global observation and action, the actor
+is one MLP applied to every leg's 20-value leg-centric row, built inside the actor from the global
+observation (so the replay buffer stores each transition once, not once per leg); the env gets a
+``cos(theta)`` channel so that the actor can form each leg's phase-shifted clock
+``sin(theta + phi_i) = sin(theta) cos(phi_i) + cos(theta) sin(phi_i)``.
+
+The run loop is the common one (``train/base.py``): one iteration is ``--chunk`` environment
+steps; every ``--validate-every`` chunks the actor is exported to an NN policy and walked on the
+held-out seeds, and the best by held-out score is policy.json. The checkpoint is torch tensors
+only (weights, optimiser states, the filled part of the replay buffer, RNG states), loaded with
+``weights_only=True``; SB3's own zip format is not used because loading it unpickles. A resumed
+run continues from the checkpoint but restarts the episode it was in (Box2D's state is not saved),
+so it is not bit-identical to an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import collections
+import math
+import time
+from dataclasses import asdict
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+import torch
+from torch import nn
+
+from ... import __version__, spec
+from ...dimx import PATTERNS, phase_pattern
+from ...errors import FspgenError
+from ...nn_policy import NNPolicy
+from ...rollout import rollout
+from ..base import CHECKPOINT, Trainer
+from ..objectives import selection_score
+from .config import NNConfig
+
+METRICS = ["iteration", "timesteps", "episode_return", "episode_distance", "episodes", "best_validation_return",
+           "best_validation_distance", "best_validation_score", "validated", "seconds", "env_steps",
+           "wall_seconds"]
+
+
+def _sb3():
+    try:
+        import stable_baselines3
+    except ImportError:
+        raise FspgenError('--method nn needs Stable-Baselines3: pip install "fspgen[baselines]"') from None
+    return stable_baselines3
+
+
+class _Walker(gym.Wrapper):
+    """The walker with a 1000-step limit, the distance of finished episodes, and (Dim-X) cos(theta)."""
+
+    def __init__(self, env, period: int, with_cos: bool) -> None:
+        super().__init__(env)
+        self.period, self.with_cos = period, with_cos
+        self.distances: collections.deque = collections.deque(maxlen=20)
+        self.returns: collections.deque = collections.deque(maxlen=20)
+        self.episodes = 0
+        self._ret = 0.0
+        self._t = 0
+        if with_cos:
+            low = np.append(env.observation_space.low, -1.0).astype(np.float32)
+            high = np.append(env.observation_space.high, 1.0).astype(np.float32)
+            self.observation_space = gym.spaces.Box(low, high, dtype=np.float32)
+
+    def _obs(self, obs):
+        if not self.with_cos:
+            return obs
+        return np.append(obs, np.float32(math.cos(spec.clock_angle(self.env.unwrapped.t, self.period))))
+
+    def reset(self, **kwargs):
+        obs, info = self.env.reset(**kwargs)
+        self._ret, self._t = 0.0, 0
+        return self._obs(obs), info
+
+    def step(self, action):
+        obs, reward, terminated, truncated, info = self.env.step(action)
+        self._t += 1
+        self._ret += reward
+        truncated = truncated or self._t >= spec.MAX_EPISODE_STEPS
+        if terminated or truncated:
+            self.distances.append(info["distance"])
+            self.returns.append(self._ret)
+            self.episodes += 1
+        return self._obs(obs), reward, terminated, truncated, info
+
+
+def _leg_policy_class():
+    """An SB3 TD3 policy whose actor is one MLP over every leg's leg-centric row (Dim-X)."""
+    from stable_baselines3.common.torch_layers import create_mlp
+    from stable_baselines3.td3.policies import Actor, TD3Policy
+
+    class LegActor(Actor):
+        def __init__(self, *args, legs: int, phases: list[float], **kwargs) -> None:
+            super().__init__(*args, **kwargs)
+            self.mu = nn.Sequential(*create_mlp(spec.LEG_OBS_DIM, spec.LEG_ACT_DIM, self.net_arch,
+                                                self.activation_fn, squash_output=True))
+            self.register_buffer("index", torch.from_numpy(spec.leg_gather_index(legs)).long())
+            self.register_buffer("cos_phi", torch.tensor(np.cos(phases), dtype=torch.float32))
+            self.register_buffer("sin_phi", torch.tensor(np.sin(phases), dtype=torch.float32))
+
+        def forward(self, obs: torch.Tensor) -> torch.Tensor:
+            rows = obs[:, self.index]                                  # (B, legs, 20) from the global obs
+            rows[..., spec.CLOCK] = obs[:, :1] * self.cos_phi + obs[:, -1:] * self.sin_phi
+            return self.mu(rows).reshape(obs.shape[0], -1)
+
+    class LegTD3Policy(TD3Policy):
+        def __init__(self, *args, legs: int, phases: list[float], **kwargs) -> None:
+            self._legs, self._phases = legs, phases
+            super().__init__(*args, **kwargs)
+
+        def make_actor(self, features_extractor=None):
+            kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
+            return LegActor(**kwargs, legs=self._legs, phases=self._phases).to(self.device)
+
+    return LegTD3Policy
+
+
+def _phases(text: str, legs: int) -> list[float]:
+    if text in PATTERNS:
+        return phase_pattern(text, legs).tolist()
+    try:
+        return phase_pattern([float(v) for v in text.split(",")], legs).tolist()
+    except ValueError:
+        raise FspgenError(f"--phases: {text!r} is neither a pattern nor a list of numbers") from None
+
+
+def _np_state(state: tuple) -> dict:
+    return {"key": torch.from_numpy(state[1].astype(np.int64)), "pos": int(state[2]), "gauss": int(state[3]),
+            "cached": float(state[4])}
+
+
+def _np_restore(d: dict) -> tuple:
+    return ("MT19937", d["key"].numpy().astype(np.uint32), d["pos"], d["gauss"], d["cached"])
+
+
+class NNTrainer(Trainer):
+    """One TD3 run in one run directory."""
+
+    metrics = METRICS
+
+    def __init__(self, config: NNConfig) -> None:
+        super().__init__(config)
+        sb3 = _sb3()
+        from stable_baselines3.common.noise import NormalActionNoise
+
+        from ...envs import MultiLegWalker
+
+        c = config
+        self.phases = _phases(c.phases, c.legs) if c.dimx else None
+        env = MultiLegWalker(legs=c.legs, period=c.period, torque_cost=c.torque_cost)
+        self.walker = _Walker(env, c.period, with_cos=c.dimx)
+        n_act = spec.act_dim(c.legs)
+        kwargs = {"net_arch": c.widths()}
+        policy = "MlpPolicy"
+        if c.dimx:
+            policy = _leg_policy_class()
+            kwargs |= {"legs": c.legs, "phases": self.phases}
+        self.model = sb3.TD3(policy, self.walker, learning_rate=c.learning_rate, buffer_size=c.buffer_size,
+                             learning_starts=c.learning_starts, batch_size=c.nn_batch_size, gamma=c.gamma,
+                             train_freq=c.train_freq, gradient_steps=c.gradient_steps,
+                             action_noise=NormalActionNoise(np.zeros(n_act), c.action_noise * np.ones(n_act)),
+                             policy_kwargs=kwargs, seed=c.seed, device="cpu", verbose=0)
+        self.held_out = [int(s) for s in np.random.SeedSequence([c.seed, 1]).generate_state(c.validate_episodes)
+                         % (2 ** 31)]
+        self.best: dict | None = None
+        self.timesteps = 0
+
+    # -- the actor as a policy file ----------------------------------------------------------------
+    def actor_policy(self) -> NNPolicy:
+        linears = [m for m in self.model.actor.mu if isinstance(m, nn.Linear)]
+        c = self.config
+        return NNPolicy(legs=c.legs, weights=[m.weight.detach().numpy().astype(np.float64) for m in linears],
+                        biases=[m.bias.detach().numpy().astype(np.float64) for m in linears], dimx=c.dimx,
+                        phases=self.phases, period=c.period, torque_cost=c.torque_cost)
+
+    def _validate(self) -> dict:
+        policy = self.actor_policy()
+        env = policy.make_env(fresh_world=True)
+        eps = [rollout(env, policy.act, seed=s) for s in self.held_out]
+        from ..evaluator import Result
+
+        res = Result(float(np.mean([e.ret for e in eps])), float(np.mean([e.distance for e in eps])),
+                     sum(e.steps for e in eps), float(np.mean([e.fell for e in eps])))
+        return {"policy": policy, "result": res, "score": float(selection_score([res], "walk")[0])}
+
+    # -- the run loop's hooks ---------------------------------------------------------------------
+    def iterate(self) -> dict:
+        c = self.config
+        t0 = time.perf_counter()
+        steps = min(c.chunk, c.timesteps - self.timesteps)
+        self.model.learn(total_timesteps=steps, reset_num_timesteps=False, progress_bar=False)
+        self.timesteps = int(self.model.num_timesteps)
+        self.iteration += 1
+        validated = 0
+        if self.iteration % c.validate_every == 0 or self.timesteps >= c.timesteps or self.best is None:
+            v = self._validate()
+            validated = 1
+            if self.best is None or v["score"] > self.best["validation_score"]:
+                self.best = {"policy": v["policy"].to_dict(), "validation_score": v["score"],
+                             "validation_return": v["result"].ret, "validation_distance": v["result"].distance,
+                             "iteration": self.iteration, "timesteps": self.timesteps}
+                self.save_policy()
+        w, b = self.walker, self.best
+        return {"iteration": self.iteration, "timesteps": self.timesteps,
+                "episode_return": float(np.mean(w.returns)) if w.returns else "",
+                "episode_distance": float(np.mean(w.distances)) if w.distances else "", "episodes": w.episodes,
+                "best_validation_return": b["validation_return"], "best_validation_distance": b["validation_distance"],
+                "best_validation_score": b["validation_score"], "validated": validated,
+                "seconds": time.perf_counter() - t0, "env_steps": steps}
+
+    def done(self) -> str | None:
+        return "timesteps done" if self.timesteps >= self.config.timesteps else None
+
+    def summary(self) -> list[str]:
+        b = self.best
+        if b is None:
+            raise FspgenError("no policy was validated; raise --time-budget or --timesteps")
+        return [f"{self.timesteps} environment steps ({self.iteration} chunks)",
+                f"best: held-out {len(self.held_out)}×{spec.MAX_EPISODE_STEPS} steps: distance "
+                f"{b['validation_distance']:.2f} m, return {b['validation_return']:.1f} -> {self.dir / 'policy.json'}"]
+
+    # -- persistence ------------------------------------------------------------------------------
+    def save_policy(self) -> None:
+        c, b = self.config, self.best
+        policy = NNPolicy.from_dict(b["policy"])
+        policy.meta = {"method": c.method, "seed": c.seed, "timesteps": b["timesteps"], "iterations": self.iteration,
+                       "best_iteration": b["iteration"], "validation_return": b["validation_return"],
+                       "validation_distance": b["validation_distance"], "validation_episodes": c.validate_episodes,
+                       "wall_seconds": round(self.wall, 1), "time_to_walk_seconds": self.walked_at,
+                       "fspgen_version": __version__, "args": c.settings()}
+        policy.save(self.dir / "policy.json")
+
+    def save_checkpoint(self) -> None:
+        if self.best is not None:
+            self.save_policy()
+        m, rb = self.model, self.model.replay_buffer
+        filled = rb.buffer_size if rb.full else rb.pos
+        buffer = {k: torch.from_numpy(np.ascontiguousarray(getattr(rb, k)[:filled]))
+                  for k in ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")}
+        state = {"format": "fspgen-nn-checkpoint", "config": asdict(self.config), "iteration": self.iteration,
+                 "timesteps": self.timesteps, "n_updates": int(m._n_updates), "episode_num": int(m._episode_num),
+                 "policy": m.policy.state_dict(), "actor_optim": m.actor.optimizer.state_dict(),
+                 "critic_optim": m.critic.optimizer.state_dict(), "buffer": buffer, "buffer_pos": int(rb.pos),
+                 "buffer_full": bool(rb.full), "torch_rng": torch.get_rng_state(),
+                 "numpy_rng": _np_state(np.random.get_state()), "best": self.best, "wall": self.wall,
+                 "walked_at": self.walked_at, "rows_written": self.rows_written, "episodes": self.walker.episodes}
+        tmp = self.dir / (CHECKPOINT + ".tmp")
+        torch.save(state, tmp)
+        tmp.replace(self.dir / CHECKPOINT)
+
+    @classmethod
+    def read_checkpoint(cls, path: Path) -> dict:
+        if not path.exists():
+            raise FspgenError(f"--resume: no {CHECKPOINT} in {path.parent}")
+        try:
+            state = torch.load(path, weights_only=True)
+        except Exception as err:  # noqa: BLE001 (whatever torch raises, the file is not ours)
+            raise FspgenError(f"{path}: not a readable fspgen checkpoint ({type(err).__name__})") from None
+        if not isinstance(state, dict) or state.get("format") != "fspgen-nn-checkpoint":
+            raise FspgenError(f"{path}: not an fspgen NN checkpoint")
+        return state
+
+    @classmethod
+    def saved_config(cls, run_dir: Path) -> dict:
+        return cls.read_checkpoint(run_dir / CHECKPOINT)["config"]
+
+    def load_checkpoint(self) -> None:
+        path = self.dir / CHECKPOINT
+        state = self.read_checkpoint(path)
+        try:
+            m, rb = self.model, self.model.replay_buffer
+            m.policy.load_state_dict(state["policy"])
+            m.actor.optimizer.load_state_dict(state["actor_optim"])
+            m.critic.optimizer.load_state_dict(state["critic_optim"])
+            for key, value in state["buffer"].items():
+                getattr(rb, key)[: len(value)] = value.numpy()
+            rb.pos, rb.full = state["buffer_pos"], state["buffer_full"]
+            m.num_timesteps = self.timesteps = int(state["timesteps"])
+            m._n_updates, m._episode_num = state["n_updates"], state["episode_num"]
+            torch.set_rng_state(state["torch_rng"])
+            np.random.set_state(_np_restore(state["numpy_rng"]))
+            self.iteration, self.best, self.wall = state["iteration"], state["best"], state["wall"]
+            self.walked_at, self.rows_written = state["walked_at"], state["rows_written"]
+            self.walker.episodes = state["episodes"]
+        except (KeyError, TypeError, ValueError, RuntimeError) as err:
+            raise FspgenError(f"{path}: damaged or incompatible checkpoint ({type(err).__name__})") from None
