@@ -47,6 +47,8 @@ class Task:
     max_steps: int
     stall_steps: int
     stall_distance: float
+    anchor: str | None = None            # ANCHORS key: a network drives the actions the expressions do not
+    slots: tuple[int, ...] = ()          # with an anchor: the (leg-level) action each expression sets
 
 
 @dataclass
@@ -58,6 +60,8 @@ class Result:
 
 
 _ENVS: dict[EnvSpec, MultiLegWalker] = {}
+ANCHORS: dict[str, object] = {}
+"""DSP's anchor networks (NNPolicy) by key, registered before the worker pool forks (workers inherit it)."""
 MATH_ROWS = 16
 
 
@@ -83,13 +87,18 @@ def run_task(task: Task) -> Result:
             return np.array([row_fn(r) for r in rows.tolist()])
     else:
         fn = compile_program(program, "numpy")
+    if task.anchor is not None:
+        fn = _anchored(fn, ANCHORS[task.anchor], list(task.slots), dimx)
     total_ret = total_dist = 0.0
     steps = falls = 0
     for seed in task.seeds:
         obs, _ = env.reset(seed=seed)
         best_x, best_at, ret = 0.0, 0, 0.0
         for t in range(task.max_steps):
-            act = DimX.global_action(fn(dimx.leg_obs(obs, t))) if dimx else fn(obs[None, :])[0]
+            if task.anchor is not None:
+                act = fn(obs, t)
+            else:
+                act = DimX.global_action(fn(dimx.leg_obs(obs, t))) if dimx else fn(obs[None, :])[0]
             obs, r, terminated, _, info = env.step(act)
             ret += r
             steps += 1
@@ -103,6 +112,20 @@ def run_task(task: Task) -> Result:
         falls += env.fell
     k = len(task.seeds)
     return Result(total_ret / k, total_dist / k, steps, falls / k)
+
+
+def _anchored(fn, anchor, slots: list[int], dimx: DimX | None):
+    """(obs, t) -> action: the anchor network's action with the expressions' dimensions replaced."""
+    def act(obs: np.ndarray, t: int) -> np.ndarray:
+        base = anchor.act(obs, t)
+        if dimx is None:
+            base[slots] = fn(obs[None, :])[0]
+            return base
+        legs = base.reshape(dimx.legs, -1)
+        legs[:, slots] = fn(dimx.leg_obs(obs, t))
+        return legs.reshape(-1)
+
+    return act
 
 
 class Backend(Protocol):
@@ -166,6 +189,8 @@ class JointEvaluator:
     cache: dict = field(default_factory=dict)
     env_steps: int = 0
     cache_hits: int = 0
+    anchor: str | None = None                # DSP: a registered network drives the other dimensions
+    prefix: tuple[tuple[str, ...], ...] = ()  # DSP: expressions already fixed, before each evaluated one
 
     def results(self, policies: Sequence[Sequence[Sequence[str]]],
                 phases: Sequence[Sequence[float] | None]) -> list[Result]:
@@ -174,8 +199,11 @@ class JointEvaluator:
         Policies are simulated in their canonical spelling (``canonical_tokens``), which gives the
         same actions bit for bit, so a reordered duplicate is a cache hit and never a different result.
         """
-        tasks = [Task(tuple(canonical_tokens(e) for e in p), None if ph is None else tuple(float(x) for x in ph),
-                      self.env, self.seeds, self.max_steps, self.stall_steps, self.stall_distance)
+        slots = tuple(range(len(self.prefix) + 1)) if self.anchor else ()
+        tasks = [Task(self.prefix + tuple(canonical_tokens(e) for e in p),
+                      None if ph is None else tuple(float(x) for x in ph),
+                      self.env, self.seeds, self.max_steps, self.stall_steps, self.stall_distance,
+                      self.anchor, slots[: len(self.prefix) + len(p)])
                  for p, ph in zip(policies, phases)]
         todo = list(dict.fromkeys(t for t in tasks if t not in self.cache))
         self.cache_hits += len(tasks) - len(todo)
@@ -195,16 +223,18 @@ def cache_to_json(cache: dict[Task, Result]) -> str:
     """The evaluation cache as JSON text (checkpoints hold no pickles: they are read back on --resume)."""
     return json.dumps([[[list(e) for e in t.expressions], None if t.phases is None else list(t.phases),
                         [t.env.legs, t.env.period, t.env.torque_cost], list(t.seeds), t.max_steps, t.stall_steps,
-                        t.stall_distance, [r.ret, r.distance, r.steps, r.falls]] for t, r in cache.items()])
+                        t.stall_distance, [r.ret, r.distance, r.steps, r.falls], t.anchor, list(t.slots)]
+                       for t, r in cache.items()])
 
 
 def cache_from_json(text: str) -> dict[Task, Result]:
     """Inverse of ``cache_to_json``; raises ValueError/TypeError on anything else."""
     out: dict[Task, Result] = {}
-    for exprs, phases, env, seeds, max_steps, stall_steps, stall_distance, res in json.loads(text):
+    for exprs, phases, env, seeds, max_steps, stall_steps, stall_distance, res, anchor, slots in json.loads(text):
         task = Task(tuple(tuple(str(tok) for tok in e) for e in exprs),
                     None if phases is None else tuple(float(p) for p in phases),
                     EnvSpec(int(env[0]), int(env[1]), str(env[2])), tuple(int(x) for x in seeds), int(max_steps),
-                    int(stall_steps), float(stall_distance))
+                    int(stall_steps), float(stall_distance), None if anchor is None else str(anchor),
+                    tuple(int(x) for x in slots))
         out[task] = Result(float(res[0]), float(res[1]), int(res[2]), float(res[3]))
     return out

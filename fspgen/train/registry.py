@@ -23,6 +23,7 @@ PACKAGES: tuple[str, ...] = (
     "fspgen.train.fsp",
     "fspgen.train.linear",
     "fspgen.train.nn",
+    "fspgen.train.dsp",
 )
 
 

@@ -89,12 +89,8 @@ class FSPTrainer(Trainer):
         Policy(legs=cfg.legs, expressions=[["s0"]] * n_out, dimx=self.dimx, period=cfg.period)  # validates shapes
         torch.manual_seed(cfg.seed)
         self.torch_gen = torch.Generator().manual_seed(cfg.seed)
-        self.generator = PolicyGenerator(self.library, n_out, GeneratorConfig(
-            hidden=cfg.hidden, cell=cfg.cell, min_len=cfg.min_len, max_len=cfg.max_len, soft_len=cfg.soft_len,
-            token_log_prior=input_prior(self.library, input_names(self.dimx, cfg.legs), cfg.input_prior)))
         self.phase_logits = torch.zeros(len(LEARNABLE), requires_grad=True)
-        params = list(self.generator.parameters()) + ([self.phase_logits] if self.phases_mode == "learn" else [])
-        self.optim = torch.optim.Adam(params, lr=cfg.lr)
+        self._new_generator(self.searched_expressions(n_out))
         seeds = tuple(int(s) for s in np.random.SeedSequence(cfg.seed).generate_state(cfg.episodes) % (2 ** 31))
         spec = EnvSpec(cfg.legs, cfg.period, cfg.torque_cost)
         self.evaluator = JointEvaluator(spec, seeds, max_steps=cfg.episode_steps, stall_steps=cfg.stall_steps)
@@ -114,6 +110,19 @@ class FSPTrainer(Trainer):
         self.fit_env_steps = 0
         self.polish_id = 0
         self.polish_steps = 0
+
+    def searched_expressions(self, n_out: int) -> int:
+        """How many expressions the generator samples at once: all of them (DSP: one)."""
+        return n_out
+
+    def _new_generator(self, n: int) -> None:
+        """A fresh generator of ``n`` expressions and its optimiser."""
+        cfg = self.config
+        self.generator = PolicyGenerator(self.library, n, GeneratorConfig(
+            hidden=cfg.hidden, cell=cfg.cell, min_len=cfg.min_len, max_len=cfg.max_len, soft_len=cfg.soft_len,
+            token_log_prior=input_prior(self.library, input_names(self.dimx, cfg.legs), cfg.input_prior)))
+        params = list(self.generator.parameters()) + ([self.phase_logits] if self.phases_mode == "learn" else [])
+        self.optim = torch.optim.Adam(params, lr=cfg.lr)
 
     # -- phases -----------------------------------------------------------------------------------
     def _sample_phases(self, batch: int) -> tuple[list, torch.Tensor, torch.Tensor, list[str]]:
@@ -335,7 +344,8 @@ class FSPTrainer(Trainer):
                  "fitted": sorted(self.fitted, key=repr), "fits": self.fits, "phase": self.phase, "wall": self.wall,
                  "walked_at": self.walked_at, "fit_env_steps": self.fit_env_steps,
                  "polisher": None if self.polisher is None else self.polisher.state(),
-                 "polish_id": self.polish_id, "polish_steps": self.polish_steps, "rows_written": self.rows_written}
+                 "polish_id": self.polish_id, "polish_steps": self.polish_steps, "rows_written": self.rows_written,
+                 "extra": self.extra_state()}
         tmp = self.dir / (CHECKPOINT + ".tmp")
         torch.save(state, tmp)
         tmp.replace(self.dir / CHECKPOINT)
@@ -368,7 +378,15 @@ class FSPTrainer(Trainer):
             raise FspgenError(f"{path}: damaged or incompatible checkpoint ({type(err).__name__}: "
                               f"{str(err).splitlines()[0][:120] if str(err) else 'no detail'})") from None
 
+    def extra_state(self) -> dict:
+        """What a subclass adds to the checkpoint (JSON-safe)."""
+        return {}
+
+    def restore_extra(self, extra: dict) -> None:
+        """Restore ``extra_state`` before the generator's weights are loaded."""
+
     def _restore(self, state: dict) -> None:
+        self.restore_extra(state["extra"])
         self.iteration, self.best = state["iteration"], state["best"]
         self.generator.load_state_dict(state["generator"])
         with torch.no_grad():

@@ -1,0 +1,21 @@
+"""DSP's settings: FSP's generator and search, per dimension, plus the anchor."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..config import at_least, option
+from ..fsp.config import FSPConfig
+
+
+@dataclass
+class DSPConfig(FSPConfig):
+    """DSP: the FSP generator with one expression, dimension by dimension, beside a TD3 anchor."""
+
+    anchor: str = option("", "run directory (or NN policy file) of an nn / nn-dimx run to use as the anchor; "
+                         "empty: train one first, with --anchor-timesteps", fixed=True)
+    anchor_timesteps: int = option(20000, "TD3 steps of the anchor trained when --anchor is not given", fixed=True)
+
+    def check(self) -> None:
+        super().check()
+        at_least(self, 1, "anchor_timesteps")

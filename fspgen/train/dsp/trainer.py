@@ -1,0 +1,149 @@
+"""DSP: for each action dimension in turn, search one expression while the anchor drives the rest.
+
+Dimension d's candidates are evaluated as ``[fixed_0 … fixed_{d-1}, candidate]`` for dimensions
+0…d with the anchor network's actions for the others (``evaluator.Task.anchor``): the same
+risk-seeking search, validation and selection as FSP (``FSPTrainer``), with a generator of one
+expression, fresh for every dimension. A dimension's search ends after ``--iterations``
+iterations or its share of ``--time-budget``; its best held-out expression is then fixed. After
+the last dimension the policy has no anchor left and is an ordinary policy.json. The anchor is
+``--anchor RUN_DIR`` or, without it, a TD3 run of ``--anchor-timesteps`` trained first into
+``RUN_DIR/anchor`` (resumable like any run). There is no polish (``--fit none``): DSP as published.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ...errors import FspgenError
+from ...nn_policy import NNPolicy
+from ...policy import Policy, load_policy
+from ...spec import LEG_ACT_DIM, act_dim
+from ...symbolic.program import canonical_tokens
+from ..evaluator import ANCHORS
+from ..fsp.trainer import FSPTrainer
+from .config import DSPConfig
+
+
+class DSPTrainer(FSPTrainer):
+    """One DSP run: a search per action dimension, then the fixed expressions are the policy."""
+
+    def __init__(self, config: DSPConfig) -> None:
+        self.dim = 0
+        self.fixed: list[list[str]] = []
+        self.dim_iterations = 0
+        self.dim_started = 0.0                 # wall seconds when this dimension's search began
+        super().__init__(config)
+        self.n_dims = LEG_ACT_DIM if config.dimx else act_dim(config.legs)
+        self.anchor: NNPolicy | None = None
+
+    def searched_expressions(self, n_out: int) -> int:
+        return 1
+
+    # -- the anchor -------------------------------------------------------------------------------
+    def _anchor(self) -> NNPolicy:
+        c = self.config
+        if c.anchor:
+            path = Path(c.anchor)
+            path = path / "policy.json" if path.is_dir() else path
+        else:
+            path = self.dir / "anchor" / "policy.json"
+            if not path.exists() or not (self.dir / "anchor" / "done").exists():
+                self._train_anchor()
+        policy = load_policy(path)
+        if not isinstance(policy, NNPolicy):
+            raise FspgenError(f"--anchor {path}: not a neural-network policy (train one with --method nn"
+                              f"{'-dimx' if c.dimx else ''})")
+        if policy.legs != c.legs or policy.dimx != c.dimx:
+            raise FspgenError(f"--anchor {path}: a {policy.legs}-leg {'nn-dimx' if policy.dimx else 'nn'} policy; "
+                              f"this run needs a {c.legs}-leg {'nn-dimx' if c.dimx else 'nn'} one")
+        return policy
+
+    def _train_anchor(self) -> None:
+        from ..base import run
+        from ..nn.config import NNConfig
+        from ..nn.trainer import NNTrainer
+
+        c = self.config
+        folder = self.dir / "anchor"
+        print(f"training the anchor: {'nn-dimx' if c.dimx else 'nn'}, {c.anchor_timesteps} steps -> {folder}")
+        resume = (folder / "checkpoint.pt").exists()
+        anchor = NNConfig(method="nn-dimx" if c.dimx else "nn", legs=c.legs, output=str(folder), resume=resume,
+                          seed=c.seed, time_budget=c.time_budget, dimx=c.dimx, timesteps=c.anchor_timesteps,
+                          learning_starts=min(10000, c.anchor_timesteps // 2), phases=c.phases, period=c.period,
+                          torque_cost=c.torque_cost)
+        if run(NNTrainer, anchor) != 0:
+            raise KeyboardInterrupt  # the anchor run was interrupted (it printed how to resume)
+        (folder / "done").write_text("anchor trained\n")
+
+    # -- the run loop's hooks ---------------------------------------------------------------------
+    def start(self) -> None:
+        self.anchor = self._anchor()
+        key = str(self.dir.resolve())
+        ANCHORS[key] = self.anchor            # before the pool forks: the workers inherit it
+        if self.config.backend == "ray":
+            raise FspgenError("dsp with --backend ray is not supported (the anchor lives in the local workers)")
+        for ev in (self.evaluator, self.validator):
+            ev.anchor = key
+        self._set_prefix()
+        super().start()
+
+    def _set_prefix(self) -> None:
+        prefix = tuple(tuple(canonical_tokens(e)) for e in self.fixed)
+        for ev in (self.evaluator, self.validator):
+            ev.prefix = prefix
+
+    def iterate(self) -> dict | None:
+        c = self.config
+        share = c.time_budget * 60 / self.n_dims
+        if self.dim_iterations >= c.iterations or self.wall - self.dim_started >= share:
+            self._fix_dimension()
+            return None
+        row = self.step()
+        self.dim_iterations += 1
+        row["phase"] = f"dim{self.dim}"
+        return row
+
+    def _fix_dimension(self) -> None:
+        if self.best is None:
+            raise FspgenError(f"dimension {self.dim}: no candidate was evaluated; raise --time-budget")
+        self.fixed.append(list(self.best["expressions"][-1]))
+        self.dim += 1
+        self.dim_iterations, self.dim_started = 0, self.wall
+        if self.dim < self.n_dims:
+            self.best = None
+            self.validated_train_scores = []
+            self._new_generator(1)
+            self._set_prefix()
+        else:
+            self.finished = "every dimension fixed"
+            self.save_policy()
+
+    def done(self) -> str | None:
+        return self.finished
+
+    # -- the policy: the fixed expressions, the anchor until every dimension is --------------------
+    def best_policy(self) -> Policy:
+        policy = super().best_policy()
+        policy.meta |= {"dimensions_fixed": self.dim, "anchor": self.config.anchor or "anchor/"}
+        return policy
+
+    def save_policy(self) -> None:
+        if self.dim >= self.n_dims:          # complete: the ordinary policy.json
+            best = self.best
+            self.best = dict(best, expressions=self.fixed)
+            super().save_policy()
+            self.best = best
+        # until then the best candidate is only in the checkpoint: a partial DSP policy needs its anchor
+
+    def summary(self) -> list[str]:
+        if self.dim < self.n_dims:
+            return [f"stopped with {self.dim} of {self.n_dims} dimensions fixed; resume to finish"]
+        return [f"{self.n_dims} dimensions fixed, {self.iteration} search iterations -> {self.dir / 'policy.json'}"]
+
+    def extra_state(self) -> dict:
+        return {"dim": self.dim, "fixed": self.fixed, "dim_iterations": self.dim_iterations,
+                "dim_started": self.dim_started}
+
+    def restore_extra(self, extra: dict) -> None:
+        self.dim, self.fixed = int(extra["dim"]), [list(e) for e in extra["fixed"]]
+        self.dim_iterations, self.dim_started = int(extra["dim_iterations"]), float(extra["dim_started"])
