@@ -103,7 +103,9 @@ class CTarget(ExportTarget):
              str(workdir / f"{prefix}.c"), "-o", str(exe), "-lm"], "gcc bench driver")
         data = workdir / "obs.f32"
         obs.astype(np.float32).tofile(data)
-        reps = max(repeats, 3) * max(1, 20000 // len(obs))
+        # enough passes for a stable median of a ~100 ns controller, but no more than ~2 s for a big network
+        probe = float(run([str(exe), str(data), str(len(obs)), "1"], "C bench").strip())
+        reps = max(3, min(max(repeats, 3) * max(1, 20000 // len(obs)), int(2e9 / max(probe * len(obs), 1.0))))
         return float(run([str(exe), str(data), str(len(obs)), str(reps)], "C bench").strip())
 
 
