@@ -20,6 +20,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from fspgen.errors import FspgenError
 from fspgen.paper import TABLE_I_FSP_DIMX
 from fspgen.policy import Policy
 from fspgen.shipped import export_files
@@ -27,10 +28,6 @@ from fspgen.shipped import export_files
 ROOT = Path(__file__).resolve().parents[1]
 
 AVR_MAX_LEGS = 32  # the ATmega328P's 2 KB RAM holds the buffers up to 32 legs
-
-
-def best_cell(cells: list[dict]) -> dict:
-    return max(cells, key=lambda r: (r["falls"] <= 5 * r["episodes"] / 100, r["distance_mean"]))
 
 
 def verify(policy_path: Path, legs: int) -> dict:
@@ -97,12 +94,22 @@ def main() -> None:
         if legs not in cells:
             print(f"{legs} legs: no finished run in {args.runs}")
             continue
-        cell = best_cell(cells[legs])
         folder = ROOT / "exports" / f"fsp-dimx-legs{legs}"
+        ranked = sorted(cells[legs], key=lambda r: (r["falls"] <= 5 * r["episodes"] / 100, r["distance_mean"]),
+                        reverse=True)
+        for cell in ranked:  # the best cell whose exports exist (the C target may refuse an ill-conditioned one)
+            policy = Policy.load(cell["dir"] / "policy.json")
+            try:
+                files = export_files(policy, str(folder.relative_to(ROOT)))
+                break
+            except FspgenError as err:
+                print(f"{legs} legs: seed {cell['seed']} skipped: {err}")
+        else:
+            print(f"{legs} legs: no cell can be exported")
+            continue
         folder.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(cell["dir"] / "policy.json", folder / "policy.json")
-        policy = Policy.load(folder / "policy.json")
-        for rel, text in export_files(policy, str(folder.relative_to(ROOT))).items():
+        for rel, text in files.items():
             (ROOT / rel).write_text(text)
         report = verify(folder / "policy.json", legs)
         (folder / "README.md").write_text(readme(legs, cell, report, policy))
