@@ -52,7 +52,7 @@ def draw(results: list[dict], out: Path) -> list[Path]:
 def gifs(results: list[dict], root: Path, out: Path, steps: int = 200) -> list[Path]:
     """One GIF per method, of its walker at the largest leg count run (seed with the longest walk)."""
     from ..envs.render import save_gif
-    from ..policy import Policy
+    from ..policy import load_policy
     from ..rollout import rollout
 
     paths = []
@@ -60,7 +60,7 @@ def gifs(results: list[dict], root: Path, out: Path, steps: int = 200) -> list[P
         mine = [r for r in results if r["method"] == m]
         legs = max(r["legs"] for r in mine)
         best = max((r for r in mine if r["legs"] == legs), key=lambda r: r["distance_mean"])
-        policy = Policy.load(root / m / f"legs{legs}" / f"seed{best['seed']}" / "policy.json")
+        policy = load_policy(root / m / f"legs{legs}" / f"seed{best['seed']}" / "policy.json")
         frames: list = []
         rollout(policy.make_env(render_mode="rgb_array"), policy.act, seed=1000, steps=steps, frames=frames,
                 frame_every=4)

@@ -114,7 +114,7 @@ def seconds_per_iteration(folder: Path, batch_field: str | None, config: dict[st
 def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], episodes: int) -> dict:
     """Train (or resume) one cell, then evaluate it; its result (also written to result.json)."""
     from ..evaluation import evaluate_policy
-    from ..policy import Policy
+    from ..policy import load_policy
 
     folder = cell.folder(root)
     done = folder / RESULT
@@ -131,7 +131,7 @@ def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], epi
     if code != 0:
         raise FspgenError(f"training {cell.method} at {cell.legs} legs, seed {cell.seed} failed (exit {code}); "
                           f"see {folder.parent / f'seed{cell.seed}.log'}")
-    policy = Policy.load(folder / "policy.json")
+    policy = load_policy(folder / "policy.json")
     config = json.loads((folder / "config.json").read_text())
     ev = evaluate_policy(policy, episodes=episodes, progress=False)
     s_it, s_it_note = seconds_per_iteration(folder, info.batch_field, config)
@@ -160,6 +160,7 @@ def c_ns_per_step(policy) -> float | None:
     obs, _ = record(policy, seeds=1)
     with tempfile.TemporaryDirectory(prefix="fspgen-exp-") as tmp:
         try:
-            return targets.get("c").time_per_step(policy, obs, 5, Path(tmp), lower(policy))
+            low = lower(policy) if hasattr(policy, "program") else None  # a network has nothing to lower
+            return targets.get("c").time_per_step(policy, obs, 5, Path(tmp), low)
         except FspgenError:  # e.g. refused for float32: the table says "—"
             return None
