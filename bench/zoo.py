@@ -111,6 +111,13 @@ def main() -> None:
         shutil.copyfile(cell["dir"] / "policy.json", folder / "policy.json")
         for rel, text in files.items():
             (ROOT / rel).write_text(text)
+        # evaluated again with today's fspgen (the env's defaults can change, e.g. the fresh Box2D world per
+        # reset), so the README says what `fspgen eval --episodes 100` prints now
+        ev = subprocess.run([sys.executable, "-m", "fspgen.cli", "eval", str(folder / "policy.json"), "--episodes",
+                             str(cell["episodes"]), "--json"], capture_output=True, text=True)
+        if ev.returncode != 0:
+            raise SystemExit(f"eval failed for {legs} legs: {ev.stderr.strip()}")
+        cell = cell | json.loads(ev.stdout)
         report = verify(folder / "policy.json", legs)
         (folder / "README.md").write_text(readme(legs, cell, report, policy))
         print(f"{legs} legs: seed {cell['seed']}, {cell['distance_mean']:.2f} m, falls {cell['falls']}, "

@@ -131,6 +131,9 @@ def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], epi
     if code != 0:
         raise FspgenError(f"training {cell.method} at {cell.legs} legs, seed {cell.seed} failed (exit {code}); "
                           f"see {folder.parent / f'seed{cell.seed}.log'}")
+    if not (folder / "policy.json").exists():
+        raise FspgenError(f"{cell.method} at {cell.legs} legs, seed {cell.seed} ended without a policy; see "
+                          f"{folder.parent / f'seed{cell.seed}.log'}")
     policy = load_policy(folder / "policy.json")
     config = json.loads((folder / "config.json").read_text())
     ev = evaluate_policy(policy, episodes=episodes, progress=False)

@@ -49,7 +49,11 @@ def experiment(methods: str, legs: str, seeds: str, budget: str, out: Path, over
         done = (cell.folder(out) / "result.json").exists()
         print(f"[{k}/{len(cells)}] {cell.method} {cell.legs} legs seed {cell.seed}: "
               f"{'finished before, skipped' if done else 'training'}", flush=True)
-        r = run_cell(cell, out, budget, extra, episodes)
+        try:
+            r = run_cell(cell, out, budget, extra, episodes)
+        except FspgenError as err:  # one failed cell does not stop the grid; it is "—" in the tables
+            print(f"    failed: {err}", flush=True)
+            continue
         print(f"    {r['distance_mean']:.2f} ± {r['distance_std']:.2f} m, {r['falls']}/{r['episodes']} falls, "
               f"C {r['ns_per_step_c'] or float('nan'):.1f} ns/step", flush=True)
         results.append(r)

@@ -119,6 +119,8 @@ class DSPTrainer(FSPTrainer):
             self.save_policy()
 
     def done(self) -> str | None:
+        if self.finished is None and self.wall >= self.config.time_budget * 60 and self.best is not None:
+            self._fix_dimension()  # the last dimension's share ends with the budget: keep what it found
         return self.finished
 
     # -- the policy: the fixed expressions, the anchor until every dimension is --------------------
