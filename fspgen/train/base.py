@@ -70,6 +70,10 @@ class Trainer(ABC):
     def close(self) -> None:
         """Release what ``start`` acquired."""
 
+    def out_of_time(self) -> bool:
+        """Whether the time budget is spent (a method that must finish a unit of work may say later)."""
+        return self.wall >= self.config.time_budget * 60
+
     @staticmethod
     def saved_config(run_dir: Path) -> dict[str, Any]:
         """The configuration stored in a run's checkpoint (for ``--resume``)."""
@@ -139,7 +143,7 @@ def run(trainer_cls: type[Trainer], config: TrainConfig) -> int:
     try:
         while True:
             reason = trainer.done()
-            if reason is None and trainer.wall >= config.time_budget * 60:
+            if reason is None and trainer.out_of_time():
                 reason = f"time budget of {config.time_budget:g} min spent"
             if reason is not None:
                 break

@@ -4,7 +4,8 @@ Dimension d's candidates are evaluated as ``[fixed_0 … fixed_{d-1}, candidate]
 0…d with the anchor network's actions for the others (``evaluator.Task.anchor``): the same
 risk-seeking search, validation and selection as FSP (``FSPTrainer``), with a generator of one
 expression, fresh for every dimension. A dimension's search ends after ``--iterations``
-iterations or its share of ``--time-budget``; its best held-out expression is then fixed. After
+iterations or its share of what is left of ``--time-budget`` (at least one iteration each, so a run
+always ends with a complete policy); its best held-out expression is then fixed. After
 the last dimension the policy has no anchor left and is an ordinary policy.json. The anchor is
 ``--anchor RUN_DIR`` or, without it, a TD3 run of ``--anchor-timesteps`` trained first into
 ``RUN_DIR/anchor`` (resumable like any run). There is no polish (``--fit none``): DSP as published.
@@ -94,8 +95,9 @@ class DSPTrainer(FSPTrainer):
 
     def iterate(self) -> dict | None:
         c = self.config
-        share = c.time_budget * 60 / self.n_dims
-        if self.dim_iterations >= c.iterations or self.wall - self.dim_started >= share:
+        # this dimension's share of what is left; every dimension gets at least one iteration
+        share = (c.time_budget * 60 - self.dim_started) / (self.n_dims - self.dim)
+        if self.dim_iterations >= 1 and (self.dim_iterations >= c.iterations or self.wall - self.dim_started >= share):
             self._fix_dimension()
             return None
         row = self.step()
@@ -119,9 +121,10 @@ class DSPTrainer(FSPTrainer):
             self.save_policy()
 
     def done(self) -> str | None:
-        if self.finished is None and self.wall >= self.config.time_budget * 60 and self.best is not None:
-            self._fix_dimension()  # the last dimension's share ends with the budget: keep what it found
         return self.finished
+
+    def out_of_time(self) -> bool:
+        return False  # each dimension's share is enforced in iterate(), and every dimension is finished
 
     # -- the policy: the fixed expressions, the anchor until every dimension is --------------------
     def best_policy(self) -> Policy:
