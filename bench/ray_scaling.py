@@ -62,7 +62,7 @@ def main() -> None:
         subprocess.run([RAY, "stop", "--force"], capture_output=True)
     pool = rows[0][1]
     print(f"{args.legs} legs, batch {args.batch_size}, mean of {args.iterations} search iterations (seed 0)")
-    print(f"| backend | s / iteration | vs pool |\n|---|---:|---:|")
+    print("| backend | s / iteration | vs pool |\n|---|---:|---:|")
     for name, sec in rows:
         print(f"| {name} | {sec:.2f} | {sec - pool:+.2f} s ({sec / pool:.2f}x) |")
 

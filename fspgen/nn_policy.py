@@ -26,7 +26,7 @@ import numpy as np
 from . import spec
 from .dimx import DimX
 from .errors import FspgenError
-from .spec import DEFAULT_PERIOD, ENV_ID, LEG_ACT_DIM, LEG_OBS_DIM, TORQUE_COSTS, check_legs
+from .spec import DEFAULT_PERIOD, ENV_ID, LEG_ACT_DIM, LEG_OBS_DIM, check_legs
 
 if TYPE_CHECKING:
     from .envs import MultiLegWalker

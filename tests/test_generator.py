@@ -2,7 +2,6 @@
 
 import itertools
 
-import numpy as np
 import torch
 
 from fspgen.train.generator import GeneratorConfig, PolicyGenerator

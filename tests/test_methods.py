@@ -26,7 +26,7 @@ def test_registry_builds_the_flags_and_refuses_foreign_ones(cli):
 def test_linear_law_is_a_shallow_expression():
     law = linear_law(655)  # a 128-leg global observation
     assert law.count("mul") == 655 and law.count("add") == 655
-    depth, best = 0, 0
+    best = 0
     stack = []
     for tok in law:  # prefix depth: operators push, leaves pop
         stack.append(2 if tok in ("add", "mul") else 0)

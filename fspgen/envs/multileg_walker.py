@@ -28,7 +28,7 @@ from gymnasium import spaces
 
 from .. import spec
 from ..errors import FspgenError
-from ..spec import DEFAULT_PERIOD, FALL_REWARD, MAX_LEGS, TORQUE_COSTS, check_legs, period_from_omega  # noqa: F401
+from ..spec import DEFAULT_PERIOD, FALL_REWARD, TORQUE_COSTS, check_legs
 from . import terrain as T
 from .body import HULL_TAG, INITIAL_RANDOM, LEG_H, MOTORS_TORQUE, SPEED_HIP, SPEED_KNEE, body_length, build_body
 
