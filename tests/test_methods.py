@@ -17,9 +17,9 @@ def test_registry_builds_the_flags_and_refuses_foreign_ones(cli):
     assert "FSP options" in r.stdout and "Linear options" in r.stdout and "--ars-steps" in r.stdout
     cfg = config_from_argv(["--method", "linear", "--legs", "2"])
     assert type(cfg).__name__ == "LinearConfig" and cfg.dimx is False
-    r = cli("train", "--method", "linear-dimx", "--batch-size", "4", "-o", "unused")
+    r = cli("train", "--method", "linear-dimx", "--batch-size", "4", "-o", "unused")  # refused before any file
     assert r.returncode == 2 and "--batch-size does not apply to --method linear-dimx" in r.stderr
-    r = cli("train", "--method", "nn", "-o", "unused")
+    r = cli("train", "--method", "no-such-method", "-o", "unused")
     assert r.returncode == 2 and "invalid choice" in r.stderr
 
 

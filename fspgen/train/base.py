@@ -74,10 +74,32 @@ class Trainer(ABC):
         """Whether the time budget is spent (a method that must finish a unit of work may say later)."""
         return self.wall >= self.config.time_budget * 60
 
-    @staticmethod
-    def saved_config(run_dir: Path) -> dict[str, Any]:
+    @classmethod
+    @abstractmethod
+    def read_checkpoint(cls, path: Path) -> dict[str, Any]:
+        """A checkpoint's state (with its ``config``), or a FspgenError if the file is not a readable one."""
+
+    @classmethod
+    def saved_config(cls, run_dir: Path) -> dict[str, Any]:
         """The configuration stored in a run's checkpoint (for ``--resume``)."""
-        raise NotImplementedError
+        return cls.read_checkpoint(run_dir / cls.checkpoint_name)["config"]
+
+
+def read_torch_checkpoint(path: Path, kind: str) -> dict[str, Any]:
+    """A torch checkpoint loaded without unpickling code (``weights_only``); a missing, truncated, tampered
+    or foreign file is refused in one line."""
+    import torch
+
+    if not path.exists():
+        raise FspgenError(f"--resume: no {path.name} in {path.parent}")
+    try:
+        state = torch.load(path, weights_only=True)
+    except Exception as err:  # noqa: BLE001 (whatever torch raises, the file is not ours)
+        raise FspgenError(f"{path}: not a readable fspgen checkpoint ({type(err).__name__}); "
+                          "it may be truncated or tampered with") from None
+    if not isinstance(state, dict) or not isinstance(state.get("config"), dict):
+        raise FspgenError(f"{path}: not an fspgen {kind} checkpoint")
+    return state
 
 
 RUN_FILES = ("policy.json", "metrics.csv", "config.json")

@@ -46,7 +46,7 @@ from ...policy import Policy
 from ...spec import LEG_ACT_DIM, LEG_OBS_DIM, MAX_EPISODE_STEPS, act_dim, obs_dim
 from ...symbolic import Library
 from ...symbolic.program import canonical_tokens
-from ..base import CHECKPOINT, Trainer
+from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
 from ..evaluator import EnvSpec, JointEvaluator, Result, cache_from_json, cache_to_json, make_backend
 from ..fitting import ARSConfig, ARSFitter, parametrize
 from ..generator import GeneratorConfig, PolicyGenerator
@@ -350,24 +350,9 @@ class FSPTrainer(Trainer):
         torch.save(state, tmp)
         tmp.replace(self.dir / CHECKPOINT)
 
-    @staticmethod
-    def read_checkpoint(path: Path) -> dict:
-        """The checkpoint's state, loaded without unpickling code (``weights_only``); a damaged,
-        truncated or foreign file is refused in one line."""
-        if not path.exists():
-            raise FspgenError(f"--resume: no {CHECKPOINT} in {path.parent}")
-        try:
-            state = torch.load(path, weights_only=True)
-        except Exception as err:  # noqa: BLE001 (whatever torch raises, the file is not ours)
-            raise FspgenError(f"{path}: not a readable fspgen checkpoint ({type(err).__name__}); "
-                              "it may be truncated or tampered with") from None
-        if not isinstance(state, dict) or not isinstance(state.get("config"), dict):
-            raise FspgenError(f"{path}: not an fspgen FSP checkpoint")
-        return state
-
     @classmethod
-    def saved_config(cls, run_dir: Path) -> dict:
-        return cls.read_checkpoint(run_dir / CHECKPOINT)["config"]
+    def read_checkpoint(cls, path: Path) -> dict:
+        return read_torch_checkpoint(path, "FSP")
 
     def load_checkpoint(self) -> None:
         path = self.dir / CHECKPOINT

@@ -170,10 +170,6 @@ class LinearTrainer(Trainer):
             raise FspgenError(f"{path}: not an fspgen linear checkpoint")
         return state
 
-    @classmethod
-    def saved_config(cls, run_dir: Path) -> dict:
-        return cls.read_checkpoint(run_dir / cls.checkpoint_name)["config"]
-
     def load_checkpoint(self) -> None:
         path = self.dir / self.checkpoint_name
         state = self.read_checkpoint(path)

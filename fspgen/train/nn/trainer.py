@@ -34,7 +34,7 @@ from ...dimx import PATTERNS, phase_pattern
 from ...errors import FspgenError
 from ...nn_policy import NNPolicy
 from ...rollout import rollout
-from ..base import CHECKPOINT, Trainer
+from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
 from ..objectives import selection_score
 from .config import NNConfig
 
@@ -255,19 +255,10 @@ class NNTrainer(Trainer):
 
     @classmethod
     def read_checkpoint(cls, path: Path) -> dict:
-        if not path.exists():
-            raise FspgenError(f"--resume: no {CHECKPOINT} in {path.parent}")
-        try:
-            state = torch.load(path, weights_only=True)
-        except Exception as err:  # noqa: BLE001 (whatever torch raises, the file is not ours)
-            raise FspgenError(f"{path}: not a readable fspgen checkpoint ({type(err).__name__})") from None
-        if not isinstance(state, dict) or state.get("format") != "fspgen-nn-checkpoint":
+        state = read_torch_checkpoint(path, "NN")
+        if state.get("format") != "fspgen-nn-checkpoint":
             raise FspgenError(f"{path}: not an fspgen NN checkpoint")
         return state
-
-    @classmethod
-    def saved_config(cls, run_dir: Path) -> dict:
-        return cls.read_checkpoint(run_dir / CHECKPOINT)["config"]
 
     def load_checkpoint(self) -> None:
         path = self.dir / CHECKPOINT
