@@ -16,13 +16,14 @@ def test_experiment_writes_tables_figures_and_skips_finished_cells(tmp_path, cli
     assert r.returncode == 0, r.stderr[-2000:]
     rows = list(csv.DictReader((out / "results.csv").open()))
     assert sorted(r["method"] for r in rows) == ["fsp-dimx", "linear-dimx", "nn"]
-    assert "— (21.5)" not in (out / "tables.md").read_text().split("Table II")[0]  # NN ran: ours shown at 2 legs
+    nn_row = next(ln for ln in (out / "tables.md").read_text().splitlines() if ln.startswith("| NN (baseline) |"))
+    assert not nn_row.startswith("| NN (baseline) | — (21.5)")  # NN ran: ours shown at 2 legs
     assert all(float(r["distance_mean"]) == float(r["distance_mean"]) and int(r["episodes"]) == 2 for r in rows)
     tables = (out / "tables.md").read_text()
     for title in ("Table I", "Table II", "Table III", "Budgets"):
         assert title in tables
     assert "(21.4)" in tables and "(193.9)" in tables and "(19.1)" in tables  # the paper beside ours
-    assert "— (22.5)" in tables  # NN not run at 4 legs: ours "—", the paper's value still shown
+    assert "| — (22.5) |" in tables  # NN not run at 4 legs: ours "—", the paper's value still shown
     for name in ("fig4_distance.png", "fig5_train_time.png", "fig6_inference.png", "fsp-dimx_legs2.gif"):
         assert (out / name).stat().st_size > 1000
     result = out / "fsp-dimx" / "legs2" / "seed0" / "result.json"
