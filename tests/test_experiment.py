@@ -56,5 +56,5 @@ def test_interrupted_experiment_resumes_without_redoing_cells(tmp_path, cli):
 
 
 def test_unknown_methods_are_named(tmp_path, cli):
-    r = cli("experiment", "--methods", "fsp-dimx,nn,dsp", "-o", str(tmp_path / "x"))
-    assert r.returncode == 2 and "nn, dsp not available" in r.stderr and r.stderr.count("\n") == 1
+    r = cli("experiment", "--methods", "fsp-dimx,ppo,sac", "-o", str(tmp_path / "x"))
+    assert r.returncode == 2 and "ppo, sac not available" in r.stderr and r.stderr.count("\n") == 1
