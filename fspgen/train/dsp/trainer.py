@@ -121,6 +121,8 @@ class DSPTrainer(FSPTrainer):
             self.save_policy()
 
     def done(self) -> str | None:
+        if self.dim >= self.n_dims:  # also after a resume, where ``finished`` is not restored
+            return self.finished or "every dimension fixed"
         return self.finished
 
     def out_of_time(self) -> bool:
