@@ -30,7 +30,7 @@ def time_backend(args, kind: str, workers: int, address: str | None = None) -> f
         trainer = FSPTrainer(config_from_argv(["--legs", str(args.legs), "--batch-size", str(args.batch_size),
                                                "--fit", "none", "--validate-episodes", "2", "-o", tmp]))
         backend = make_backend(workers, kind, address)
-        trainer.evaluator.backend = trainer.validator.backend = backend
+        trainer.evaluator.backend = trainer.held_out.backend = backend
         try:
             t0 = time.perf_counter()
             for _ in range(args.iterations):

@@ -42,7 +42,7 @@ def main() -> None:
                 targs = config_from_argv(["--legs", str(legs), "--batch-size", str(args.batch_size),
                                                    "--fit", "none", "-o", tmp])
                 trainer = FSPTrainer(targs)
-                trainer.evaluator.backend = trainer.validator.backend = backend
+                trainer.evaluator.backend = trainer.held_out.backend = backend
                 t0 = time.perf_counter()
                 rows = [trainer.step() for _ in range(args.iterations)]
                 sec = (time.perf_counter() - t0) / args.iterations

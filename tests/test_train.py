@@ -10,6 +10,7 @@ from fspgen.train import config_from_argv
 from fspgen.train.evaluator import EnvSpec, InlineBackend, JointEvaluator, ProcessBackend, Task, run_task
 from fspgen.train.fsp.trainer import FSPTrainer
 from fspgen.train.objectives import selection_score
+from fspgen.train.selection import pooled
 from fspgen.gaits import HIP, KNEE
 from fspgen.policy import Policy
 
@@ -85,33 +86,41 @@ def test_bad_training_arguments(tmp_path, cli):
 
 
 def test_best_policy_is_chosen_on_held_out_episodes(tmp_path):
-    args = config_from_argv([*TINY, "--iterations", "3", "--validate-episodes", "2", "--fit", "none",
-                                      "-o", str(tmp_path)])
+    """Screened on 2 held-out seeds, confirmed on 2 more: the best's numbers are those of all 4."""
+    args = config_from_argv([*TINY, "--iterations", "3", "--validate-episodes", "2", "--confirm-episodes", "2",
+                             "--fit", "none", "-o", str(tmp_path)])
     trainer = FSPTrainer(args)
     rows = [trainer.step() for _ in range(3)]
-    assert sum(r["validated"] for r in rows) >= 1
-    assert not set(trainer.validator.seeds) & set(trainer.evaluator.seeds)  # held out from training
+    assert sum(r["validated"] for r in rows) >= 1 and rows[-1]["confirmed"] >= 1
+    screen, confirm = trainer.held_out.evaluators
+    seeds = [set(trainer.evaluator.seeds), set(screen.seeds), set(confirm.seeds)]
+    assert sum(map(len, seeds)) == len(set.union(*seeds)) == 5  # training, screen, confirmation: disjoint
     best = trainer.best
-    again = JointEvaluator(trainer.validator.env, trainer.validator.seeds, max_steps=1000,
-                           stall_steps=args.stall_steps)
+    again = JointEvaluator(screen.env, screen.seeds + confirm.seeds, max_steps=1000, stall_steps=args.stall_steps)
     ret, dist = again.evaluate([best["expressions"]], [best["phases"]])
-    assert (ret[0], dist[0]) == (best["validation_return"], best["validation_distance"])
-    # every validated candidate's held-out score is in the validator's cache; none beats the chosen one
-    assert max(selection_score(list(trainer.validator.cache.values()), args.objective)) == best["validation_score"]
+    assert (ret[0], dist[0]) == pytest.approx((best["validation_return"], best["validation_distance"]), rel=1e-12)
+    # no screened candidate beats the chosen one: not on the screen alone, nor (if confirmed) on all 4 seeds
+    screened = {t.expressions: r for t, r in screen.cache.items()}
+    confirmed = {t.expressions: r for t, r in confirm.cache.items()}
+    for key, r in screened.items():
+        if key in confirmed:
+            r = pooled(r, 2, confirmed[key], 2)
+        assert selection_score([r], args.objective)[0] <= best["validation_score"] + 1e-9
     saved = Policy.load(tmp_path / "policy.json")
     assert saved.meta["validation_return"] == best["validation_return"] and saved.meta["validation_episodes"] == 2
 
 
 def test_fitted_policy_is_what_was_scored(tmp_path):
     """A fitted policy's held-out score is reproduced by simulating its policy.json tokens from scratch."""
-    args = config_from_argv([*TINY, "--iterations", "2", "--validate-episodes", "2", "-o", str(tmp_path)])
+    args = config_from_argv([*TINY, "--iterations", "2", "--validate-episodes", "2", "--confirm-episodes", "0",
+                             "-o", str(tmp_path)])
     trainer = FSPTrainer(args)
     rows = [trainer.step() for _ in range(2)]
     assert all(r["fitted"] == 1 for r in rows)  # --fit-top 1: one new structure per iteration
     assert len(trainer.fitted) == 2
     best = trainer.best
-    again = JointEvaluator(trainer.validator.env, trainer.validator.seeds, max_steps=1000,
-                           stall_steps=args.stall_steps)
+    screen = trainer.held_out.screen
+    again = JointEvaluator(screen.env, screen.seeds, max_steps=1000, stall_steps=args.stall_steps)
     ret, dist = again.evaluate([best["expressions"]], [best["phases"]])
     assert (ret[0], dist[0]) == (best["validation_return"], best["validation_distance"])
     if "fit" in best:  # the fit's template with its parameters is the stored policy, token for token

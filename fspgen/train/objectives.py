@@ -15,6 +15,9 @@ OBJECTIVES = ("walk", "return", "progress", "distance", "return30")
 SOFT_FALL_REWARD = -30.0
 """``return30``: the env's return with a fall costing 30 instead of 100 (ARS on linear laws learns to walk
 with it where the full penalty makes standing still the optimum and no penalty rewards lunging)."""
+CONFIRM_EPISODES = 24
+CONFIRM_HELP = ("more held-out episodes that a candidate beating the best on the --validate-episodes must also "
+                "pass; it is judged on all of them (0: none; see train/selection.py)")
 FALL_COST_M = 50.0
 """Selection under ``walk``: a held-out episode that falls counts as -50 m instead of its distance."""
 

@@ -83,14 +83,14 @@ class DSPTrainer(FSPTrainer):
         ANCHORS[key] = self.anchor            # before the pool forks: the workers inherit it
         if self.config.backend == "ray":
             raise FspgenError("dsp with --backend ray is not supported (the anchor lives in the local workers)")
-        for ev in (self.evaluator, self.validator):
+        for ev in (self.evaluator, *self.held_out.evaluators):
             ev.anchor = key
         self._set_prefix()
         super().start()
 
     def _set_prefix(self) -> None:
         prefix = tuple(tuple(canonical_tokens(e)) for e in self.fixed)
-        for ev in (self.evaluator, self.validator):
+        for ev in (self.evaluator, *self.held_out.evaluators):
             ev.prefix = prefix
 
     def iterate(self) -> dict | None:

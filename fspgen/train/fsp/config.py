@@ -9,7 +9,7 @@ from ...dimx import PATTERNS
 from ...errors import FspgenError
 from ...spec import DEFAULT_PERIOD, TORQUE_COSTS
 from ..config import TrainConfig, at_least, option
-from ..objectives import OBJECTIVES
+from ..objectives import CONFIRM_EPISODES, CONFIRM_HELP, OBJECTIVES
 
 
 @dataclass
@@ -31,6 +31,7 @@ class FSPConfig(TrainConfig):
                             "ends the episode), or distance", choices=OBJECTIVES, fixed=True)
     validate_episodes: int = option(8, "held-out full episodes that pick the best policy (0: pick by training "
                                     "return)", fixed=True)
+    confirm_episodes: int = option(CONFIRM_EPISODES, CONFIRM_HELP, fixed=True)
     validate_top: int = option(2, "batch leaders validated per iteration", fixed=True)
     epsilon: float = option(0.1, "risk-seeking quantile")
     entropy_weight: float = option(0.01, "beta")
@@ -70,7 +71,7 @@ class FSPConfig(TrainConfig):
         at_least(self, 1, "iterations", "batch_size", "episodes", "episode_steps", "hidden", "min_len", "max_len",
                  "period", "validate_top", "fit_steps", "fit_directions", "fit_keep", "fit_episodes",
                  "validate_every")
-        at_least(self, 0, "validate_episodes", "fit_top", "polish_steps", "stall_steps")
+        at_least(self, 0, "validate_episodes", "confirm_episodes", "fit_top", "polish_steps", "stall_steps")
         if self.fit_keep > self.fit_directions:
             raise FspgenError(f"--fit-keep {self.fit_keep} exceeds --fit-directions {self.fit_directions}")
         for name in ("fit_step_size", "fit_noise"):

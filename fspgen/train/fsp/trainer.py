@@ -50,14 +50,15 @@ from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
 from ..evaluator import EnvSpec, JointEvaluator, Result, cache_from_json, cache_to_json, make_backend
 from ..fitting import ARSConfig, ARSFitter, parametrize
 from ..generator import GeneratorConfig, PolicyGenerator
-from ..objectives import objective, selection_score
+from ..objectives import objective
+from ..selection import HeldOut
 from ..priors import input_prior
 from .config import FSPConfig
 
 METRICS = ["iteration", "best_return", "best_distance", "best_validation_return", "best_validation_distance",
            "validated", "best_score", "best_validation_score", "batch_best_return", "batch_mean_return",
            "batch_mean_distance", "quantile_return", "entropy", "loss", "seconds", "env_steps", "cache_hits",
-           "phase_pattern", "phase", "wall_seconds", "fitted", "fit_validation_distance"]
+           "phase_pattern", "phase", "wall_seconds", "fitted", "fit_validation_distance", "confirmed"]
 LEARNABLE = list(PATTERNS)
 
 
@@ -94,9 +95,8 @@ class FSPTrainer(Trainer):
         seeds = tuple(int(s) for s in np.random.SeedSequence(cfg.seed).generate_state(cfg.episodes) % (2 ** 31))
         spec = EnvSpec(cfg.legs, cfg.period, cfg.torque_cost)
         self.evaluator = JointEvaluator(spec, seeds, max_steps=cfg.episode_steps, stall_steps=cfg.stall_steps)
-        held_out = np.random.SeedSequence([cfg.seed, 1]).generate_state(cfg.validate_episodes) % (2 ** 31)
-        self.validator = JointEvaluator(spec, tuple(int(s) for s in held_out), max_steps=MAX_EPISODE_STEPS,
-                                        stall_steps=cfg.stall_steps)
+        self.held_out = HeldOut(spec, cfg.seed, cfg.validate_episodes, cfg.confirm_episodes, cfg.stall_steps,
+                                cfg.objective)
         self.spec = spec
         self.iteration = 0
         self.best: dict | None = None
@@ -144,7 +144,7 @@ class FSPTrainer(Trainer):
     def step(self) -> dict:
         a = self.config
         t0 = time.perf_counter()
-        steps0 = self.evaluator.env_steps + self.validator.env_steps + self.fit_env_steps
+        steps0 = self.evaluator.env_steps + self.held_out.env_steps + self.fit_env_steps
         hits0 = self.evaluator.cache_hits
         samples = self.generator.sample(a.batch_size, a.entropy_gamma, self.torch_gen)
         phases, ph_logp, ph_ent, ph_names = self._sample_phases(a.batch_size)
@@ -174,10 +174,10 @@ class FSPTrainer(Trainer):
                 "batch_mean_distance": float(D.mean()), "quantile_return": r_eps,
                 "entropy": float(samples.entropy.detach().mean()), "loss": float(loss.detach()),
                 "seconds": time.perf_counter() - t0,
-                "env_steps": self.evaluator.env_steps + self.validator.env_steps + self.fit_env_steps - steps0,
+                "env_steps": self.evaluator.env_steps + self.held_out.env_steps + self.fit_env_steps - steps0,
                 "cache_hits": self.evaluator.cache_hits - hits0,
                 "phase_pattern": max(set(ph_names), key=ph_names.count), "phase": "search",
-                "fitted": fitted, "fit_validation_distance": fit_distance}
+                "fitted": fitted, "fit_validation_distance": fit_distance, "confirmed": self.held_out.confirmed}
 
     # -- constant fitting ---------------------------------------------------------------------------
     def _fit_score(self, fit_id: int, phases: list[float] | None) -> "Callable":
@@ -222,8 +222,8 @@ class FSPTrainer(Trainer):
             for _ in range(a.fit_steps):
                 fitter.step(score)
             policy = fitter.policy()
-            held_out = self.validator.results([policy], [phases[i]])[0]
-            val_score = float(selection_score([held_out], a.objective)[0])
+            scores, judged = self.held_out.judge([policy], [phases[i]], self._bar())
+            val_score, held_out = float(scores[0]), judged[0]
             S[i] = max(S[i], val_score)
             best_distance = max(best_distance or -np.inf, held_out.distance)
             self._offer(policy, phases[i], names[i], fitter, val_score, held_out)
@@ -251,15 +251,15 @@ class FSPTrainer(Trainer):
         """One ARS step on the best structure; every ``--validate-every`` steps the fit is validated."""
         a = self.config
         t0 = time.perf_counter()
-        steps0 = self.fit_env_steps + self.validator.env_steps
+        steps0 = self.fit_env_steps + self.held_out.env_steps
         fitter = self.polisher
         stats = fitter.step(self._fit_score(self.polish_id, self.best["phases"]))
         self.polish_steps += 1
         validated, distance = 0, ""
         if self.polish_steps % a.validate_every == 0:
             policy = fitter.policy()
-            held_out = self.validator.results([policy], [self.best["phases"]])[0]
-            val_score = float(selection_score([held_out], a.objective)[0])
+            scores, judged = self.held_out.judge([policy], [self.best["phases"]], self._bar())
+            val_score, held_out = float(scores[0]), judged[0]
             self._offer(policy, self.best["phases"], self.best["pattern"], fitter, val_score, held_out)
             validated, distance = 1, held_out.distance
         best = self.best
@@ -269,9 +269,9 @@ class FSPTrainer(Trainer):
                 "best_score": best["score"], "best_validation_score": best.get("validation_score", ""),
                 "batch_best_return": "", "batch_mean_return": "", "batch_mean_distance": "",
                 "quantile_return": stats["best"], "entropy": "", "loss": "", "seconds": time.perf_counter() - t0,
-                "env_steps": self.fit_env_steps + self.validator.env_steps - steps0, "cache_hits": 0,
+                "env_steps": self.fit_env_steps + self.held_out.env_steps - steps0, "cache_hits": 0,
                 "phase_pattern": best["pattern"], "phase": "polish", "fitted": 1,
-                "fit_validation_distance": distance}
+                "fit_validation_distance": distance, "confirmed": self.held_out.confirmed}
 
     def _select(self, tokens: list, phases: list, names: list[str], S: np.ndarray, R: np.ndarray,
                 D: np.ndarray) -> int:
@@ -296,14 +296,17 @@ class FSPTrainer(Trainer):
                 chosen.append(i)
         if not chosen:
             return 0
-        held_out = self.validator.results([tokens[i] for i in chosen], [phases[i] for i in chosen])
-        VS = selection_score(held_out, a.objective)
+        VS, held_out = self.held_out.judge([tokens[i] for i in chosen], [phases[i] for i in chosen], self._bar())
         self.validated_train_scores.extend(float(S[i]) for i in chosen)
         k = int(np.argmax(VS))
         if self.best is None or VS[k] > self.best["validation_score"]:
             i = chosen[k]
             self._set_best(tokens[i], phases[i], names[i], S[i], R[i], D[i], VS[k], held_out[k])
         return len(chosen)
+
+    def _bar(self) -> float:
+        """The held-out score a candidate must beat to become the best."""
+        return self.best.get("validation_score", -np.inf) if self.best else -np.inf
 
     def _set_best(self, tokens, phases, name, score, ret, dist, val_score=None, val: Result | None = None) -> None:
         self.best = {"score": float(score), "return": float(ret), "distance": float(dist), "expressions": tokens,
@@ -339,7 +342,8 @@ class FSPTrainer(Trainer):
         state = {"iteration": self.iteration, "best": self.best, "generator": self.generator.state_dict(),
                  "phase_logits": self.phase_logits.detach().clone(), "optim": self.optim.state_dict(),
                  "torch_rng": torch.get_rng_state(), "sample_rng": self.torch_gen.get_state(),
-                 "cache": cache_to_json(self.evaluator.cache), "validation_cache": cache_to_json(self.validator.cache),
+                 "cache": cache_to_json(self.evaluator.cache), "validation_cache": cache_to_json(self.held_out.screen.cache),
+                 "confirm_cache": cache_to_json(self.held_out.confirmer.cache), "confirmed": self.held_out.confirmed,
                  "validated_train_scores": self.validated_train_scores, "config": asdict(self.config),
                  "fitted": sorted(self.fitted, key=repr), "fits": self.fits, "phase": self.phase, "wall": self.wall,
                  "walked_at": self.walked_at, "fit_env_steps": self.fit_env_steps,
@@ -380,7 +384,9 @@ class FSPTrainer(Trainer):
         torch.set_rng_state(state["torch_rng"])
         self.torch_gen.set_state(state["sample_rng"])
         self.evaluator.cache = cache_from_json(state["cache"])
-        self.validator.cache = cache_from_json(state["validation_cache"])
+        self.held_out.screen.cache = cache_from_json(state["validation_cache"])
+        self.held_out.confirmer.cache = cache_from_json(state.get("confirm_cache", "[]"))
+        self.held_out.confirmed = int(state.get("confirmed", 0))
         self.validated_train_scores = list(state["validated_train_scores"])
         self.fitted = {(tuple(map(tuple, s)), None if p is None else tuple(p)) for s, p in state["fitted"]}
         self.fits, self.phase, self.wall = state["fits"], state["phase"], state["wall"]
@@ -391,7 +397,7 @@ class FSPTrainer(Trainer):
 
     # -- the run loop's hooks (train/base.py) -------------------------------------------------------
     def start(self) -> None:
-        self.evaluator.backend = self.validator.backend = make_backend(self.config.workers, self.config.backend, self.config.address or None)
+        self.evaluator.backend = self.held_out.backend = make_backend(self.config.workers, self.config.backend, self.config.address or None)
 
     def close(self) -> None:
         self.evaluator.backend.close()

@@ -8,7 +8,7 @@ from dataclasses import dataclass
 from ...errors import FspgenError
 from ...spec import DEFAULT_PERIOD, TORQUE_COSTS
 from ..config import TrainConfig, at_least, option
-from ..objectives import OBJECTIVES
+from ..objectives import CONFIRM_EPISODES, CONFIRM_HELP, OBJECTIVES
 
 
 @dataclass
@@ -29,6 +29,7 @@ class LinearConfig(TrainConfig):
                                 "costing 30 instead of 100 (bench/fit_ab.py's best for linear laws)",
                                 choices=OBJECTIVES, fixed=True)
     validate_episodes: int = option(8, "held-out full episodes that pick the best policy", fixed=True)
+    confirm_episodes: int = option(CONFIRM_EPISODES, CONFIRM_HELP, fixed=True)
     validate_every: int = option(5, "validate the current law every this many steps", fixed=True)
     phases: str = option("alternating", "Dim-X phases: a pattern or comma-separated radians", fixed=True)
     period: int = option(DEFAULT_PERIOD, "clock period in steps", fixed=True)
@@ -39,7 +40,7 @@ class LinearConfig(TrainConfig):
         super().check()
         at_least(self, 1, "ars_steps", "ars_directions", "ars_keep", "ars_episodes", "validate_episodes",
                  "validate_every", "period")
-        at_least(self, 0, "stall_steps")
+        at_least(self, 0, "stall_steps", "confirm_episodes")
         if self.ars_keep > self.ars_directions:
             raise FspgenError(f"--ars-keep {self.ars_keep} exceeds --ars-directions {self.ars_directions}")
         for name in ("ars_step_size", "ars_noise"):

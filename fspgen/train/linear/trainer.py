@@ -24,9 +24,10 @@ from ...errors import FspgenError
 from ...policy import Policy
 from ...spec import LEG_ACT_DIM, LEG_OBS_DIM, MAX_EPISODE_STEPS, act_dim, obs_dim
 from ..base import Trainer
-from ..evaluator import EnvSpec, JointEvaluator, Result, make_backend
+from ..evaluator import EnvSpec, JointEvaluator, make_backend
 from ..fitting import ARSConfig, ARSFitter, parametrize
-from ..objectives import objective, selection_score
+from ..objectives import objective
+from ..selection import HeldOut
 from .config import LinearConfig
 
 METRICS = ["iteration", "ars_mean", "ars_best", "best_validation_return", "best_validation_distance",
@@ -74,16 +75,14 @@ class LinearTrainer(Trainer):
         self.fitter = ARSFitter(template, theta, ARSConfig(c.ars_directions, c.ars_keep, c.ars_step_size,
                                                            c.ars_noise), seed=c.seed)
         self.spec = EnvSpec(c.legs, c.period, c.torque_cost)
-        held_out = np.random.SeedSequence([c.seed, 1]).generate_state(c.validate_episodes) % (2 ** 31)
-        self.validator = JointEvaluator(self.spec, tuple(int(s) for s in held_out), max_steps=MAX_EPISODE_STEPS,
-                                        stall_steps=c.stall_steps)
+        self.held_out = HeldOut(self.spec, c.seed, c.validate_episodes, c.confirm_episodes, c.stall_steps, SELECTION)
         self.backend = None
         self.best: dict | None = None
         self.env_steps = 0
 
     # -- the run loop's hooks ---------------------------------------------------------------------
     def start(self) -> None:
-        self.backend = self.validator.backend = make_backend(self.config.workers, self.config.backend, self.config.address or None)
+        self.backend = self.held_out.backend = make_backend(self.config.workers, self.config.backend, self.config.address or None)
 
     def close(self) -> None:
         if self.backend is not None:
@@ -102,14 +101,15 @@ class LinearTrainer(Trainer):
     def iterate(self) -> dict:
         c = self.config
         t0 = time.perf_counter()
-        steps0 = self.env_steps + self.validator.env_steps
+        steps0 = self.env_steps + self.held_out.env_steps
         stats = self.fitter.step(self._score)
         self.iteration += 1
         validated = 0
         if self.iteration % c.validate_every == 0 or self.best is None:
             policy = self.fitter.policy()
-            held: Result = self.validator.results([policy], [self.phases])[0]
-            score = float(selection_score([held], SELECTION)[0])
+            bar = self.best["validation_score"] if self.best else -np.inf
+            scores, judged = self.held_out.judge([policy], [self.phases], bar)
+            score, held = float(scores[0]), judged[0]
             validated = 1
             if self.best is None or score > self.best["validation_score"]:
                 self.best = {"expressions": policy, "validation_score": score, "validation_return": held.ret,
@@ -120,7 +120,7 @@ class LinearTrainer(Trainer):
                 "best_validation_return": best["validation_return"],
                 "best_validation_distance": best["validation_distance"],
                 "best_validation_score": best["validation_score"], "validated": validated,
-                "seconds": time.perf_counter() - t0, "env_steps": self.env_steps + self.validator.env_steps - steps0}
+                "seconds": time.perf_counter() - t0, "env_steps": self.env_steps + self.held_out.env_steps - steps0}
 
     def done(self) -> str | None:
         return "ARS steps done" if self.iteration >= self.config.ars_steps else None

@@ -1,0 +1,80 @@
+"""Which policy the user gets: held-out judgement in two stages, shared by the FSP, DSP and linear trainers.
+
+A trainer compares many candidates (batch leaders, ARS iterates every few steps) with the best so
+far on the same held-out seeds. With 8 seeds that comparison has a winner's curse: the candidate
+that wins is often the one that was lucky on those 8 terrains, and a gait that falls in 1 of 10
+episodes passes 8 seeds without a fall 43 % of the time (0.9⁸). So a candidate that *screens* above
+the best on the first ``episodes`` seeds is *confirmed* on ``confirm`` more, and is judged by all
+of them together; the best policy's score is always such a confirmed score. The screen stays cheap
+(most candidates stop there); the confirmation costs full episodes only for would-be winners.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from ..spec import MAX_EPISODE_STEPS
+from .evaluator import Backend, EnvSpec, JointEvaluator, Result
+from .objectives import selection_score
+
+SCREEN_STREAM, CONFIRM_STREAM = 1, 4
+"""SeedSequence streams ``[seed, stream]`` of the screen and confirmation terrains (training uses 0, ARS 2)."""
+
+
+def held_out_seeds(seed: int, stream: int, n: int) -> tuple[int, ...]:
+    return tuple(int(s) for s in np.random.SeedSequence([seed, stream]).generate_state(n) % (2 ** 31)) if n else ()
+
+
+def pooled(a: Result, n_a: int, b: Result, n_b: int) -> Result:
+    """The Result of ``n_a`` episodes and ``n_b`` more, as if run together (Result holds means)."""
+    n = n_a + n_b
+
+    def mean(x: float, y: float) -> float:
+        return (x * n_a + y * n_b) / n
+
+    return Result(mean(a.ret, b.ret), mean(a.distance, b.distance), a.steps + b.steps, mean(a.falls, b.falls))
+
+
+class HeldOut:
+    """Screen on ``episodes`` held-out seeds, confirm would-be winners on ``confirm`` more."""
+
+    def __init__(self, spec: EnvSpec, seed: int, episodes: int, confirm: int, stall_steps: int, kind: str) -> None:
+        self.kind = kind
+        self.episodes, self.confirm = episodes, confirm
+        self.screen = JointEvaluator(spec, held_out_seeds(seed, SCREEN_STREAM, episodes), max_steps=MAX_EPISODE_STEPS,
+                                     stall_steps=stall_steps)
+        self.confirmer = JointEvaluator(spec, held_out_seeds(seed, CONFIRM_STREAM, confirm),
+                                        max_steps=MAX_EPISODE_STEPS, stall_steps=stall_steps)
+        self.confirmed = 0
+
+    @property
+    def evaluators(self) -> tuple[JointEvaluator, JointEvaluator]:
+        return self.screen, self.confirmer
+
+    @property
+    def backend(self) -> Backend:
+        return self.screen.backend
+
+    @backend.setter
+    def backend(self, backend: Backend) -> None:
+        self.screen.backend = self.confirmer.backend = backend
+
+    @property
+    def env_steps(self) -> int:
+        return self.screen.env_steps + self.confirmer.env_steps
+
+    def judge(self, policies: Sequence, phases: Sequence, bar: float) -> tuple[np.ndarray, list[Result]]:
+        """Selection scores and Results of ``policies``; every one that screens above ``bar`` (the best's
+        score) is confirmed, and its score and Result are those of all its held-out episodes."""
+        results = self.screen.results(policies, phases)
+        scores = selection_score(results, self.kind)
+        above = [i for i, s in enumerate(scores) if s > bar]
+        if self.confirm and above:
+            more = self.confirmer.results([policies[i] for i in above], [phases[i] for i in above])
+            self.confirmed += len(above)
+            for i, extra in zip(above, more):
+                results[i] = pooled(results[i], self.episodes, extra, self.confirm)
+            scores = selection_score(results, self.kind)
+        return scores, results
