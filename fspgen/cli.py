@@ -67,7 +67,7 @@ def _cmd_export(args: argparse.Namespace) -> int:
     from .policy import load_policy
 
     for path in export(load_policy(args.policy), args.lang, Path(args.output), args.prefix, source=args.policy,
-                       layout=args.layout):
+                       layout=args.layout, math=args.math):
         print(path)
     return 0
 
@@ -79,7 +79,7 @@ def _cmd_verify(args: argparse.Namespace) -> int:
     if args.episodes < 0:
         raise FspgenError(f"--episodes must be at least 0, got {args.episodes}")
     return verify(load_policy(args.policy), args.lang, args.json, seeds=args.seeds, mcu_targets=tuple(args.target),
-                  episodes=args.episodes)
+                  episodes=args.episodes, math=args.math)
 
 
 def _cmd_mcu(args: argparse.Namespace) -> int:
@@ -87,7 +87,8 @@ def _cmd_mcu(args: argparse.Namespace) -> int:
     from .policy import load_policy
 
     out = Path(args.output)
-    paths = project(load_policy(args.policy), args.target, out, source=args.policy, count=args.vectors)
+    paths = project(load_policy(args.policy), args.target, out, source=args.policy, count=args.vectors,
+                    math=args.math)
     if not args.run:
         for path in paths:
             print(path)
@@ -122,7 +123,12 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return run_training(args)
 
 
+MATH_HELP = ("C: libm (default), or fast: table-driven sin/cos/exp/log within 1e-6 of libm, several times "
+             "fewer cycles on an AVR (see README)")
+
+
 def build_parser() -> argparse.ArgumentParser:
+    from .export.fastmath import MATHS
     from .export.targets import names as languages
     from .harness.mcu.targets import TARGETS
     from .spec import MAX_EPISODE_STEPS
@@ -155,6 +161,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--prefix", default="fsp_policy")
     p.add_argument("--layout", choices=("plain", "cmake"), default="plain",
                    help="cmake: also a CMakeLists.txt with a library target and an arm-none-eabi toolchain file")
+    p.add_argument("--math", choices=MATHS, default="libm", help=MATH_HELP)
     p.set_defaults(func=_cmd_export)
 
     p = sub.add_parser("verify", help="exported controller vs reference, open and closed loop")
@@ -165,6 +172,7 @@ def build_parser() -> argparse.ArgumentParser:
                    "reference on the same seeds and compare the distance distributions (e.g. 100)")
     p.add_argument("--target", action="append", default=[], choices=sorted(TARGETS),
                    help="also run the test vectors on this emulated microcontroller (repeatable)")
+    p.add_argument("--math", choices=MATHS, default="libm", help=MATH_HELP)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_verify)
 
@@ -174,6 +182,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-o", "--output", required=True, help="project folder")
     p.add_argument("--vectors", type=int, default=32, help="test vectors to embed (capped by the target's flash)")
     p.add_argument("--run", action="store_true", help="build it and run it on the emulator now")
+    p.add_argument("--math", choices=MATHS, default="libm", help=MATH_HELP)
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_mcu)
 

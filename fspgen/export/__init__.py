@@ -22,25 +22,30 @@ __all__ = ["export", "render", "targets"]
 
 
 def render(policy: "Policy", lang: str, prefix: str = "fsp_policy", source: str = "policy.json",
-           lowered: "Lowered | None" = None, layout: str = "plain") -> dict[str, str]:
+           lowered: "Lowered | None" = None, layout: str = "plain", math: str = "libm") -> dict[str, str]:
     """File name -> text of the ``lang`` export of ``policy`` (deterministic for a given policy)."""
     from ..nn_policy import NNPolicy
 
     if isinstance(policy, NNPolicy):
         from .nn import render_nn
 
+        if math != "libm":
+            from ..errors import FspgenError
+
+            raise FspgenError(f"--math {math} is for symbolic policies; a network's C export uses libm")
         return render_nn(policy, targets.get(lang), prefix, source, layout)
     from .emit import render_files
 
-    return render_files(policy, targets.get(lang), prefix, source, lowered, layout)
+    return render_files(policy, targets.get(lang), prefix, source, lowered, layout, math)
 
 
 def export(policy: "Policy", lang: str, out_dir: Path, prefix: str = "fsp_policy",
-           source: str = "policy.json", lowered: "Lowered | None" = None, layout: str = "plain") -> list[Path]:
+           source: str = "policy.json", lowered: "Lowered | None" = None, layout: str = "plain",
+           math: str = "libm") -> list[Path]:
     """Write the controller files into ``out_dir``; returns their paths.
 
     ``lowered`` lets a caller that exports one policy several times simplify it once.
     """
     from ..writing import write_files
 
-    return write_files(Path(out_dir), render(policy, lang, prefix, source, lowered, layout))
+    return write_files(Path(out_dir), render(policy, lang, prefix, source, lowered, layout, math))

@@ -111,8 +111,26 @@ def context(policy: Policy, target: ExportTarget, prefix: str, source: str, low:
     }
 
 
+def math_context(target: ExportTarget, math: str, ctx: dict) -> dict:
+    """Template variables of the math library choice (``--math``); the fast tables only for what the code calls."""
+    if math not in target.maths:
+        raise FspgenError(f"--math {math}: the {target.name} export offers {', '.join(target.maths)}")
+    if math != "fast":
+        return {"math": math}
+    from . import fastmath
+
+    if spec.ACTION_LOW != -spec.ACTION_HIGH:
+        raise FspgenError("--math fast clips on the bits and needs a symmetric action range")
+    code = "\n".join([*ctx["shared_lines"], *ctx["phase_lines"], *ctx["local_lines"], *ctx["outputs"]])
+    used = fastmath.used_functions(code)
+    for h in ctx["helpers"]:  # a protected helper the code calls brings the functions it calls
+        if re.search(rf"\b{h['name']}\(", code):
+            used |= fastmath.used_functions(h["body"])
+    return {"math": math, **fastmath.context(used), "one_bits": f"0x{fastmath.f32_bits(spec.ACTION_HIGH):08X}u"}
+
+
 def render_files(policy: Policy, target: ExportTarget, prefix: str, source: str,
-                 lowered: Lowered | None = None, layout: str = "plain") -> dict[str, str]:
+                 lowered: Lowered | None = None, layout: str = "plain", math: str = "libm") -> dict[str, str]:
     """File name -> text of ``target``'s export of ``policy`` (deterministic for a given policy)."""
     if layout not in target.layouts:
         raise FspgenError(f"--layout {layout}: the {target.name} export offers {', '.join(target.layouts)}")
@@ -120,6 +138,7 @@ def render_files(policy: Policy, target: ExportTarget, prefix: str, source: str,
     low = target.prepare(lowered or lower(policy))
     note = target.check(low)
     ctx = context(policy, target, prefix, source, low)
+    ctx |= math_context(target, math, ctx)
     if note:
         ctx["notes"].append(note)
     env = template_environment(target.template_dir)

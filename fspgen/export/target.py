@@ -45,6 +45,8 @@ class ExportTarget(ABC):
     template_dir: Path
     bench_label: str                           # the row name in ``fspgen bench``
     bench_key: str                             # its key in ``fspgen bench --json``
+    maths: tuple[str, ...] = ("libm",)
+    """--math choices: the language's own math library, and for C the fast tables (``export/fastmath.py``)."""
     layouts: dict[str, tuple[tuple[str, str], ...]] = {"plain": ()}
     """--layout name -> extra (template, file name) pairs, beside the controller files."""
 

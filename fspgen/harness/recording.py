@@ -37,9 +37,10 @@ def record(policy: Policy, seeds: int, steps: int = MAX_EPISODE_STEPS) -> tuple[
     return np.array(obs), np.array(ts, dtype=np.int64)
 
 
-def build_controller(policy: Policy, lang: str, workdir: Path, lowered: Lowered | None = None) -> Controller:
+def build_controller(policy: Policy, lang: str, workdir: Path, lowered: Lowered | None = None,
+                     math: str = "libm") -> Controller:
     """Export ``policy`` in ``lang`` into ``workdir`` and load it as a callable (obs, t) -> action."""
-    paths = exporter.export(policy, lang, workdir, PREFIX, lowered=lowered)
+    paths = exporter.export(policy, lang, workdir, PREFIX, lowered=lowered, math=math)
     return targets.get(lang).load(policy, paths, workdir, PREFIX)
 
 

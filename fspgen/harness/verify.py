@@ -118,28 +118,34 @@ def distribution(policy: Policy, controller, episodes: int, steps: int = MAX_EPI
 
 
 def verify(policy: Policy, lang: str = "all", as_json: bool = False, seeds: int = 3,
-           mcu_targets: tuple[str, ...] = (), episodes: int = 0) -> int:
+           mcu_targets: tuple[str, ...] = (), episodes: int = 0, math: str = "libm") -> int:
     """Run every check; print a table (or JSON); exit status 0 only if all pass.
 
     ``mcu_targets`` adds the on-target check of ``fspgen mcu`` for each named microcontroller;
-    ``episodes`` > 0 adds the closed-loop ``distribution`` check over that many episodes.
+    ``episodes`` > 0 adds the closed-loop ``distribution`` check over that many episodes; ``math``
+    is the C export's math library (a language without that choice is checked with its own, and
+    the rows of a ``fast`` export are named ``<lang>+fast``).
     """
     for name in mcu_targets:
         target(name)  # unknown names fail before any work
     langs = list(targets.names()) if lang == "all" else [targets.get(lang).name]
+    if lang != "all" and math not in targets.get(lang).maths:
+        raise FspgenError(f"--math {math}: the {lang} export offers {', '.join(targets.get(lang).maths)}")
     obs, ts = record(policy, seeds)
     low = lower(policy) if hasattr(policy, "program") else None  # symbolic: simplified once for every backend
     report: dict = {"legs": policy.legs, "recorded_observations": len(obs), "checks": {}}
     with tempfile.TemporaryDirectory(prefix="fspgen-verify-") as tmp:
         for name in langs:
-            controller = build_controller(policy, name, Path(tmp) / name, low)
-            report["checks"][name] = {"open_loop": open_loop(policy, controller, obs, ts),
-                                      "closed_loop": closed_loop(policy, controller)}
+            lib = math if math in targets.get(name).maths else "libm"
+            row = name if lib == "libm" else f"{name}+{lib}"
+            controller = build_controller(policy, name, Path(tmp) / name, low, math=lib)
+            report["checks"][row] = {"open_loop": open_loop(policy, controller, obs, ts),
+                                     "closed_loop": closed_loop(policy, controller)}
             if episodes:
-                report["checks"][name]["distribution"] = distribution(policy, controller, episodes)
+                report["checks"][row]["distribution"] = distribution(policy, controller, episodes)
         for name in mcu_targets:
             folder = Path(tmp) / name
-            project(policy, name, folder, lowered=low, recording=(obs, ts))
+            project(policy, name, folder, lowered=low, recording=(obs, ts), math=math)
             result = run_project(folder, name)
             result["details"] = describe(result)
             report["checks"][f"mcu:{name}"] = {"on_target": result}

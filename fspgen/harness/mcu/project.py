@@ -67,7 +67,7 @@ def _float_row(values: np.ndarray) -> str:
 
 def project(policy: Policy, target_name: str, out_dir: Path, source: str = "policy.json", count: int = 32,
             obs: np.ndarray | None = None, ts: np.ndarray | None = None, lowered: Lowered | None = None,
-            recording: tuple[np.ndarray, np.ndarray] | None = None) -> list[Path]:
+            recording: tuple[np.ndarray, np.ndarray] | None = None, math: str = "libm") -> list[Path]:
     """Write the complete project for ``target_name`` into ``out_dir``; returns the files written."""
     tgt = target(target_name)
     check_fits(policy, tgt)
@@ -81,7 +81,7 @@ def project(policy: Policy, target_name: str, out_dir: Path, source: str = "poli
     else:
         low = lowered or lower(policy)
         digest = low.digest
-    files: dict[str, str | bytes] = dict(render(policy, "c", PREFIX, source, lowered=low))
+    files: dict[str, str | bytes] = dict(render(policy, "c", PREFIX, source, lowered=low, math=math))
     t, o, a = make_vectors(policy, tgt, count, obs, ts, recording)
     env = template_environment(MCU_DIR)
     ctx = {"prefix": PREFIX, "PREFIX": PREFIX.upper(), "version": __version__, "target": tgt.name,

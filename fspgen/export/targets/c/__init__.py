@@ -30,6 +30,7 @@ class CTarget(ExportTarget):
     template_dir = Path(__file__).parent / "templates"
     bench_label = "C (gcc -O2)"
     bench_key = "c_host_O2"
+    maths = ("libm", "fast")
     layouts = {"plain": (), "cmake": (("CMakeLists.txt.j2", "CMakeLists.txt"),
                                        ("cmake/arm-none-eabi.cmake.j2", "cmake/arm-none-eabi.cmake"))}
 
