@@ -159,8 +159,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--lang", choices=languages(), required=True)
     p.add_argument("-o", "--output", default="exports/policy")
     p.add_argument("--prefix", default="fsp_policy")
-    p.add_argument("--layout", choices=("plain", "cmake"), default="plain",
-                   help="cmake: also a CMakeLists.txt with a library target and an arm-none-eabi toolchain file")
+    p.add_argument("--layout", choices=("plain", "cmake", "arduino"), default="plain",
+                   help="cmake: also a CMakeLists.txt with a library target and an arm-none-eabi toolchain file; "
+                   "arduino: an Arduino library (library.properties, src/, examples/Walk/Walk.ino)")
     p.add_argument("--math", choices=MATHS, default="libm", help=MATH_HELP)
     p.set_defaults(func=_cmd_export)
 

@@ -1,6 +1,6 @@
-"""Firmware packaging: the CMake layout configures and builds with real cmake, for the host and for ARM."""
+"""Firmware packaging: the CMake layout configures and builds with real cmake, for the host and for ARM; the
+Arduino layout is an Arduino library whose example builds headless with Debian's arduino-builder."""
 
-import shutil
 import subprocess
 
 import pytest
@@ -30,7 +30,6 @@ def _cmake(*args, cwd):
     assert r.returncode == 0, r.stdout[-2000:] + r.stderr[-2000:]
 
 
-@pytest.mark.skipif(shutil.which("cmake") is None, reason="cmake is installed by make test")
 def test_cmake_layout_links_into_a_host_program_and_cross_builds(tmp_path):
     policy = hand_gait(2)
     export(policy, "c", tmp_path / "ctrl", layout="cmake")
@@ -49,3 +48,20 @@ def test_cmake_layout_links_into_a_host_program_and_cross_builds(tmp_path):
     lib = ctrl / "build-arm" / "libfsp_policy.a"
     info = subprocess.run(["arm-none-eabi-objdump", "-f", str(lib)], capture_output=True, text=True).stdout
     assert "elf32-littlearm" in info
+
+
+def test_arduino_layout_is_a_library_whose_example_builds_for_uno_and_mega(tmp_path):
+    from fspgen.harness.toolchain import arduino_compile
+
+    libs = tmp_path / "libraries"
+    written = export(hand_gait(2), "c", libs / "walker2", prefix="walker2", layout="arduino")
+    assert sorted(p.relative_to(libs / "walker2").as_posix() for p in written) == [
+        "examples/Walk/Walk.ino", "library.properties", "src/walker2.c", "src/walker2.h"]
+    props = (libs / "walker2" / "library.properties").read_text()
+    assert "name=walker2\n" in props and "includes=walker2.h\n" in props
+    export(hand_gait(64), "c", libs / "walker64", prefix="walker64", layout="arduino", math="fast")
+    uno = arduino_compile(libs / "walker2" / "examples" / "Walk" / "Walk.ino", libs, "uno", tmp_path / "b-uno")
+    mega = arduino_compile(libs / "walker64" / "examples" / "Walk" / "Walk.ino", libs, "mega", tmp_path / "b-mega")
+    assert "Sketch uses" in uno and "Maximum is 32256 bytes" in uno
+    assert "Sketch uses" in mega and "Maximum is 253952 bytes" in mega
+    assert (tmp_path / "b-mega" / "Walk.ino.hex").stat().st_size > 0

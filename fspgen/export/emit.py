@@ -21,7 +21,7 @@ from ..policy import Policy
 from ..symbolic.tokens import OPERATORS
 from .lowering import Lowered, lower, phase_table
 from .printer import ExprPrinter
-from .target import ExportTarget
+from .target import ExportTarget, Layout
 
 
 _SAFE = re.compile(r"[^A-Za-z0-9._+-]")
@@ -132,8 +132,7 @@ def math_context(target: ExportTarget, math: str, ctx: dict) -> dict:
 def render_files(policy: Policy, target: ExportTarget, prefix: str, source: str,
                  lowered: Lowered | None = None, layout: str = "plain", math: str = "libm") -> dict[str, str]:
     """File name -> text of ``target``'s export of ``policy`` (deterministic for a given policy)."""
-    if layout not in target.layouts:
-        raise FspgenError(f"--layout {layout}: the {target.name} export offers {', '.join(target.layouts)}")
+    packaging = target.layout(layout)
     target.check_prefix(prefix)
     low = target.prepare(lowered or lower(policy))
     note = target.check(low)
@@ -143,4 +142,10 @@ def render_files(policy: Policy, target: ExportTarget, prefix: str, source: str,
         ctx["notes"].append(note)
     env = template_environment(target.template_dir)
     files = {prefix + suffix: env.get_template(tpl).render(**ctx) for tpl, suffix in target.files}
-    return files | {name: env.get_template(tpl).render(**ctx) for tpl, name in target.layouts[layout]}
+    return packaged(packaging, files, env, ctx)
+
+
+def packaged(layout: Layout, files: dict[str, str], env: jinja2.Environment, ctx: dict) -> dict[str, str]:
+    """The controller files moved into the layout's source folder, and the layout's own files beside them."""
+    return ({layout.place(name): text for name, text in files.items()}
+            | {name: env.get_template(tpl).render(**ctx) for tpl, name in layout.extra})

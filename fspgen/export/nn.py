@@ -14,7 +14,7 @@ from pathlib import Path
 from .. import __version__, spec
 from ..errors import FspgenError
 from ..nn_policy import NNPolicy
-from .emit import comment_text, table_rows, template_environment
+from .emit import comment_text, packaged, table_rows, template_environment
 from .target import ExportTarget
 
 NN_TEMPLATES = {"c": (("policy.h.j2", ".h"), ("nn_policy.c.j2", ".c")), "python": (("nn_policy.py.j2", ".py"),)}
@@ -52,11 +52,9 @@ def render_nn(policy: NNPolicy, target: ExportTarget, prefix: str, source: str, 
     files = NN_TEMPLATES.get(target.name)
     if files is None:
         raise FspgenError(f"the {target.name} target cannot export neural-network policies")
-    if layout not in target.layouts:
-        raise FspgenError(f"--layout {layout}: the {target.name} export offers {', '.join(target.layouts)}")
+    packaging = target.layout(layout)
     target.check_prefix(prefix)
     ctx = context(policy, target, prefix, source)
     env = template_environment(target.template_dir)
     out = {prefix + suffix: env.get_template(tpl).render(**ctx) for tpl, suffix in files}
-    return out | {name: env.get_template(tpl).render(**(ctx | target.extra_context(policy, prefix)))
-                  for tpl, name in target.layouts[layout]}
+    return packaged(packaging, out, env, ctx | target.extra_context(policy, prefix))

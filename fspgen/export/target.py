@@ -14,6 +14,7 @@ from __future__ import annotations
 import keyword
 import re
 from abc import ABC, abstractmethod
+from dataclasses import dataclass
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -35,6 +36,21 @@ _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*\Z")
 MAX_PREFIX = 40
 
 
+@dataclass(frozen=True)
+class Layout:
+    """How a ``--layout`` packages an export: extra files rendered from templates, and the folder the
+    controller files go in (an Arduino library keeps its sources in ``src/``)."""
+
+    extra: tuple[tuple[str, str], ...] = ()   # (template in templates/, file name)
+    source_dir: str = ""
+
+    def place(self, name: str) -> str:
+        return f"{self.source_dir}/{name}" if self.source_dir else name
+
+
+PLAIN = Layout()
+
+
 class ExportTarget(ABC):
     """One output language. Subclasses set the class attributes and implement the hooks."""
 
@@ -47,8 +63,15 @@ class ExportTarget(ABC):
     bench_key: str                             # its key in ``fspgen bench --json``
     maths: tuple[str, ...] = ("libm",)
     """--math choices: the language's own math library, and for C the fast tables (``export/fastmath.py``)."""
-    layouts: dict[str, tuple[tuple[str, str], ...]] = {"plain": ()}
-    """--layout name -> extra (template, file name) pairs, beside the controller files."""
+    layouts: dict[str, "Layout"] = {}
+    """--layout name -> what that layout adds (``plain``, the controller files alone, is always offered)."""
+
+    def layout(self, name: str) -> Layout:
+        """The ``--layout`` called ``name``, or a one-line error naming the ones offered."""
+        offered = {"plain": PLAIN, **self.layouts}
+        if name not in offered:
+            raise FspgenError(f"--layout {name}: the {self.name} export offers {', '.join(offered)}")
+        return offered[name]
 
     # -- spelling hooks ---------------------------------------------------------------------------
     @abstractmethod

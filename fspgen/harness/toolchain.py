@@ -42,6 +42,28 @@ def build_shared(c_file: Path, out: Path, cc: str = "gcc") -> Path:
     return out
 
 
+ARDUINO_HARDWARE = Path("/usr/share/arduino/hardware")   # Debian's arduino-core-avr
+ARDUINO_BUILDER_DIR = Path("/usr/share/arduino-builder")  # its platform.txt names arduino-ctags
+BOARDS = {"uno": "arduino:avr:uno", "mega": "arduino:avr:mega:cpu=atmega2560"}
+
+
+def arduino_compile(sketch: Path, libraries: Path, board: str, build_dir: Path) -> str:
+    """Build ``sketch`` headless with Debian's arduino-builder; returns its size report.
+
+    Debian 12's arduino-core-avr 1.8.7 uses ``DECIMAL_DIG`` in WString.cpp, which its avr-gcc 5.4
+    does not define for C++, so the core fails to build as packaged: the flag supplies avr's value
+    (float and double are both 32-bit there)."""
+    require("arduino-builder", "arduino-builder arduino-core-avr")
+    if not ARDUINO_HARDWARE.is_dir():
+        raise FspgenError(f"{ARDUINO_HARDWARE} not found; " + APT_HINT.format(pkg="arduino-core-avr"))
+    build_dir.mkdir(parents=True, exist_ok=True)
+    out = run(["arduino-builder", "-compile", "-hardware", str(ARDUINO_HARDWARE), "-hardware", str(ARDUINO_BUILDER_DIR),
+               "-tools", str(ARDUINO_BUILDER_DIR), "-libraries", str(libraries), "-fqbn", BOARDS[board],
+               "-build-path", str(build_dir), "-prefs", "compiler.cpp.extra_flags=-DDECIMAL_DIG=9", str(sketch)],
+              f"arduino-builder {sketch.name} for {board}")
+    return "\n".join(ln for ln in out.splitlines() if ln.startswith(("Sketch uses", "Global variables")))
+
+
 class HostController:
     """An exported C controller loaded with ctypes: ``controller(obs, t) -> action``."""
 

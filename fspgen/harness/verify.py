@@ -26,6 +26,7 @@ import numpy as np
 
 from ..export import targets
 from ..export.lowering import lower
+from ..errors import FspgenError
 from ..policy import Policy
 from ..rollout import rollout
 from ..spec import MAX_EPISODE_STEPS

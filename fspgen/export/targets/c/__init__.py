@@ -15,7 +15,7 @@ import numpy as np
 from ....errors import FspgenError
 from ....harness.toolchain import STRICT_FLAGS, HostController, build_shared, require, run
 from ....symbolic.syntax import C99
-from ...target import Controller, ExportTarget
+from ...target import Controller, ExportTarget, Layout
 
 RESERVED = frozenset("""auto break case char const continue default do double else enum extern float for goto if
 inline int long register restrict return short signed sizeof static struct switch typedef union unsigned void
@@ -31,8 +31,10 @@ class CTarget(ExportTarget):
     bench_label = "C (gcc -O2)"
     bench_key = "c_host_O2"
     maths = ("libm", "fast")
-    layouts = {"plain": (), "cmake": (("CMakeLists.txt.j2", "CMakeLists.txt"),
-                                       ("cmake/arm-none-eabi.cmake.j2", "cmake/arm-none-eabi.cmake"))}
+    layouts = {"cmake": Layout((("CMakeLists.txt.j2", "CMakeLists.txt"),
+                                ("cmake/arm-none-eabi.cmake.j2", "cmake/arm-none-eabi.cmake"))),
+               "arduino": Layout((("arduino/library.properties.j2", "library.properties"),
+                                  ("arduino/Walk.ino.j2", "examples/Walk/Walk.ino")), source_dir="src")}
 
     def decl(self, name: str, value: str) -> str:
         return f"const float {name} = {value};"
