@@ -9,6 +9,7 @@ import pytest
 
 from fspgen.export import export, render
 from fspgen.gaits import hand_gait
+from fspgen.policy import Policy
 from fspgen.harness.toolchain import STRICT_FLAGS, HostController, build_shared
 from fspgen.harness.recording import T_MAX, build_controller, record
 from fspgen.harness.verify import closed_loop
@@ -45,7 +46,11 @@ def test_generated_files_are_deterministic_and_documented():
     assert "M_PI" not in c and "sha256" in c
     assert "double" not in c.split("#else", 1)[1]  # only the avr-libc wrappers name double
     assert "static const float FSP_POLICY_PHASE_COS[4]" in c and "FSP_POLICY_PHASE_SIN[4]" in c
-    assert c.count("f32_sin(theta)") == 1 and "f32_sin(theta +" not in c  # one sinf per step, not per leg
+    # the clock: a table read per step (period 60 <= 256), not a sinf per step, let alone per leg
+    assert "FSP_POLICY_CLOCK_SIN[60]" in c and c.count("= fsp_policy_clock_sin(t);") == 1 and "f32_sin(theta" not in c
+    long_period = render(Policy(legs=4, expressions=PROTECTED.expressions, dimx=True, phases=PROTECTED.phases,
+                                period=300), "c")["fsp_policy.c"]
+    assert "CLOCK_SIN[" not in long_period and "f32_sin((float)(t % FSP_POLICY_PERIOD)" in long_period
     assert "fsp_policy_div" in c and "0.0009765625F" in c
     assert "#ifndef FSP_POLICY_H" in a["fsp_policy.h"] and 'extern "C"' in a["fsp_policy.h"]
     h = render(PROTECTED, "c", prefix="walker")["walker.h"]

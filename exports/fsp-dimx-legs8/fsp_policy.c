@@ -43,14 +43,43 @@ static inline float fsp_policy_exp(float a) { return ((a <= 20.0F) ? (f32_exp(a)
 static inline float fsp_policy_log(float a) { return ((f32_abs(a) > 0.0009765625F) ? (f32_log(f32_abs(a))) : 0.0F); }
 
 /* Contract: a non-finite value becomes 0, then the action is clipped to [-1, 1].
- * (v == v) rejects NaN and (v - v == 0) rejects infinities, in plain float arithmetic. */
+ * (v - v == 0) is false exactly for NaN and the infinities; the selects have no branches. */
 static inline float fsp_policy_finish(float v)
 {
-    if (!(v == v) || !(v - v == 0.0F)) return 0.0F;
-    return v < -1.0F ? -1.0F : (v > 1.0F ? 1.0F : v);
+    v = (v - v == 0.0F) ? v : 0.0F;
+    v = v < -1.0F ? -1.0F : v;
+    return v > 1.0F ? 1.0F : v;
 }
 
 static const float FSP_POLICY_OMEGA = 0.10471976F;  /* 2*pi/period */
+/* sin and cos of the clock angle omega * k, k = 0 .. period - 1, rounded from float64: the clock
+ * costs a table read instead of two sinf calls per step (~25 ns on a host, ~3,300 cycles on an AVR). */
+static const float FSP_POLICY_CLOCK_SIN[60] FSP_POLICY_ROM = {
+    0.0F, 0.104528464F, 0.20791169F, 0.309017F, 0.40673664F, 0.5F,
+    0.58778524F, 0.6691306F, 0.7431448F, 0.809017F, 0.8660254F, 0.9135454F,
+    0.95105654F, 0.9781476F, 0.9945219F, 1.0F, 0.9945219F, 0.9781476F,
+    0.95105654F, 0.9135454F, 0.8660254F, 0.809017F, 0.7431448F, 0.6691306F,
+    0.58778524F, 0.5F, 0.40673664F, 0.309017F, 0.20791169F, 0.104528464F,
+    1.2246469e-16F, -0.104528464F, -0.20791169F, -0.309017F, -0.40673664F, -0.5F,
+    -0.58778524F, -0.6691306F, -0.7431448F, -0.809017F, -0.8660254F, -0.9135454F,
+    -0.95105654F, -0.9781476F, -0.9945219F, -1.0F, -0.9945219F, -0.9781476F,
+    -0.95105654F, -0.9135454F, -0.8660254F, -0.809017F, -0.7431448F, -0.6691306F,
+    -0.58778524F, -0.5F, -0.40673664F, -0.309017F, -0.20791169F, -0.104528464F,
+};
+static const float FSP_POLICY_CLOCK_COS[60] FSP_POLICY_ROM = {
+    1.0F, 0.9945219F, 0.9781476F, 0.95105654F, 0.9135454F, 0.8660254F,
+    0.809017F, 0.7431448F, 0.6691306F, 0.58778524F, 0.5F, 0.40673664F,
+    0.309017F, 0.20791169F, 0.104528464F, 6.123234e-17F, -0.104528464F, -0.20791169F,
+    -0.309017F, -0.40673664F, -0.5F, -0.58778524F, -0.6691306F, -0.7431448F,
+    -0.809017F, -0.8660254F, -0.9135454F, -0.95105654F, -0.9781476F, -0.9945219F,
+    -1.0F, -0.9945219F, -0.9781476F, -0.95105654F, -0.9135454F, -0.8660254F,
+    -0.809017F, -0.7431448F, -0.6691306F, -0.58778524F, -0.5F, -0.40673664F,
+    -0.309017F, -0.20791169F, -0.104528464F, -1.8369701e-16F, 0.104528464F, 0.20791169F,
+    0.309017F, 0.40673664F, 0.5F, 0.58778524F, 0.6691306F, 0.7431448F,
+    0.809017F, 0.8660254F, 0.9135454F, 0.95105654F, 0.9781476F, 0.9945219F,
+};
+static inline float fsp_policy_clock_sin(uint32_t t) { return FSP_POLICY_ROM_FLOAT(&FSP_POLICY_CLOCK_SIN[t % FSP_POLICY_PERIOD]); }
+static inline float fsp_policy_clock_cos(uint32_t t) { return FSP_POLICY_ROM_FLOAT(&FSP_POLICY_CLOCK_COS[t % FSP_POLICY_PERIOD]); }
 /* Per-leg phase offsets phi_i (radians):
  *   0.0F, 3.1415927F, 0.0F, 3.1415927F, 0.0F, 3.1415927F,
  *   0.0F, 3.1415927F,
@@ -69,8 +98,8 @@ static const uint8_t FSP_POLICY_PHASE_INDEX[8] FSP_POLICY_ROM = {
 void fsp_policy_step(uint32_t t, const float obs[FSP_POLICY_OBS_DIM], float act[FSP_POLICY_ACT_DIM])
 {
     const float theta = (float)(t % FSP_POLICY_PERIOD) * FSP_POLICY_OMEGA;  /* exact for every t */
-    const float clock_sin = f32_sin(theta);
-    const float clock_cos = f32_cos(theta);
+    const float clock_sin = fsp_policy_clock_sin(t);
+    const float clock_cos = fsp_policy_clock_cos(t);
     const float s11 = obs[46];
     const float s15 = obs[50];
     float phase_values[2][1];
@@ -86,8 +115,13 @@ void fsp_policy_step(uint32_t t, const float obs[FSP_POLICY_OBS_DIM], float act[
         const uint32_t leg_phase = FSP_POLICY_ROM_BYTE(&FSP_POLICY_PHASE_INDEX[leg]);
         const float q0 = phase_values[leg_phase][0];
         const float s9 = obs[5u + 5u * leg + 4u];
-        act[2u * leg + 0u] = fsp_policy_finish((1.0877556F + (1.1292216F * s15) - (0.99744505F * s9 * fsp_policy_exp((1.03178F * s9)))));
-        act[2u * leg + 1u] = fsp_policy_finish(q0);
+        act[2u * leg + 0u] = (1.0877556F + (1.1292216F * s15) - (0.99744505F * s9 * fsp_policy_exp((1.03178F * s9))));
+        act[2u * leg + 1u] = q0;
+    }
+    {
+        /* the finish over the contiguous actions: one loop the compiler vectorises */
+        uint32_t k;
+        for (k = 0; k < FSP_POLICY_ACT_DIM; ++k) act[k] = fsp_policy_finish(act[k]);
     }
     (void)obs;
 }

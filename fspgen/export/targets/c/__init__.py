@@ -8,9 +8,12 @@ shared library with the strict flags and calling it through ctypes; timed by a C
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
+
+from .... import spec
 
 from ....errors import FspgenError
 from ....harness.toolchain import STRICT_FLAGS, HostController, build_shared, require, run
@@ -20,6 +23,13 @@ from ...target import Controller, ExportTarget, Layout
 RESERVED = frozenset("""auto break case char const continue default do double else enum extern float for goto if
 inline int long register restrict return short signed sizeof static struct switch typedef union unsigned void
 volatile while main""".split())
+
+
+CLOCK_TABLE_MAX_PERIOD = 256
+"""Periods up to this get the clock's sin and cos as two tables (2 KB at most); longer ones call sinf."""
+FINISH_PASS_MIN_ACT = 16
+"""From this many actions the finish runs as its own loop over ``act`` (vectorised: 128 legs 460 -> 313 ns on
+the host, clock table included); below it, inline (a 4-float pass stalls on store forwarding: 2 legs 11 vs 21 ns)."""
 
 
 class CTarget(ExportTarget):
@@ -55,10 +65,10 @@ class CTarget(ExportTarget):
         return f"(float)(t % {prefix.upper()}_PERIOD) * {prefix.upper()}_OMEGA"
 
     def leg_clock(self, prefix: str, index: str = "leg") -> tuple[list[str], str]:
-        # sin(theta + phi) = sin(theta) cos(phi) + cos(theta) sin(phi): two sinf per step instead of
-        # one per leg (about 1,700 cycles each on an AVR); float32 error stays ~1e-7
+        # sin(theta + phi) = sin(theta) cos(phi) + cos(theta) sin(phi): the clock's sin and cos once per
+        # step (a table read, see extra_context) instead of a sinf per leg; float32 error stays ~1e-7
         P = prefix.upper()
-        return (["const float clock_sin = f32_sin(theta);", "const float clock_cos = f32_cos(theta);"],
+        return ([f"const float clock_sin = {prefix}_clock_sin(t);", f"const float clock_cos = {prefix}_clock_cos(t);"],
                 f"clock_sin * {P}_ROM_FLOAT(&{P}_PHASE_COS[{index}]) + "
                 f"clock_cos * {P}_ROM_FLOAT(&{P}_PHASE_SIN[{index}])")
 
@@ -71,7 +81,16 @@ class CTarget(ExportTarget):
         return f"phase_values[leg_phase][{value}]"
 
     def extra_context(self, policy, prefix: str) -> dict:
-        return {"strict_flags": " ".join(STRICT_FLAGS)}
+        from ...emit import table_rows
+
+        table = policy.period <= CLOCK_TABLE_MAX_PERIOD
+        angles = [spec.clock_angle(k, policy.period) for k in range(policy.period)] if table else []
+        return {"strict_flags": " ".join(STRICT_FLAGS), "clock_table": table,
+                "clock_sin_rows": table_rows([self.syntax.number(math.sin(a)) for a in angles]),
+                "clock_cos_rows": table_rows([self.syntax.number(math.cos(a)) for a in angles]),
+                "finish_pass": policy.act_dim >= FINISH_PASS_MIN_ACT,
+                "finish_open": "" if policy.act_dim >= FINISH_PASS_MIN_ACT else f"{prefix}_finish(",
+                "finish_close": "" if policy.act_dim >= FINISH_PASS_MIN_ACT else ")"}
 
     def check(self, lowered) -> str | None:
         from ...fidelity import check_float32
