@@ -51,6 +51,16 @@ static inline float fsp_policy_finish(float v)
     return v > 1.0F ? 1.0F : v;
 }
 
+/* Where the finish runs: as its own loop over act (vectorised) on hosts and Cortex-M; inline on an AVR,
+ * which has no vector unit and would pay ~30 cycles a value for the extra pass. */
+#if defined(__AVR__)
+#define FSP_POLICY_FINISH_PASS 0
+#define FSP_POLICY_INLINE_FINISH(v) fsp_policy_finish(v)
+#else
+#define FSP_POLICY_FINISH_PASS 1
+#define FSP_POLICY_INLINE_FINISH(v) (v)
+#endif
+
 static const float FSP_POLICY_OMEGA = 0.10471976F;  /* 2*pi/period */
 /* sin and cos of the clock angle omega * k, k = 0 .. period - 1, rounded from float64: the clock
  * costs a table read instead of two sinf calls per step (~25 ns on a host, ~3,300 cycles on an AVR). */
@@ -122,13 +132,15 @@ void fsp_policy_step(uint32_t t, const float obs[FSP_POLICY_OBS_DIM], float act[
         const float q0 = phase_values[leg_phase][1];
         const float s5 = obs[5u + 5u * leg + 0u];
         const float s7 = obs[5u + 5u * leg + 2u];
-        act[2u * leg + 0u] = (c0 - (3.0F * s5));
-        act[2u * leg + 1u] = (1.5F + q0 - (3.0F * s7));
+        act[2u * leg + 0u] = FSP_POLICY_INLINE_FINISH((c0 - (3.0F * s5)));
+        act[2u * leg + 1u] = FSP_POLICY_INLINE_FINISH((1.5F + q0 - (3.0F * s7)));
     }
+#if FSP_POLICY_FINISH_PASS
     {
         /* the finish over the contiguous actions: one loop the compiler vectorises */
         uint32_t k;
         for (k = 0; k < FSP_POLICY_ACT_DIM; ++k) act[k] = fsp_policy_finish(act[k]);
     }
+#endif
     (void)obs;
 }

@@ -89,8 +89,8 @@ class CTarget(ExportTarget):
                 "clock_sin_rows": table_rows([self.syntax.number(math.sin(a)) for a in angles]),
                 "clock_cos_rows": table_rows([self.syntax.number(math.cos(a)) for a in angles]),
                 "finish_pass": policy.act_dim >= FINISH_PASS_MIN_ACT,
-                "finish_open": "" if policy.act_dim >= FINISH_PASS_MIN_ACT else f"{prefix}_finish(",
-                "finish_close": "" if policy.act_dim >= FINISH_PASS_MIN_ACT else ")"}
+                "finish_open": f"{prefix.upper()}_INLINE_FINISH(" if policy.act_dim >= FINISH_PASS_MIN_ACT
+                else f"{prefix}_finish(", "finish_close": ")"}
 
     def check(self, lowered) -> str | None:
         from ...fidelity import check_float32
