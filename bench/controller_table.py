@@ -2,14 +2,18 @@
 
 1. ns per control step (the paper's Table III measure) for the exported C (host gcc -O2),
    the exported Python module and the in-package evaluator, via ``fspgen bench``'s code.
-2. On target (``fspgen mcu``'s code): controller flash/RAM on Cortex-M4F, Cortex-M3 and the
-   ATmega328P, AVR cycles per step and the control rate at 16 MHz, and the PASS verdict.
+   The C row is beside its ``--math fast`` twin, the floor (the same loop with loads and stores
+   only) and the paper's Table III (FSP w/ Dim-X).
+2. On target (``fspgen mcu``'s code), with libm and with ``--math fast``: controller flash/RAM on every
+   target, Cortex-M instructions per step (QEMU -icount), AVR cycles per step and the control rate at
+   16 MHz, and the PASS verdict; plus issue 10's 128-leg sin/cos policy.
 Usage:
     python bench/controller_table.py [--legs 2 4 8 16 32 64 128] [--skip-mcu]
 """
 
 import argparse
 import json
+import math
 import tempfile
 from pathlib import Path
 
@@ -19,6 +23,11 @@ from fspgen.harness.bench import bench
 from fspgen.harness.recording import machine
 from fspgen.harness.mcu.project import project, run_project
 from fspgen.harness.mcu.targets import TARGETS
+from fspgen.paper import TABLE_III
+from fspgen.policy import Policy
+from fspgen.shipped import zoo_policies
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def main() -> None:
@@ -27,29 +36,56 @@ def main() -> None:
     ap.add_argument("--skip-mcu", action="store_true")
     args = ap.parse_args()
     print(f"machine: {machine()}")
-    print(f"{'legs':>5s} {'C -O2 ns':>10s} {'Python ns':>11s} {'in-pkg ns':>11s} {'Py/C':>7s}")
-    for legs in args.legs:
-        r = json.loads(bench(hand_gait(legs), repeats=5, as_json=True))["ns_per_step"]
-        print(f"{legs:5d} {r['c_host_O2']:10.1f} {r['python_export']:11.0f} {r['in_package']:11.0f} "
+    print(f"{'policy':>8s} {'C -O2 ns':>10s} {'C fast ns':>10s} {'floor ns':>9s} {'paper ns':>9s} {'C/paper':>8s} "
+          f"{'Python ns':>11s} {'in-pkg ns':>11s} {'Py/C':>7s}")
+    zoo = {p.legs: p for p in zoo_policies(ROOT).values()}
+    rows = [(f"gait {legs}", hand_gait(legs)) for legs in args.legs] + \
+        [(f"zoo {legs}", zoo[legs]) for legs in args.legs if legs in zoo]
+    for label, policy in rows:
+        legs = policy.legs
+        r = json.loads(bench(policy, repeats=5, as_json=True))["ns_per_step"]
+        paper = TABLE_III["fsp-dimx"][legs]
+        print(f"{label:>8s} {r['c_host_O2']:10.1f} {r['c_host_O2_fast']:10.1f} {r['c_floor']:9.1f} {paper:9.1f} "
+              f"{r['c_host_O2'] / paper:8.2f} {r['python_export']:11.0f} {r['in_package']:11.0f} "
               f"{r['python_export'] / r['c_host_O2']:7.0f}")
     if args.skip_mcu:
         return
     print()
-    print(f"{'legs':>5s} {'target':11s} {'result':6s} {'ctrl flash B':>12s} {'ctrl RAM B':>10s} "
-          f"{'fw flash B':>10s} {'fw RAM B':>8s} {'cycles/step':>11s} {'rate Hz':>8s}")
-    for legs in args.legs:
+    print("On target (hand gaits; the last rows: the issue-10 policy, a sin and a cos of per-leg inputs in each leg).")
+    print("Cortex-M: instructions per step (QEMU -icount, no cycle model); AVR: cycles per step (simavr), rate at 16 MHz.")
+    print(f"{'policy':>12s} {'target':11s} {'math':5s} {'result':6s} {'ctrl flash B':>12s} {'ctrl RAM B':>10s} "
+          f"{'per step':>12s} {'rate Hz':>8s}")
+    policies = [(f"gait {legs}", hand_gait(legs)) for legs in args.legs]
+    if 128 in args.legs:
+        policies.append(("sincos 128", sincos_gait(128)))
+    for label, policy in policies:
         for name in TARGETS:
-            with tempfile.TemporaryDirectory() as tmp:
-                try:
-                    project(hand_gait(legs), name, Path(tmp), count=16)
-                except FspgenError as err:
-                    print(f"{legs:5d} {name:11s} {'-':6s} does not fit: {err}")
-                    continue
-                r = run_project(Path(tmp), name)
-            cyc = f"{r['cycles_per_step']:11d}" if "cycles_per_step" in r else f"{'n/a':>11s}"
-            rate = f"{r['control_rate_hz']:8.0f}" if r.get("control_rate_hz") else f"{'n/a':>8s}"
-            print(f"{legs:5d} {name:11s} {'PASS' if r['pass'] else 'FAIL':6s} {r['controller_flash']:12d} "
-                  f"{r['controller_ram']:10d} {r['firmware_flash']:10d} {r['firmware_ram']:8d} {cyc} {rate}")
+            for lib in ("libm", "fast"):
+                with tempfile.TemporaryDirectory() as tmp:
+                    try:
+                        project(policy, name, Path(tmp), count=8, math=lib)
+                    except FspgenError as err:
+                        print(f"{label:>12s} {name:11s} {lib:5s} {'-':6s} does not fit: {err}")
+                        break
+                    r = run_project(Path(tmp), name)
+                if "cycles_per_step" in r:
+                    per = f"{r['cycles_per_step']:>9d} cyc"
+                elif "instructions_per_step" in r:
+                    per = f"{r['instructions_per_step']:>8d} inst"
+                else:
+                    per = f"{'n/a':>12s}"
+                rate = f"{r['control_rate_hz']:8.0f}" if r.get("control_rate_hz") else f"{'':>8s}"
+                print(f"{label:>12s} {name:11s} {lib:5s} {'PASS' if r['pass'] else 'FAIL':6s} "
+                      f"{r['controller_flash']:12d} {r['controller_ram']:10d} {per} {rate}", flush=True)
+
+
+def sincos_gait(legs: int) -> Policy:
+    """The hand gait with a sin and a cos of per-leg joint angles in each leg: issue 10's 50 Hz goal on the
+    ATmega2560 (``fspgen mcu POLICY --target atmega2560 --math fast --run``)."""
+    return Policy(legs=legs, dimx=True, phases=[0.0, math.pi] * (legs // 2),
+                  expressions=[["mul", "3.0", "sub", "mul", "0.5", "s0", "sin", "s5"],
+                               ["mul", "3.0", "sub", "sub", "0.5", "mul", "0.5", "s0", "cos", "s7"]],
+                  meta={"method": "hand-written", "pattern": "alternating"})
 
 
 if __name__ == "__main__":

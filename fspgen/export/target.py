@@ -147,5 +147,6 @@ class ExportTarget(ABC):
 
     @abstractmethod
     def time_per_step(self, policy: "Policy", obs: np.ndarray, repeats: int, workdir: Path,
-                      lowered: "Lowered") -> float:
-        """Nanoseconds per control step of this target's export over recorded observations."""
+                      lowered: "Lowered", math: str = "libm") -> float:
+        """Nanoseconds per control step of this target's export (with ``math``, one of ``maths``) over
+        recorded observations."""

@@ -63,6 +63,13 @@ def bench(policy: Policy, repeats: int = 7, as_json: bool = False) -> str:
             key = target.bench_key
             timings[key] = target.time_per_step(policy, obs, repeats, Path(tmp) / name, low)
             labels[key] = target.bench_label
+            if low is not None and "fast" in target.maths:
+                timings[key + "_fast"] = target.time_per_step(policy, obs, repeats, Path(tmp) / f"{name}-fast", low,
+                                                              math="fast")
+                labels[key + "_fast"] = target.bench_label.replace(")", ", --math fast)")
+        c = targets.get("c")
+        timings["c_floor"] = c.floor_per_step(policy, obs, repeats, Path(tmp) / "floor")
+        labels["c_floor"] = "C floor (loads+stores)"
     timings["in_package"] = time_rows(lambda t, row: policy.act(np.asarray(row), t), obs, repeats)
     labels["in_package"] = "in-package (numpy)"
     if hasattr(policy, "weights"):  # a neural network: also its actor in torch, batch 1 (Table III's NN rows)
@@ -73,5 +80,5 @@ def bench(policy: Policy, repeats: int = 7, as_json: bool = False) -> str:
         return json.dumps(result)
     return "\n".join([f"machine: {result['machine']}",
                       f"{policy.legs} legs, {len(obs)} recorded steps, median of {repeats} passes",
-                      f"{'backend':22s} {'ns/step':>12s}",
-                      *(f"{labels[k]:22s} {v:12.1f}" for k, v in timings.items())])
+                      f"{'backend':30s} {'ns/step':>12s}",
+                      *(f"{labels[k]:30s} {v:12.1f}" for k, v in timings.items())])

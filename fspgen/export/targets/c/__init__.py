@@ -110,13 +110,34 @@ class CTarget(ExportTarget):
         c_file = next(p for p in paths if p.suffix == ".c")
         return HostController(build_shared(c_file, workdir / f"lib{prefix}.so"), prefix, policy.act_dim)
 
-    def time_per_step(self, policy, obs: np.ndarray, repeats: int, workdir: Path, lowered) -> float:
+    def time_per_step(self, policy, obs: np.ndarray, repeats: int, workdir: Path, lowered,
+                      math: str = "libm") -> float:
         from ... import export
+
+        export(policy, self.name, workdir, "fsp_policy", lowered=lowered, math=math)
+        return self._time(workdir, obs, repeats)
+
+    def floor_per_step(self, policy, obs: np.ndarray, repeats: int, workdir: Path) -> float:
+        """ns per step of the same interface and loop with every expression replaced by a load and a
+        store (``templates/floor.c.j2``): what memory traffic and the call cost before any arithmetic."""
+        from ...emit import template_environment
+
+        ctx = {"prefix": "fsp_policy", "PREFIX": "FSP_POLICY", "legs": policy.legs, "obs_dim": policy.obs_dim,
+               "act_dim": policy.act_dim, "dimx": policy.dimx, "legs_start": spec.LEGS_START, "leg_dim": spec.LEG_DIM,
+               "joints_per_leg": spec.JOINTS_PER_LEG, "period": policy.period, "version": "floor",
+               "source": "floor", "digest": "floor"}
+        env = template_environment(self.template_dir)
+        workdir.mkdir(parents=True, exist_ok=True)
+        (workdir / "fsp_policy.h").write_text(env.get_template("policy.h.j2").render(**ctx))
+        (workdir / "fsp_policy.c").write_text(env.get_template("floor.c.j2").render(**ctx))
+        return self._time(workdir, obs, repeats)
+
+    def _time(self, workdir: Path, obs: np.ndarray, repeats: int) -> float:
+        """Median ns per step of ``workdir/fsp_policy.c`` over ``obs``, by the C driver (gcc -O2)."""
         from ...emit import template_environment
 
         require("gcc", "gcc")
         prefix = "fsp_policy"
-        export(policy, self.name, workdir, prefix, lowered=lowered)
         driver = template_environment(self.template_dir).get_template("bench_main.c.j2").render(
             prefix=prefix, PREFIX=prefix.upper())
         (workdir / "bench_main.c").write_text(driver)

@@ -66,10 +66,11 @@ class PythonTarget(ExportTarget):
         step = load_module_step(paths[0])
         return lambda obs, t: np.asarray(step(t, [float(v) for v in obs]))
 
-    def time_per_step(self, policy, obs: np.ndarray, repeats: int, workdir: Path, lowered) -> float:
+    def time_per_step(self, policy, obs: np.ndarray, repeats: int, workdir: Path, lowered,
+                      math: str = "libm") -> float:
         from ... import export
 
-        step = load_module_step(export(policy, self.name, workdir, "fsp_policy", lowered=lowered)[0])
+        step = load_module_step(export(policy, self.name, workdir, "fsp_policy", lowered=lowered, math=math)[0])
         return time_rows(lambda t, row: step(t, row), obs, repeats)
 
 
