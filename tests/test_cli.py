@@ -24,7 +24,9 @@ def test_env_render_show_eval_verify_bench(tmp_path, cli):
     r = cli("verify", str(p), "--seeds", "1")
     assert r.returncode == 0 and "all checks passed" in r.stdout
     r = cli("bench", str(p), "--repeats", "3", "--json")
-    assert r.returncode == 0 and json.loads(r.stdout)["ns_per_step"]["c_host_O2"] > 0
+    ns = json.loads(r.stdout)["ns_per_step"]
+    assert r.returncode == 0 and ns["c_host_O2"] > 0 and ns["c_host_O2_fast"] > 0
+    assert 0 < ns["c_floor"] < ns["python_export"]  # loads and stores only, the C loop without arithmetic
 
 
 def test_env_with_impossible_legs(cli):
