@@ -34,6 +34,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--legs", type=int, nargs="+", default=[2, 4, 8, 16, 32, 64, 128])
     ap.add_argument("--skip-mcu", action="store_true")
+    ap.add_argument("--rounds", type=int, default=3, help="host timings: best of this many runs")
     args = ap.parse_args()
     print(f"machine: {machine()}")
     print(f"{'policy':>8s} {'C -O2 ns':>10s} {'C fast ns':>10s} {'floor ns':>9s} {'paper ns':>9s} {'C/paper':>8s} "
@@ -43,7 +44,9 @@ def main() -> None:
         [(f"zoo {legs}", zoo[legs]) for legs in args.legs if legs in zoo]
     for label, policy in rows:
         legs = policy.legs
-        r = json.loads(bench(policy, repeats=5, as_json=True))["ns_per_step"]
+        # this machine drifts by +-25 % over seconds: each figure is the best of --rounds runs of fspgen bench
+        runs = [json.loads(bench(policy, repeats=5, as_json=True))["ns_per_step"] for _ in range(args.rounds)]
+        r = {key: min(run[key] for run in runs) for key in runs[0]}
         paper = TABLE_III["fsp-dimx"][legs]
         print(f"{label:>8s} {r['c_host_O2']:10.1f} {r['c_host_O2_fast']:10.1f} {r['c_floor']:9.1f} {paper:9.1f} "
               f"{r['c_host_O2'] / paper:8.2f} {r['python_export']:11.0f} {r['in_package']:11.0f} "
