@@ -27,13 +27,18 @@ from fspgen.shipped import export_files
 
 ROOT = Path(__file__).resolve().parents[1]
 
-AVR_MAX_LEGS = 32  # the ATmega328P's 2 KB RAM holds the buffers up to 32 legs
+AVR_MAX_LEGS = 32  # the ATmega328P's 2 KB RAM holds the buffers up to 32 legs; beyond, the ATmega2560's 8 KB
+
+
+CHIP_NAMES = {"atmega328p": "ATmega328P", "atmega2560": "ATmega2560"}
+
+
+def avr_target(legs: int) -> str:
+    return "atmega328p" if legs <= AVR_MAX_LEGS else "atmega2560"
 
 
 def verify(policy_path: Path, legs: int) -> dict:
-    args = [sys.executable, "-m", "fspgen.cli", "verify", str(policy_path), "--json"]
-    if legs <= AVR_MAX_LEGS:
-        args += ["--target", "atmega328p"]
+    args = [sys.executable, "-m", "fspgen.cli", "verify", str(policy_path), "--json", "--target", avr_target(legs)]
     r = subprocess.run(args, capture_output=True, text=True)
     if r.returncode not in (0, 1):
         raise SystemExit(f"verify failed to run for {legs} legs: {r.stderr.strip()}")
@@ -42,12 +47,12 @@ def verify(policy_path: Path, legs: int) -> dict:
 
 def readme(legs: int, cell: dict, report: dict, policy: Policy) -> str:
     checks = report["checks"]
-    avr = checks.get("mcu:atmega328p", {}).get("on_target")
-    avr_line = (f"{avr['cycles_per_step']:,} cycles per step on the ATmega328P at 16 MHz "
-                f"({avr['control_rate_hz']:.0f} Hz), controller {avr['controller_flash']} B flash"
-                if avr and "cycles_per_step" in avr else
-                "does not fit the ATmega328P (its observation and action buffers exceed 2 KB RAM)")
-    ttw = (f"{cell['time_to_walk_s'] / 60:.1f} min" if cell["time_to_walk_s"] is not None
+    chip = avr_target(legs)
+    avr = checks.get(f"mcu:{chip}", {}).get("on_target")
+    avr_line = (f"{avr['cycles_per_step']:,} cycles per step on the {CHIP_NAMES[chip]} at 16 MHz ({avr['control_rate_hz']:.0f} Hz, libm), controller "
+                f"{avr['controller_flash']} B flash" if avr and "cycles_per_step" in avr else f"did not run on the {chip}")
+    walked = cell.get("time_to_walk_s", policy.meta.get("time_to_walk_seconds"))
+    ttw = (f"{walked / 60:.1f} min" if walked is not None
            else f"never (held-out distance stayed below {TABLE_I_FSP_DIMX[legs]} m)")
     from fspgen.show import show
 
@@ -57,7 +62,7 @@ def readme(legs: int, cell: dict, report: dict, policy: Policy) -> str:
 
     return f"""# FSP w/ Dim-X, {legs} legs
 
-Trained by `bench/train_quality.py` on this project's 2-core development machine (AMD EPYC):
+Trained on this project's 2-core development machine (AMD EPYC) by:
 
     {command}
 
@@ -82,11 +87,12 @@ Files: `policy.json` (the trained policy), `fsp_policy.h` / `fsp_policy.c` (C99 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("--runs", default="runs/quality")
+    ap.add_argument("--runs", nargs="+", default=["runs/quality"],
+                    help="folders of legs<N>/seed<S>/ cells (bench/train_quality.py, or DIR/fsp-dimx of fspgen experiment)")
     ap.add_argument("--legs", type=int, nargs="+")
     args = ap.parse_args()
     cells: dict[int, list[dict]] = {}
-    for path in sorted(Path(args.runs).glob("legs*/seed*/result.json")):
+    for path in sorted(p for runs in args.runs for p in Path(runs).glob("legs*/seed*/result.json")):
         r = json.loads(path.read_text())
         r["dir"] = path.parent
         cells.setdefault(r["legs"], []).append(r)
