@@ -20,6 +20,15 @@ def run_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
                           cwd=cwd or ROOT, timeout=600)
 
 
+def spawn(cmd: list[str], **kwargs) -> subprocess.Popen:
+    """Popen with SIGINT handled by default in the child, whatever this process inherited: a
+    non-interactive shell starts background jobs (``make test &``, nohup) with SIGINT ignored, and
+    Python keeps an inherited "ignore", so a Ctrl-C test would silently test nothing."""
+    import signal
+
+    return subprocess.Popen(cmd, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL), **kwargs)
+
+
 @pytest.fixture
 def cli():
     return run_cli

@@ -6,6 +6,8 @@ import subprocess
 import sys
 import time
 
+from conftest import spawn
+
 ARGS = ["--budget", "smoke", "--set", "time_budget=0.1", "--set", "validate_episodes=1", "--set", "workers=1",
         "--episodes", "2"]
 
@@ -39,7 +41,7 @@ def test_interrupted_experiment_resumes_without_redoing_cells(tmp_path, cli):
     # the second cell gets 0.5 min: the interrupt must land while it trains, however fast the machine
     cmd = [sys.executable, "-m", "fspgen", "experiment", "--methods", "linear-dimx", "--legs", "2", "--seeds", "0,1",
            *ARGS, "--set", "time_budget=0.5", "--no-gifs", "-o", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = spawn(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     first = out / "linear-dimx" / "legs2" / "seed0" / "result.json"
     second = out / "linear-dimx" / "legs2" / "seed1"
     deadline = time.time() + 180

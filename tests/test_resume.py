@@ -11,6 +11,7 @@ import subprocess
 import sys
 import time
 
+from conftest import spawn
 from test_train import TINY
 
 RUN = [*TINY, "--iterations", "6", "--seed", "3"]
@@ -33,7 +34,7 @@ def _policy(run):
 
 def _start(run, resume):
     cmd = [sys.executable, "-m", "fspgen.cli", "train", *RUN, "-o", str(run)] + (["--resume"] if resume else [])
-    return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    return spawn(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
 def _count_rows(run):
@@ -56,7 +57,8 @@ def test_kill_and_resume_at_five_moments_matches_an_uninterrupted_run(tmp_path, 
         while _count_rows(run) < k and proc.poll() is None and time.time() < deadline:
             time.sleep(0.005)
         proc.send_signal(sig)
-        proc.wait(timeout=60)
+        code = proc.wait(timeout=60)
+        assert code == (130 if sig != signal.SIGKILL else -signal.SIGKILL), (k, sig, code)  # it landed mid-run
     r = cli("train", *RUN, "--resume", "-o", str(run))
     assert r.returncode == 0, r.stderr
     assert _rows(run) == _rows(whole)
