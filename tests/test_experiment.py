@@ -38,24 +38,24 @@ def test_experiment_writes_tables_figures_and_skips_finished_cells(tmp_path, cli
 
 def test_interrupted_experiment_resumes_without_redoing_cells(tmp_path, cli):
     out = tmp_path / "exp"
-    # the second cell gets 0.5 min: the interrupt must land while it trains, however fast the machine
-    cmd = [sys.executable, "-m", "fspgen", "experiment", "--methods", "linear-dimx", "--legs", "2", "--seeds", "0,1",
-           *ARGS, "--set", "time_budget=0.5", "--no-gifs", "-o", str(out)]
-    proc = spawn(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    grid = ["experiment", "--methods", "linear-dimx", "--legs", "2", *ARGS, "--no-gifs", "-o", str(out)]
+    assert cli(*grid, "--seeds", "0").returncode == 0  # cell 0 finished (0.1 min)
     first = out / "linear-dimx" / "legs2" / "seed0" / "result.json"
     second = out / "linear-dimx" / "legs2" / "seed1"
+    stamp = first.stat().st_mtime_ns
+    # cell 1 gets 0.5 min, so the interrupt lands while it trains however fast the machine
+    proc = spawn([sys.executable, "-m", "fspgen", *grid, "--seeds", "0,1", "--set", "time_budget=0.5"],
+                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 180
-    while not (first.exists() and (second / "metrics.csv").exists()) and time.time() < deadline:
+    while not (second / "metrics.csv").exists() and time.time() < deadline:
         time.sleep(0.05)
     proc.send_signal(signal.SIGINT)
     stdout, stderr = proc.communicate(timeout=120)
     log = out / "linear-dimx" / "legs2" / "seed1.log"
     why = f"stdout: {stdout[-800:]}\nstderr: {stderr[-800:]}\nlog: {log.read_text()[-800:] if log.exists() else '-'}"
     assert proc.returncode == 130, why
-    assert first.exists() and not (second / "result.json").exists(), why
-    stamp = first.stat().st_mtime_ns
-    r = cli("experiment", "--methods", "linear-dimx", "--legs", "2", "--seeds", "0,1", *ARGS,
-            "--set", "time_budget=0.3", "--no-gifs", "-o", str(out))  # the resumed cell ends at once
+    assert "finished before, skipped" in stdout and not (second / "result.json").exists(), why
+    r = cli(*grid, "--seeds", "0,1", "--set", "time_budget=0.05")  # cell 1 resumes and ends at its budget
     assert r.returncode == 0, r.stderr[-2000:]
     assert first.stat().st_mtime_ns == stamp and (second / "result.json").exists()
     assert "finished before, skipped" in r.stdout
