@@ -6,13 +6,15 @@ import subprocess
 import sys
 import time
 
+from conftest import spawn
+
 DSP = ["--legs", "4", "--iterations", "1", "--batch-size", "8", "--episodes", "1", "--episode-steps", "60",
        "--validate-episodes", "1", "--workers", "1", "--max-len", "10"]
 
 
 def test_dsp_dimx_trains_its_anchor_then_fixes_both_dimensions(tmp_path, cli):
     out = tmp_path / "run"
-    r = cli("train", "--method", "dsp-dimx", *DSP, "--anchor-timesteps", "2000", "-o", str(out))
+    r = cli("train", "--method", "dsp-dimx", *DSP, "--anchor-timesteps", "1200", "-o", str(out))
     assert r.returncode == 0, r.stderr[-2000:]
     doc = json.loads((out / "policy.json").read_text())
     assert doc["format"] == "fspgen-policy" and len(doc["expressions"]) == 2 and doc["dimx"]["enabled"]
@@ -29,12 +31,13 @@ def test_dsp_with_a_given_anchor_resumes_and_refuses_a_wrong_one(tmp_path, cli):
     args = [*DSP[:1], "2", *DSP[2:]]
     cmd = [sys.executable, "-m", "fspgen", "train", "--method", "dsp", *args, "--iterations", "2", "--anchor",
            str(anchor), "-o", str(out)]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = spawn(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
     while not (out / "metrics.csv").exists() and time.time() < deadline:
         time.sleep(0.02)
     proc.send_signal(signal.SIGINT)
-    proc.communicate(timeout=120)
+    stdout, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stdout[-1500:]  # interrupted in its first dimension
     r = cli("train", "--method", "dsp", *args, "--iterations", "2", "--anchor", str(anchor), "--resume", "-o", str(out))
     assert r.returncode == 0, r.stderr[-2000:]
     doc = json.loads((out / "policy.json").read_text())
