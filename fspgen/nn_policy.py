@@ -26,7 +26,7 @@ import numpy as np
 from . import spec
 from .dimx import DimX
 from .errors import FspgenError
-from .spec import DEFAULT_PERIOD, ENV_ID, LEG_ACT_DIM, LEG_OBS_DIM, check_legs
+from .spec import DEFAULT_PERIOD, ENV_ID, check_legs
 
 if TYPE_CHECKING:
     from .envs import MultiLegWalker
@@ -57,7 +57,7 @@ def _decode(text: Any, count: int, where: str) -> np.ndarray:
 
 
 @dataclass
-class NNPolicy:
+class NNPolicy(spec.PolicyShape):
     """An MLP actor for one walker, on the global observation or (Dim-X) on every leg."""
 
     legs: int
@@ -88,26 +88,6 @@ class NNPolicy:
         self._dimx = DimX(self.legs, self.period, self.phases) if self.dimx else None
 
     # -- shape ------------------------------------------------------------------------------------
-    @property
-    def omega(self) -> float:
-        return spec.omega(self.period)
-
-    @property
-    def input_dim(self) -> int:
-        return LEG_OBS_DIM if self.dimx else spec.obs_dim(self.legs)
-
-    @property
-    def output_dim(self) -> int:
-        return LEG_ACT_DIM if self.dimx else spec.act_dim(self.legs)
-
-    @property
-    def obs_dim(self) -> int:
-        return spec.obs_dim(self.legs)
-
-    @property
-    def act_dim(self) -> int:
-        return spec.act_dim(self.legs)
-
     @property
     def parameters(self) -> int:
         return sum(w.size + b.size for w, b in zip(self.weights, self.biases))

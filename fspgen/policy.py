@@ -20,7 +20,7 @@ from . import spec
 from .dimx import DimX
 from .errors import FspgenError
 from .reading import load_json_file
-from .spec import DEFAULT_PERIOD, ENV_ID, LEG_ACT_DIM, LEG_OBS_DIM, TORQUE_COSTS, check_legs, period_from_omega
+from .spec import DEFAULT_PERIOD, ENV_ID, TORQUE_COSTS, check_legs, period_from_omega
 from .symbolic import Program, compile_program
 
 if TYPE_CHECKING:
@@ -33,7 +33,7 @@ MAX_PHASE = 1000.0
 
 
 @dataclass
-class Policy:
+class Policy(spec.PolicyShape):
     """A multi-expression symbolic policy for one walker, with or without Dim-X."""
 
     legs: int
@@ -66,26 +66,6 @@ class Policy:
         self._vector = compile_program(self.program, "numpy")
 
     # -- shape ------------------------------------------------------------------------------------
-    @property
-    def omega(self) -> float:
-        return spec.omega(self.period)
-
-    @property
-    def input_dim(self) -> int:
-        return LEG_OBS_DIM if self.dimx else spec.obs_dim(self.legs)
-
-    @property
-    def output_dim(self) -> int:
-        return LEG_ACT_DIM if self.dimx else spec.act_dim(self.legs)
-
-    @property
-    def obs_dim(self) -> int:
-        return spec.obs_dim(self.legs)
-
-    @property
-    def act_dim(self) -> int:
-        return spec.act_dim(self.legs)
-
     # -- behaviour --------------------------------------------------------------------------------
     def act(self, obs: np.ndarray, t: int) -> np.ndarray:
         """Global action (2N,) for the raw env observation at step t."""

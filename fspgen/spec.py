@@ -221,3 +221,34 @@ def finish_scalar(v: float) -> float:
     if not math.isfinite(v):
         return 0.0
     return ACTION_LOW if v < ACTION_LOW else ACTION_HIGH if v > ACTION_HIGH else v
+
+
+class PolicyShape:
+    """The sizes every kind of policy derives from its ``legs``, ``dimx`` and ``period`` (symbolic
+    ``Policy`` and ``NNPolicy`` both): one definition, so the two kinds cannot disagree."""
+
+    legs: int
+    dimx: bool
+    period: int
+
+    @property
+    def omega(self) -> float:
+        return omega(self.period)
+
+    @property
+    def input_dim(self) -> int:
+        """Inputs the policy's expressions or network read: the leg-centric 20 with Dim-X, else all."""
+        return LEG_OBS_DIM if self.dimx else obs_dim(self.legs)
+
+    @property
+    def output_dim(self) -> int:
+        """Outputs it computes: one leg's joints with Dim-X (applied to every leg), else every joint."""
+        return LEG_ACT_DIM if self.dimx else act_dim(self.legs)
+
+    @property
+    def obs_dim(self) -> int:
+        return obs_dim(self.legs)
+
+    @property
+    def act_dim(self) -> int:
+        return act_dim(self.legs)
