@@ -34,6 +34,9 @@ def test_experiment_writes_tables_figures_and_skips_finished_cells(tmp_path, cli
                 "-o", str(out))
     assert again.returncode == 0 and "finished before, skipped" in again.stdout
     assert result.stat().st_mtime_ns == stamp
+    # a smaller grid into the same folder: the folder's tables still hold every finished cell
+    assert sorted(r["method"] for r in csv.DictReader((out / "results.csv").open())) == ["fsp-dimx", "linear-dimx",
+                                                                                        "nn"]
 
 
 def test_interrupted_experiment_resumes_without_redoing_cells(tmp_path, cli):

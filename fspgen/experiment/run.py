@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import shlex
 import sys
 from pathlib import Path
@@ -26,6 +27,24 @@ def _run_on_ray(cells, out: Path, budget: str, extra: dict, episodes: int, addre
     finally:
         if started:
             ray.shutdown()
+
+
+def finished_cells(out: Path, ran: list[dict]) -> list[dict]:
+    """This grid's results and every other finished cell already in ``out`` (an earlier invocation's): the
+    folder's tables cover all it holds, so grids run one after another into one folder add up."""
+    from .grid import RESULT
+
+    mine = {(r["method"], r["legs"], r["seed"]) for r in ran}
+    others = []
+    for path in sorted(out.glob(f"*/legs*/seed*/{RESULT}")):
+        try:
+            r = json.loads(path.read_text())
+            key = (r["method"], r["legs"], r["seed"])
+        except (OSError, ValueError, KeyError, TypeError):
+            continue  # not a cell of this runner's
+        if key not in mine:
+            others.append(r)
+    return ran + others
 
 
 def experiment(methods: str, legs: str, seeds: str, budget: str, out: Path, overrides: list[str],
@@ -57,6 +76,7 @@ def experiment(methods: str, legs: str, seeds: str, budget: str, out: Path, over
         print(f"    {r['distance_mean']:.2f} ± {r['distance_std']:.2f} m, {r['falls']}/{r['episodes']} falls, "
               f"C {r['ns_per_step_c'] or float('nan'):.1f} ns/step", flush=True)
         results.append(r)
+    results = finished_cells(out, results)
     write_csv(results, out / "results.csv")
     command = "fspgen " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else "fspgen experiment"
     (out / "tables.md").write_text(tables(results, command))
