@@ -29,7 +29,8 @@ def test_dsp_with_a_given_anchor_resumes_and_refuses_a_wrong_one(tmp_path, cli):
                "--validate-episodes", "1", "-o", str(anchor)).returncode == 0
     out = tmp_path / "dsp"
     args = [*DSP[:1], "2", *DSP[2:]]
-    cmd = [sys.executable, "-m", "fspgen", "train", "--method", "dsp", *args, "--iterations", "2", "--anchor",
+    # 20 iterations a dimension: the interrupt lands mid-run however fast the machine; the resume asks for 2
+    cmd = [sys.executable, "-m", "fspgen", "train", "--method", "dsp", *args, "--iterations", "20", "--anchor",
            str(anchor), "-o", str(out)]
     proc = spawn(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
