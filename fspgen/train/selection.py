@@ -78,3 +78,8 @@ class HeldOut:
                 results[i] = pooled(results[i], self.episodes, extra, self.confirm)
             scores = selection_score(results, self.kind)
         return scores, results
+
+    def judge_one(self, policy, phases, bar: float) -> tuple[float, Result]:
+        """``judge`` of a single policy: its selection score and Result."""
+        scores, results = self.judge([policy], [phases], bar)
+        return float(scores[0]), results[0]

@@ -222,8 +222,7 @@ class FSPTrainer(Trainer):
             for _ in range(a.fit_steps):
                 fitter.step(score)
             policy = fitter.policy()
-            scores, judged = self.held_out.judge([policy], [phases[i]], self._bar())
-            val_score, held_out = float(scores[0]), judged[0]
+            val_score, held_out = self.held_out.judge_one(policy, phases[i], self._bar())
             S[i] = max(S[i], val_score)
             best_distance = max(best_distance or -np.inf, held_out.distance)
             self._offer(policy, phases[i], names[i], fitter, val_score, held_out)
@@ -258,8 +257,7 @@ class FSPTrainer(Trainer):
         validated, distance = 0, ""
         if self.polish_steps % a.validate_every == 0:
             policy = fitter.policy()
-            scores, judged = self.held_out.judge([policy], [self.best["phases"]], self._bar())
-            val_score, held_out = float(scores[0]), judged[0]
+            val_score, held_out = self.held_out.judge_one(policy, self.best["phases"], self._bar())
             self._offer(policy, self.best["phases"], self.best["pattern"], fitter, val_score, held_out)
             validated, distance = 1, held_out.distance
         best = self.best
