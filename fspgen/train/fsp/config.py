@@ -37,6 +37,9 @@ class FSPConfig(TrainConfig):
     entropy_weight: float = option(0.01, "beta")
     entropy_gamma: float = option(0.7, "per-position entropy discount")
     lr: float = option(5e-3, "Adam learning rate of the generator")
+    pq_size: int = option(0, "priority queue: the best this many distinct structures found so far (by training "
+                          "score) are trained on beside every batch, as in DSO's PQT (0: none)")
+    pq_weight: float = option(1.0, "weight of the priority queue's log-likelihood term in the generator's loss")
     hidden: int = option(32, "RNN cell size", fixed=True)
     cell: str = option("lstm", "RNN cell", choices=("lstm", "gru"), fixed=True)
     min_len: int = option(4, "shortest expression in tokens", fixed=True)
@@ -71,9 +74,11 @@ class FSPConfig(TrainConfig):
         at_least(self, 1, "iterations", "batch_size", "episodes", "episode_steps", "hidden", "min_len", "max_len",
                  "period", "validate_top", "fit_steps", "fit_directions", "fit_keep", "fit_episodes",
                  "validate_every")
-        at_least(self, 0, "validate_episodes", "confirm_episodes", "fit_top", "polish_steps", "stall_steps")
+        at_least(self, 0, "validate_episodes", "confirm_episodes", "fit_top", "polish_steps", "stall_steps", "pq_size")
         if self.fit_keep > self.fit_directions:
             raise FspgenError(f"--fit-keep {self.fit_keep} exceeds --fit-directions {self.fit_directions}")
+        if not (self.pq_weight >= 0 and math.isfinite(self.pq_weight)):
+            raise FspgenError(f"--pq-weight must be a non-negative number, got {self.pq_weight}")
         for name in ("fit_step_size", "fit_noise"):
             if not (getattr(self, name) > 0 and math.isfinite(getattr(self, name))):
                 raise FspgenError(f"--{name.replace('_', '-')} must be a positive number, got {getattr(self, name)}")

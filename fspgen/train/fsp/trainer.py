@@ -53,6 +53,7 @@ from ..generator import GeneratorConfig, PolicyGenerator
 from ..objectives import objective
 from ..selection import HeldOut
 from ..priors import input_prior
+from ..queue import PriorityQueue
 from .config import FSPConfig
 
 METRICS = ["iteration", "best_return", "best_distance", "best_validation_return", "best_validation_distance",
@@ -116,13 +117,14 @@ class FSPTrainer(Trainer):
         return n_out
 
     def _new_generator(self, n: int) -> None:
-        """A fresh generator of ``n`` expressions and its optimiser."""
+        """A fresh generator of ``n`` expressions, its optimiser and its (empty) priority queue."""
         cfg = self.config
         self.generator = PolicyGenerator(self.library, n, GeneratorConfig(
             hidden=cfg.hidden, cell=cfg.cell, min_len=cfg.min_len, max_len=cfg.max_len, soft_len=cfg.soft_len,
             token_log_prior=input_prior(self.library, input_names(self.dimx, cfg.legs), cfg.input_prior)))
         params = list(self.generator.parameters()) + ([self.phase_logits] if self.phases_mode == "learn" else [])
         self.optim = torch.optim.Adam(params, lr=cfg.lr)
+        self.queue = PriorityQueue(cfg.pq_size)
 
     # -- phases -----------------------------------------------------------------------------------
     def _sample_phases(self, batch: int) -> tuple[list, torch.Tensor, torch.Tensor, list[str]]:
@@ -159,6 +161,9 @@ class FSPTrainer(Trainer):
         logp = samples.log_prob + ph_logp
         ent = samples.entropy + ph_ent
         loss = -(adv * logp)[keep].mean() - a.entropy_weight * ent[keep].mean()
+        self.queue.push(samples.tokens, ph_names, S)
+        if self.queue.entries and a.pq_weight > 0:
+            loss = loss - a.pq_weight * self._queue_log_prob().mean()
         self.optim.zero_grad()
         loss.backward()
         self.optim.step()
@@ -178,6 +183,15 @@ class FSPTrainer(Trainer):
                 "cache_hits": self.evaluator.cache_hits - hits0,
                 "phase_pattern": max(set(ph_names), key=ph_names.count), "phase": "search",
                 "fitted": fitted, "fit_validation_distance": fit_distance, "confirmed": self.held_out.confirmed}
+
+    def _queue_log_prob(self) -> torch.Tensor:
+        """Log-probability under the generator (and the learnable phases) of every queued policy."""
+        entries = self.queue.entries
+        logp, _ = self.generator.log_prob(self.generator.encode([e.tokens for e in entries]))
+        if self.phases_mode == "learn":
+            log_pi = torch.log_softmax(self.phase_logits, dim=0)
+            logp = logp + log_pi[torch.tensor([LEARNABLE.index(e.pattern) for e in entries])]
+        return logp
 
     # -- constant fitting ---------------------------------------------------------------------------
     def _fit_score(self, fit_id: int, phases: list[float] | None) -> "Callable":
@@ -347,7 +361,7 @@ class FSPTrainer(Trainer):
                  "walked_at": self.walked_at, "fit_env_steps": self.fit_env_steps,
                  "polisher": None if self.polisher is None else self.polisher.state(),
                  "polish_id": self.polish_id, "polish_steps": self.polish_steps, "rows_written": self.rows_written,
-                 "extra": self.extra_state()}
+                 "queue": self.queue.state(), "extra": self.extra_state()}
         tmp = self.dir / (CHECKPOINT + ".tmp")
         torch.save(state, tmp)
         tmp.replace(self.dir / CHECKPOINT)
@@ -392,6 +406,7 @@ class FSPTrainer(Trainer):
         self.polisher = None if state["polisher"] is None else ARSFitter.from_state(state["polisher"])
         self.polish_id, self.polish_steps = state["polish_id"], state["polish_steps"]
         self.rows_written = int(state["rows_written"])
+        self.queue.restore(state.get("queue", []))
 
     # -- the run loop's hooks (train/base.py) -------------------------------------------------------
     def start(self) -> None:

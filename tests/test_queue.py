@@ -1,0 +1,43 @@
+"""The search's priority queue: the best distinct structures, trained on, kept across a resume."""
+
+import csv
+
+import numpy as np
+
+from fspgen.train.queue import PriorityQueue
+from test_train import TINY
+
+
+def test_queue_keeps_the_best_distinct_structures():
+    q = PriorityQueue(2)
+    a, a_swapped, b, c = [["add", "s0", "s1"]], [["add", "s1", "s0"]], [["s2"]], [["sin", "s0"]]
+    q.push([a, b], ["alternating"] * 2, np.array([1.0, 3.0]))
+    q.push([a_swapped, c], ["alternating"] * 2, np.array([5.0, np.nan]))  # the same policy as a, spelt otherwise
+    assert [(e.score, e.tokens) for e in q.entries] == [(5.0, a_swapped), (3.0, b)]
+    q.push([c], ["alternating"], np.array([2.0]))                          # not good enough
+    assert [e.score for e in q.entries] == [5.0, 3.0]
+    q.push([b], ["in_phase"], np.array([4.0]))                             # another phase: another policy
+    assert [(e.score, e.pattern) for e in q.entries] == [(5.0, "alternating"), (4.0, "in_phase")]
+    r = PriorityQueue(2)
+    r.restore(q.state())
+    assert r.entries == q.entries
+    empty = PriorityQueue(0)
+    empty.push([a], ["alternating"], np.array([1.0]))
+    assert empty.entries == []
+
+
+def test_queue_changes_the_search_and_survives_a_resume(tmp_path, cli):
+    plain, whole, cut = tmp_path / "plain", tmp_path / "whole", tmp_path / "cut"
+    run = [*TINY, "--iterations", "3"]
+    assert cli("train", *TINY, "--iterations", "1", "-o", str(plain)).returncode == 0
+    assert cli("train", *run, "--pq-size", "3", "--pq-weight", "5", "-o", str(whole)).returncode == 0
+    assert cli("train", *TINY, "--pq-size", "3", "--pq-weight", "5", "-o", str(cut)).returncode == 0
+    r = cli("train", *run, "--pq-size", "3", "--pq-weight", "5", "--resume", "-o", str(cut))
+    assert r.returncode == 0, r.stderr
+
+    def losses(d):
+        return [row["loss"] for row in csv.DictReader((d / "metrics.csv").open())]
+
+    assert losses(cut) == losses(whole)
+    assert losses(plain)[0] != losses(whole)[0]  # the queue's term is in the first step's loss already
+    assert cli("train", *TINY, "--pq-size", "-1", "-o", str(tmp_path / "bad")).returncode == 2
