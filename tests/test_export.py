@@ -44,7 +44,8 @@ def test_generated_files_are_deterministic_and_documented():
     assert a == b
     c = a["fsp_policy.c"]
     assert "M_PI" not in c and "sha256" in c
-    assert "double" not in c.split("#else", 1)[1]  # only the avr-libc wrappers name double
+    # only the avr-libc wrappers name double: nothing from the other branch's wrappers on does
+    assert "double" not in c.split("static inline float f32_sin(float x) { return sinf(x); }", 1)[1]
     assert "static const float FSP_POLICY_PHASE_COS[4]" in c and "FSP_POLICY_PHASE_SIN[4]" in c
     # the clock: a table read per step (period 60 <= 256), not a sinf per step, let alone per leg
     assert "FSP_POLICY_CLOCK_SIN[60]" in c and c.count("= fsp_policy_clock_sin(t);") == 1 and "f32_sin(theta" not in c

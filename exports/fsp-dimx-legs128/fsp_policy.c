@@ -14,13 +14,23 @@
 
 #include "fsp_policy.h"
 
+/* Constant tables: in flash on AVR (read through pgm_read_*), plain const data elsewhere. */
+#if defined(__AVR__)
+#include <avr/pgmspace.h>
+#define FSP_POLICY_ROM PROGMEM
+#define FSP_POLICY_ROM_FLOAT(p) pgm_read_float(p)
+#define FSP_POLICY_ROM_BYTE(p) pgm_read_byte(p)
+#define FSP_POLICY_ROM_U32(p) pgm_read_dword(p)
+#else
+#define FSP_POLICY_ROM
+#define FSP_POLICY_ROM_FLOAT(p) (*(p))
+#define FSP_POLICY_ROM_BYTE(p) (*(p))
+#define FSP_POLICY_ROM_U32(p) (*(p))
+#endif
+
 /* float32 math. avr-libc spells sinf & co. as macros for its (32-bit) double functions, so the
  * casts there keep -Wdouble-promotion quiet without changing a bit. */
 #if defined(__AVR__)
-#include <avr/pgmspace.h>
-#define FSP_POLICY_ROM PROGMEM                       /* constant tables stay in flash, not in 2 KB of RAM */
-#define FSP_POLICY_ROM_FLOAT(p) pgm_read_float(p)
-#define FSP_POLICY_ROM_BYTE(p) pgm_read_byte(p)
 static inline float f32_sin(float x) { return (float)sin((double)x); }
 static inline float f32_cos(float x) { return (float)cos((double)x); }
 static inline float f32_exp(float x) { return (float)exp((double)x); }
@@ -32,9 +42,6 @@ static inline float f32_cos(float x) { return cosf(x); }
 static inline float f32_exp(float x) { return expf(x); }
 static inline float f32_log(float x) { return logf(x); }
 static inline float f32_abs(float x) { return fabsf(x); }
-#define FSP_POLICY_ROM
-#define FSP_POLICY_ROM_FLOAT(p) (*(p))
-#define FSP_POLICY_ROM_BYTE(p) (*(p))
 #endif
 
 /* Protected operators: exactly fspgen's semantics (see README, "The expression language"). */

@@ -125,8 +125,10 @@ def count_tokens(expr: sp.Expr) -> int:
 
 
 SIMPLIFY_SECONDS = 2.0
-"""Wall-time budget of sympy's rewrites per expression: ``simplify`` of 20 nested sin/exp does not
-finish in a minute. Past it the exact, unsimplified form is kept (and reported)."""
+"""CPU-time budget of sympy's rewrites per expression: ``simplify`` of 20 nested sin/exp does not
+finish in a minute. Past it the exact, unsimplified form is kept (and reported). CPU time of this
+process, not wall time: an export must not change because other jobs share the machine (a wall-time
+budget kept a shipped controller unsimplified while two trainings ran)."""
 
 
 @dataclass
@@ -145,7 +147,8 @@ class _OutOfTime(Exception):
 
 @contextmanager
 def _time_limit(seconds: float):
-    """Raise _OutOfTime in this block after ``seconds`` (a SIGALRM timer; main thread only, else no limit)."""
+    """Raise _OutOfTime in this block after ``seconds`` of this process's user CPU time (a SIGVTALRM
+    timer; main thread only, else no limit)."""
     if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "setitimer"):
         yield
         return
@@ -153,13 +156,13 @@ def _time_limit(seconds: float):
     def expire(signum, frame):  # noqa: ARG001
         raise _OutOfTime
 
-    previous = signal.signal(signal.SIGALRM, expire)
-    signal.setitimer(signal.ITIMER_REAL, seconds)
+    previous = signal.signal(signal.SIGVTALRM, expire)
+    signal.setitimer(signal.ITIMER_VIRTUAL, seconds)
     try:
         yield
     finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
+        signal.setitimer(signal.ITIMER_VIRTUAL, 0)
+        signal.signal(signal.SIGVTALRM, previous)
 
 
 def _simplify_one(expr: sp.Expr, seconds: float) -> tuple[sp.Expr, bool]:
