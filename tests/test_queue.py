@@ -41,3 +41,21 @@ def test_queue_changes_the_search_and_survives_a_resume(tmp_path, cli):
     assert losses(cut) == losses(whole)
     assert losses(plain)[0] != losses(whole)[0]  # the queue's term is in the first step's loss already
     assert cli("train", *TINY, "--pq-size", "-1", "-o", str(tmp_path / "bad")).returncode == 2
+
+
+def test_polish_tries_several_structures_then_goes_on_with_one(tmp_path, cli):
+    import torch
+
+    from test_train import BASE
+    out = tmp_path / "run"
+    r = cli("train", *BASE, "--iterations", "3", "--fit-top", "0", "--validate-top", "2", "--time-budget", "30",
+            "--polish-fraction", "0.5", "--polish-steps", "4", "--validate-every", "1", "--polish-structures", "2",
+            "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    state = torch.load(out / "checkpoint.pt", weights_only=True)
+    scores = [c["validation_score"] for c in state["contenders"]]
+    assert len(scores) == 2 and scores == sorted(scores, reverse=True)
+    assert state["polish_steps"] == 4 and len(state["polish_runs"]) == 1  # 1 + 1 trial steps, then the winner
+    assert state["fits"] == 2 and state["polish_runs"][0]["id"] in (1, 2)  # a fitter per trial, one kept
+    rows = [row for row in csv.DictReader((out / "metrics.csv").open()) if row["phase"] == "polish"]
+    assert len(rows) == 4 and all(row["fit_validation_distance"] != "" for row in rows)

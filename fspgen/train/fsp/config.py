@@ -67,13 +67,16 @@ class FSPConfig(TrainConfig):
     polish_fraction: float = option(0.25, "share of --time-budget spent fitting the best structure alone "
                                     "after the search")
     polish_steps: int = option(0, "most ARS steps of the polish (0: until the budget)")
+    polish_structures: int = option(1, "the polish first tries this many of the best distinct validated "
+                                    "structures, --validate-every ARS steps (one validation) each, and goes on with the one "
+                                    "that validated best (1: the best policy's structure alone)", fixed=True)
     validate_every: int = option(5, "polish: validate the fit every this many steps", fixed=True)
 
     def check(self) -> None:
         super().check()
         at_least(self, 1, "iterations", "batch_size", "episodes", "episode_steps", "hidden", "min_len", "max_len",
                  "period", "validate_top", "fit_steps", "fit_directions", "fit_keep", "fit_episodes",
-                 "validate_every")
+                 "validate_every", "polish_structures")
         at_least(self, 0, "validate_episodes", "confirm_episodes", "fit_top", "polish_steps", "stall_steps", "pq_size")
         if self.fit_keep > self.fit_directions:
             raise FspgenError(f"--fit-keep {self.fit_keep} exceeds --fit-directions {self.fit_directions}")

@@ -17,12 +17,17 @@ seeds, and policy.json holds the best by that validation return. A policy that
 only fits the training episodes (a gait that falls at step 501, or on the next
 seed) is then not what the user gets.
 
+With ``--pq-size K`` the K best distinct structures found so far (``queue.py``, DSO's PQT) add their
+log-likelihood to the loss every iteration, so the generator keeps sampling around them.
+
 The numbers of a shape are fitted, not sampled (``fitting.py``): the last ``--polish-fraction`` of
 the ``--time-budget`` goes to augmented random search on the constants and input gains of the best
-validated policy (the polish). With ``--fit-top K`` the K best new structures of every batch are
-also fitted for ``--fit-steps`` steps during the search, and validated like any other. The generator is trained on the
-batch as sampled (eq. 8–9); the fitted score of a structure replaces its sampled one in that
-gradient, so the RNN learns which shapes fit well (as DSO does with its constant optimiser).
+validated policy (the polish); with ``--polish-structures K`` each of the K best distinct validated
+policies gets a short trial first, and the one that validates best is polished on. With
+``--fit-top K`` the K best new structures of every batch are also fitted for ``--fit-steps`` steps
+during the search, and validated like any other. The generator is trained on the batch as sampled
+(eq. 8–9); the fitted score of a structure replaces its sampled one in that gradient, so the RNN
+learns which shapes fit well (as DSO does with its constant optimiser).
 
 The run directory holds metrics.csv (one row per iteration), policy.json (best
 so far, rewritten whenever it improves), and checkpoint.pt (everything needed to
@@ -105,11 +110,11 @@ class FSPTrainer(Trainer):
         self.ars = ARSConfig(cfg.fit_directions, cfg.fit_keep, cfg.fit_step_size, cfg.fit_noise)
         self.fitted: set[tuple] = set()       # canonical structures fitted so far (each is fitted once)
         self.fits = 0                         # fits started, names each fit's seed stream
-        self.polisher: ARSFitter | None = None
+        self.contenders: list[dict] = []      # the best distinct validated policies: the polish's trials
+        self.polish_runs: list[dict] = []     # the polish's fitters, each with its seed stream, phases, score
         self.phase = "search"
         self.finished: str | None = None      # why the run is over, once it is
         self.fit_env_steps = 0
-        self.polish_id = 0
         self.polish_steps = 0
 
     def searched_expressions(self, n_out: int) -> int:
@@ -240,6 +245,8 @@ class FSPTrainer(Trainer):
             S[i] = max(S[i], val_score)
             best_distance = max(best_distance or -np.inf, held_out.distance)
             self._offer(policy, phases[i], names[i], fitter, val_score, held_out)
+            self._remember(policy, phases[i], names[i], val_score,
+                           {"template": fitter.template, "theta": fitter.theta.tolist()})
         return len(chosen), best_distance
 
     def _offer(self, policy, phases, name, fitter: ARSFitter, val_score: float, held_out: Result) -> None:
@@ -248,31 +255,64 @@ class FSPTrainer(Trainer):
             self._set_best(policy, phases, name, val_score, held_out.ret, held_out.distance, val_score, held_out)
             self.best["fit"] = {"template": fitter.template, "theta": fitter.theta.tolist()}
 
+    @staticmethod
+    def _key(expressions, phases) -> tuple:
+        return tuple(canonical_tokens(e) for e in expressions), None if phases is None else tuple(phases)
+
+    def _remember(self, expressions, phases, pattern: str, val_score: float, fit: dict | None = None) -> None:
+        """Keep the ``--polish-structures`` best distinct validated policies of the search."""
+        k = self.config.polish_structures
+        if k <= 1 or self.phase != "search":
+            return
+        key = self._key(expressions, phases)
+        if any(self._key(c["expressions"], c["phases"]) == key and c["validation_score"] >= val_score
+               for c in self.contenders):
+            return
+        others = [c for c in self.contenders if self._key(c["expressions"], c["phases"]) != key]
+        entry = {"expressions": expressions, "phases": phases, "pattern": pattern,
+                 "validation_score": float(val_score), "fit": fit}
+        self.contenders = sorted(others + [entry], key=lambda c: -c["validation_score"])[:k]
+
     def start_polish(self) -> None:
-        """From now on, ARS on the best policy's structure alone (its fit, when it has one)."""
+        """From now on, ARS on the best policy's structure (its fit, when it has one); with
+        ``--polish-structures K`` first a trial of each of the K best distinct validated ones.
+
+        The search validates structures as sampled, and the one that walked best before fitting need
+        not fit best: a 4-leg run's polish took its 8.3 m structure to 14.4 m at the first validation."""
         self.phase = "polish"
         best = self.best
         if best is None:
             return
-        fit = best.get("fit")
-        start = parametrize(best["expressions"]) if fit is None else (fit["template"], np.array(fit["theta"]))
-        self.polisher = self._new_fitter(*start)
-        self.polish_id = self.fits
+        trials = [best] + [c for c in self.contenders
+                           if self._key(c["expressions"], c["phases"]) != self._key(best["expressions"], best["phases"])]
+        self.polish_runs = []
+        for t in trials[: self.config.polish_structures]:
+            fit = t.get("fit")
+            start = parametrize(t["expressions"]) if fit is None else (fit["template"], np.array(fit["theta"]))
+            fitter = self._new_fitter(*start)
+            self.polish_runs.append({"fitter": fitter, "id": self.fits, "phases": t["phases"],
+                                     "pattern": t["pattern"], "score": -np.inf})
         self.polish_steps = 0
 
     def polish_step(self) -> dict:
-        """One ARS step on the best structure; every ``--validate-every`` steps the fit is validated."""
+        """One ARS step; every ``--validate-every`` steps the fit is validated. During the trials each
+        structure has ``--validate-every`` steps in turn (one validation); then the best-validated one goes on alone."""
         a = self.config
         t0 = time.perf_counter()
         steps0 = self.fit_env_steps + self.held_out.env_steps
-        fitter = self.polisher
-        stats = fitter.step(self._fit_score(self.polish_id, self.best["phases"]))
+        trial = a.validate_every
+        if len(self.polish_runs) > 1 and self.polish_steps == trial * len(self.polish_runs):
+            self.polish_runs = [max(self.polish_runs, key=lambda r: r["score"])]
+        run = self.polish_runs[self.polish_steps // trial if len(self.polish_runs) > 1 else 0]
+        fitter = run["fitter"]
+        stats = fitter.step(self._fit_score(run["id"], run["phases"]))
         self.polish_steps += 1
         validated, distance = 0, ""
         if self.polish_steps % a.validate_every == 0:
             policy = fitter.policy()
-            val_score, held_out = self.held_out.judge_one(policy, self.best["phases"], self._bar())
-            self._offer(policy, self.best["phases"], self.best["pattern"], fitter, val_score, held_out)
+            val_score, held_out = self.held_out.judge_one(policy, run["phases"], self._bar())
+            run["score"] = max(run["score"], float(val_score))
+            self._offer(policy, run["phases"], run["pattern"], fitter, val_score, held_out)
             validated, distance = 1, held_out.distance
         best = self.best
         return {"iteration": self.iteration, "best_return": best["return"], "best_distance": best["distance"],
@@ -310,6 +350,8 @@ class FSPTrainer(Trainer):
             return 0
         VS, held_out = self.held_out.judge([tokens[i] for i in chosen], [phases[i] for i in chosen], self._bar())
         self.validated_train_scores.extend(float(S[i]) for i in chosen)
+        for k, i in enumerate(chosen):
+            self._remember(tokens[i], phases[i], names[i], float(VS[k]))
         k = int(np.argmax(VS))
         if self.best is None or VS[k] > self.best["validation_score"]:
             i = chosen[k]
@@ -359,8 +401,9 @@ class FSPTrainer(Trainer):
                  "validated_train_scores": self.validated_train_scores, "config": asdict(self.config),
                  "fitted": sorted(self.fitted, key=repr), "fits": self.fits, "phase": self.phase, "wall": self.wall,
                  "walked_at": self.walked_at, "fit_env_steps": self.fit_env_steps,
-                 "polisher": None if self.polisher is None else self.polisher.state(),
-                 "polish_id": self.polish_id, "polish_steps": self.polish_steps, "rows_written": self.rows_written,
+                 "contenders": self.contenders,
+                 "polish_runs": [dict(r, fitter=r["fitter"].state()) for r in self.polish_runs],
+                 "polish_steps": self.polish_steps, "rows_written": self.rows_written,
                  "queue": self.queue.state(), "extra": self.extra_state()}
         tmp = self.dir / (CHECKPOINT + ".tmp")
         torch.save(state, tmp)
@@ -403,8 +446,14 @@ class FSPTrainer(Trainer):
         self.fitted = {(tuple(map(tuple, s)), None if p is None else tuple(p)) for s, p in state["fitted"]}
         self.fits, self.phase, self.wall = state["fits"], state["phase"], state["wall"]
         self.walked_at, self.fit_env_steps = state["walked_at"], state["fit_env_steps"]
-        self.polisher = None if state["polisher"] is None else ARSFitter.from_state(state["polisher"])
-        self.polish_id, self.polish_steps = state["polish_id"], state["polish_steps"]
+        self.contenders = list(state.get("contenders", []))
+        if "polish_runs" in state:
+            self.polish_runs = [dict(r, fitter=ARSFitter.from_state(r["fitter"])) for r in state["polish_runs"]]
+        else:  # a checkpoint from before --polish-structures: one fitter, on the best's phases
+            self.polish_runs = [] if state["polisher"] is None else [
+                {"fitter": ARSFitter.from_state(state["polisher"]), "id": state["polish_id"],
+                 "phases": self.best["phases"], "pattern": self.best["pattern"], "score": -np.inf}]
+        self.polish_steps = state["polish_steps"]
         self.rows_written = int(state["rows_written"])
         self.queue.restore(state.get("queue", []))
 
@@ -435,7 +484,7 @@ class FSPTrainer(Trainer):
             return self.finished
         if c.target_distance is not None and best and best.get("validation_distance", -np.inf) >= c.target_distance:
             return f"held-out distance {best['validation_distance']:.2f} m reached --target-distance {c.target_distance:g}"
-        if self.phase == "polish" and (self.polisher is None or
+        if self.phase == "polish" and (not self.polish_runs or
                                        (c.polish_steps and self.polish_steps >= c.polish_steps)):
             return "polish done"
         return None
