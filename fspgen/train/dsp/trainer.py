@@ -114,6 +114,7 @@ class DSPTrainer(FSPTrainer):
         if self.dim < self.n_dims:
             self.best = None
             self.validated_train_scores = []
+            self.contenders = []
             self._new_generator(1)
             self._set_prefix()
         else:

@@ -296,7 +296,8 @@ class FSPTrainer(Trainer):
 
     def polish_step(self) -> dict:
         """One ARS step; every ``--validate-every`` steps the fit is validated. During the trials each
-        structure has ``--validate-every`` steps in turn (one validation); then the best-validated one goes on alone."""
+        structure has ``--validate-every`` steps in turn (one validation); then the one that validated
+        best goes on alone."""
         a = self.config
         t0 = time.perf_counter()
         steps0 = self.fit_env_steps + self.held_out.env_steps
