@@ -29,7 +29,7 @@ def test_queue_keeps_the_best_distinct_structures():
 def test_queue_changes_the_search_and_survives_a_resume(tmp_path, cli):
     plain, whole, cut = tmp_path / "plain", tmp_path / "whole", tmp_path / "cut"
     run = [*TINY, "--iterations", "3"]
-    assert cli("train", *TINY, "--iterations", "1", "-o", str(plain)).returncode == 0
+    assert cli("train", *TINY, "--iterations", "1", "--pq-size", "0", "-o", str(plain)).returncode == 0
     assert cli("train", *run, "--pq-size", "3", "--pq-weight", "5", "-o", str(whole)).returncode == 0
     assert cli("train", *TINY, "--pq-size", "3", "--pq-weight", "5", "-o", str(cut)).returncode == 0
     r = cli("train", *run, "--pq-size", "3", "--pq-weight", "5", "--resume", "-o", str(cut))

@@ -37,7 +37,7 @@ class FSPConfig(TrainConfig):
     entropy_weight: float = option(0.01, "beta")
     entropy_gamma: float = option(0.7, "per-position entropy discount")
     lr: float = option(5e-3, "Adam learning rate of the generator")
-    pq_size: int = option(0, "priority queue: the best this many distinct structures found so far (by training "
+    pq_size: int = option(10, "priority queue: the best this many distinct structures found so far (by training "
                           "score) are trained on beside every batch, as in DSO's PQT (0: none)")
     pq_weight: float = option(1.0, "weight of the priority queue's log-likelihood term in the generator's loss")
     hidden: int = option(32, "RNN cell size", fixed=True)
