@@ -1,4 +1,4 @@
-"""The search's priority queue: the best distinct structures, trained on, kept across a resume."""
+"""The search's priority queue (the best distinct structures, trained on) and the polish trials."""
 
 import csv
 
@@ -26,21 +26,19 @@ def test_queue_keeps_the_best_distinct_structures():
     assert empty.entries == []
 
 
-def test_queue_changes_the_search_and_survives_a_resume(tmp_path, cli):
-    plain, whole, cut = tmp_path / "plain", tmp_path / "whole", tmp_path / "cut"
-    run = [*TINY, "--iterations", "3"]
+def test_queue_changes_the_search(tmp_path, cli):
+    """The queue's term is in the first step's loss already. (Its resume is test_resume's: the queue is on
+    by default, and a run killed at five moments must reproduce the uninterrupted one's rows.)"""
+    plain, queued = tmp_path / "plain", tmp_path / "queued"
     assert cli("train", *TINY, "--iterations", "1", "--pq-size", "0", "-o", str(plain)).returncode == 0
-    assert cli("train", *run, "--pq-size", "3", "--pq-weight", "5", "-o", str(whole)).returncode == 0
-    assert cli("train", *TINY, "--pq-size", "3", "--pq-weight", "5", "-o", str(cut)).returncode == 0
-    r = cli("train", *run, "--pq-size", "3", "--pq-weight", "5", "--resume", "-o", str(cut))
-    assert r.returncode == 0, r.stderr
+    assert cli("train", *TINY, "--iterations", "1", "--pq-weight", "5", "-o", str(queued)).returncode == 0
 
     def losses(d):
         return [row["loss"] for row in csv.DictReader((d / "metrics.csv").open())]
 
-    assert losses(cut) == losses(whole)
-    assert losses(plain)[0] != losses(whole)[0]  # the queue's term is in the first step's loss already
-    assert cli("train", *TINY, "--pq-size", "-1", "-o", str(tmp_path / "bad")).returncode == 2
+    assert losses(plain) != losses(queued)
+    r = cli("train", *TINY, "--pq-size", "-1", "-o", str(tmp_path / "bad"))
+    assert r.returncode == 2 and "--pq-size" in r.stderr
 
 
 def test_polish_tries_several_structures_then_goes_on_with_one(tmp_path, cli):
