@@ -73,8 +73,10 @@ def experiment(methods: str, legs: str, seeds: str, budget: str, out: Path, over
         except FspgenError as err:  # one failed cell does not stop the grid; it is "—" in the tables
             print(f"    failed: {err}", flush=True)
             continue
+        c_ns = r["ns_per_step_c"]
         print(f"    {r['distance_mean']:.2f} ± {r['distance_std']:.2f} m, {r['falls']}/{r['episodes']} falls, "
-              f"C {r['ns_per_step_c'] or float('nan'):.1f} ns/step", flush=True)
+              + (f"C {c_ns:.1f} ns/step" if c_ns else "no C timing (no gcc, or the export failed its float32 check)"),
+              flush=True)
         results.append(r)
     results = finished_cells(out, results)
     write_csv(results, out / "results.csv")
