@@ -228,7 +228,7 @@ class FSPTrainer(Trainer):
             return 0, ""
         chosen = []
         for i in np.argsort(-S, kind="stable"):
-            key = (tuple(canonical_tokens(e) for e in tokens[i]), None if phases[i] is None else tuple(phases[i]))
+            key = self._key(tokens[i], phases[i])
             if key not in self.fitted:
                 self.fitted.add(key)
                 chosen.append(int(i))
@@ -257,6 +257,7 @@ class FSPTrainer(Trainer):
 
     @staticmethod
     def _key(expressions, phases) -> tuple:
+        """A policy's identity up to operand order: its canonical spelling and its phases."""
         return tuple(canonical_tokens(e) for e in expressions), None if phases is None else tuple(phases)
 
     def _remember(self, expressions, phases, pattern: str, val_score: float, fit: dict | None = None) -> None:
