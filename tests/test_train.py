@@ -178,3 +178,21 @@ def test_sigterm_checkpoints_and_resumes(tmp_path):
                         "--iterations", str(done + 1)], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     assert len(list(csv.DictReader((out / "metrics.csv").open()))) == done + 1
+
+
+def test_a_stop_swallowed_by_a_finaliser_still_stops_the_run():
+    """A signal handler can run inside a ``__del__``, where its exception is dropped: the request is kept."""
+    import os
+    import signal
+
+    from fspgen.train.base import _Stop, _StopRequest
+
+    before = signal.getsignal(signal.SIGTERM)
+    with _StopRequest() as request:
+        try:
+            os.kill(os.getpid(), signal.SIGTERM)
+        except BaseException:  # noqa: BLE001 (what a finaliser does with it)
+            pass
+        with pytest.raises(_Stop):
+            request.check()
+    assert signal.getsignal(signal.SIGTERM) is before

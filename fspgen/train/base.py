@@ -125,12 +125,50 @@ def _write_metrics_row(path: Path, fields: list[str], row: dict) -> None:
         w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in row.items()})
 
 
-class _Stop(Exception):
-    """SIGTERM, raised in the main loop so that it ends like Ctrl-C."""
+class _Stop(BaseException):
+    """SIGTERM, raised in the main loop so that it ends like Ctrl-C (a BaseException, like
+    KeyboardInterrupt, so that no library's ``except Exception`` takes it for an error of its own)."""
 
 
-def _on_sigterm(signum, frame):  # noqa: ARG001 (signal handler signature)
-    raise _Stop
+class _StopRequest:
+    """Ctrl-C and SIGTERM: raise at once, and remember the request.
+
+    A signal handler runs in whatever Python frame is current, a finaliser (``__del__``, a weakref
+    callback) included, and an exception raised there is printed and dropped. The flag makes the run
+    loop stop at the next iteration boundary even when that happened (a CI run once trained on for
+    minutes after its SIGTERM)."""
+
+    def __init__(self) -> None:
+        self.signum: int | None = None
+        self._settled = False
+        self._previous: dict[int, Any] = {}
+
+    def __enter__(self) -> "_StopRequest":
+        for signum in (signal.SIGINT, signal.SIGTERM):
+            if signal.getsignal(signum) is not signal.SIG_IGN:  # `cmd &` in a script ignores Ctrl-C: keep that
+                self._previous[signum] = signal.signal(signum, self._handle)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        for signum, handler in self._previous.items():
+            signal.signal(signum, handler)
+
+    def _handle(self, signum: int, frame: object) -> None:  # noqa: ARG002 (signal handler signature)
+        if self.signum is None:
+            self.signum = signum
+        if not self._settled:
+            self.check()
+
+    def settle(self) -> None:
+        """From now on signals are only remembered: the run is ending and saving its state."""
+        self._settled = True
+
+    def check(self) -> None:
+        """Raise the pending stop, if any."""
+        if self.signum == signal.SIGTERM:
+            raise _Stop
+        if self.signum is not None:
+            raise KeyboardInterrupt
 
 
 def run(trainer_cls: type[Trainer], config: TrainConfig) -> int:
@@ -159,51 +197,53 @@ def run(trainer_cls: type[Trainer], config: TrainConfig) -> int:
     trainer.start()
     (out / "config.json").write_text(json.dumps(dataclasses.asdict(config), indent=2))
     walk = walk_distance(config.legs)
-    previous = signal.signal(signal.SIGTERM, _on_sigterm)
-    bar = tqdm(initial=trainer.iteration, desc=f"{config.method} {config.legs} legs", unit="it", dynamic_ncols=True)
-    reason, in_step = None, False
-    try:
-        while True:
-            reason = trainer.done()
-            if reason is None and trainer.out_of_time():
-                reason = f"time budget of {config.time_budget:g} min spent"
-            if reason is not None:
-                break
-            # an interrupt from here to the row on disk leaves the last checkpoint as it was: resuming
-            # redoes this iteration exactly (and drops a row written without its checkpoint)
-            in_step = True
-            row = trainer.iterate()
-            if row is None:
+    with _StopRequest() as stop_request:
+        bar = tqdm(initial=trainer.iteration, desc=f"{config.method} {config.legs} legs", unit="it",
+                   dynamic_ncols=True)
+        reason, in_step = None, False
+        try:
+            while True:
+                stop_request.check()
+                reason = trainer.done()
+                if reason is None and trainer.out_of_time():
+                    reason = f"time budget of {config.time_budget:g} min spent"
+                if reason is not None:
+                    break
+                # an interrupt from here to the row on disk leaves the last checkpoint as it was: resuming
+                # redoes this iteration exactly (and drops a row written without its checkpoint)
+                in_step = True
+                row = trainer.iterate()
+                if row is None:
+                    in_step = False
+                    continue
+                trainer.wall += row["seconds"]
+                row["wall_seconds"] = trainer.wall
+                held_out = row.get("best_validation_distance", "")
+                if trainer.walked_at is None and held_out != "" and held_out >= walk:
+                    trainer.walked_at = round(trainer.wall, 1)
+                _write_metrics_row(out / "metrics.csv", trainer.metrics, row)
+                trainer.rows_written += 1
                 in_step = False
-                continue
-            trainer.wall += row["seconds"]
-            row["wall_seconds"] = trainer.wall
-            held_out = row.get("best_validation_distance", "")
-            if trainer.walked_at is None and held_out != "" and held_out >= walk:
-                trainer.walked_at = round(trainer.wall, 1)
-            _write_metrics_row(out / "metrics.csv", trainer.metrics, row)
-            trainer.rows_written += 1
-            in_step = False
-            bar.n = trainer.iteration
-            bar.set_postfix(phase=row.get("phase", ""), held_out=f"{held_out:.1f}m" if held_out != "" else "-",
-                            wall=f"{trainer.wall / 60:.1f}min", s_it=f"{row['seconds']:.1f}", refresh=False)
-            bar.refresh()
-            if trainer.iteration % config.checkpoint_every == 0 or row.get("phase") == "polish":
+                bar.n = trainer.iteration
+                bar.set_postfix(phase=row.get("phase", ""), held_out=f"{held_out:.1f}m" if held_out != "" else "-",
+                                wall=f"{trainer.wall / 60:.1f}min", s_it=f"{row['seconds']:.1f}", refresh=False)
+                bar.refresh()
+                if trainer.iteration % config.checkpoint_every == 0 or row.get("phase") == "polish":
+                    trainer.save_checkpoint()
+        except (KeyboardInterrupt, _Stop) as stop:
+            stop_request.settle()  # a second Ctrl-C while the checkpoint is written must not cut it
+            bar.close()
+            if not in_step:  # a half-done iteration is not saved: resuming redoes it exactly
                 trainer.save_checkpoint()
-    except (KeyboardInterrupt, _Stop) as stop:
+            trainer.close()
+            what = "terminated" if isinstance(stop, _Stop) else "interrupted"
+            print(f"{what} at iteration {trainer.iteration}; best policy in {out / 'policy.json'}, "
+                  f"resume with: fspgen train --resume -o {out}")
+            return 130
+        stop_request.settle()
         bar.close()
-        if not in_step:  # a half-done iteration is not saved: resuming redoes it exactly
-            trainer.save_checkpoint()
+        trainer.save_checkpoint()
         trainer.close()
-        signal.signal(signal.SIGTERM, previous)
-        what = "terminated" if isinstance(stop, _Stop) else "interrupted"
-        print(f"{what} at iteration {trainer.iteration}; best policy in {out / 'policy.json'}, "
-              f"resume with: fspgen train --resume -o {out}")
-        return 130
-    bar.close()
-    signal.signal(signal.SIGTERM, previous)
-    trainer.save_checkpoint()
-    trainer.close()
     print(f"stopped: {reason}; {trainer.wall / 60:.1f} min, {trainer.iteration} iterations")
     for line in trainer.summary():
         print(line)

@@ -143,8 +143,9 @@ class InlineBackend:
         pass
 
 
-def _ignore_sigint() -> None:
+def _worker_signals() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the trainer's to handle
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)  # a worker forked from a running trainer just ends
 
 
 class ProcessBackend:
@@ -152,7 +153,7 @@ class ProcessBackend:
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
-        self._pool = mp.get_context("fork").Pool(workers, initializer=_ignore_sigint)
+        self._pool = mp.get_context("fork").Pool(workers, initializer=_worker_signals)
 
     def map(self, tasks: Sequence[Task]) -> list[Result]:
         chunk = max(1, len(tasks) // (self.workers * 8))
