@@ -3,7 +3,7 @@
 import numpy as np
 
 from fspgen.symbolic import Program, evaluate
-from fspgen.train.fitting import ARSConfig, ARSFitter, instantiate, number_token, parametrize
+from fspgen.train.fitting import ARSConfig, ARSFitter, instantiate, number_token, parametrize, with_feedback
 
 
 def test_parametrize_starts_at_the_sampled_policy():
@@ -13,6 +13,19 @@ def test_parametrize_starts_at_the_sampled_policy():
     X = np.random.default_rng(0).normal(size=(64, 20))
     same = Program.from_lists(instantiate(template, theta), 20)
     assert np.allclose(evaluate(same, X), evaluate(Program.from_lists(exprs, 20), X), atol=1e-12)
+
+
+def test_feedback_terms_start_silent_and_are_linear_in_their_inputs():
+    exprs = [["sin", "s0"], ["mul", "5.0", "s0"]]
+    template, theta = with_feedback(*parametrize(exprs), ("s1", "s2"))
+    assert theta.size == parametrize(exprs)[1].size + 4 and not theta[-4:].any()
+    X = 0.05 * np.random.default_rng(0).normal(size=(64, 20))  # small enough that no action clips
+    base = evaluate(Program.from_lists(exprs, 20), X)
+    assert np.allclose(evaluate(Program.from_lists(instantiate(template, theta), 20), X), base, atol=1e-12)
+    theta[-4:] = [0.5, -2.0, 0.0, 1.5]  # expression 0: +0.5 s1 - 2 s2; expression 1: +1.5 s2
+    moved = evaluate(Program.from_lists(instantiate(template, theta), 20), X)
+    assert np.allclose(moved[:, 0], base[:, 0] + 0.5 * X[:, 1] - 2.0 * X[:, 2], atol=1e-9)
+    assert np.allclose(moved[:, 1], base[:, 1] + 1.5 * X[:, 2], atol=1e-9)
 
 
 def test_number_tokens_read_back_as_the_printed_value():

@@ -130,9 +130,10 @@ def test_fitted_policy_is_what_was_scored(tmp_path):
 
 
 def test_time_budget_polish_and_time_to_walk(tmp_path, cli):
-    """The budget ends the search, the polish runs on the best structure, the summary names time-to-walk."""
+    """The budget ends the search, the polish runs on the best structure (with feedback terms added),
+    the summary names time-to-walk."""
     out = tmp_path / "run"
-    r = cli("train", *BASE, "--polish-fraction", "0.5", "--iterations", "50",
+    r = cli("train", *BASE, "--polish-fraction", "0.5", "--iterations", "50", "--polish-feedback", "s1,s2",
             "--time-budget", "0.25", "--validate-every", "1", "-o", str(out))
     assert r.returncode == 0, r.stderr
     rows = list(csv.DictReader((out / "metrics.csv").open()))
@@ -143,8 +144,10 @@ def test_time_budget_polish_and_time_to_walk(tmp_path, cli):
     assert walls == sorted(walls) and walls[-2] < 0.25 * 60 <= walls[-1] + 30
     assert "time budget of 0.25 min spent" in r.stdout
     assert "time-to-walk" in r.stdout or "never reached 21.4 m" in r.stdout
-    meta = Policy.load(out / "policy.json").meta
-    assert meta["phase"] == "polish" and meta["wall_seconds"] > 0
+    policy = Policy.load(out / "policy.json")
+    assert policy.meta["phase"] == "polish" and policy.meta["wall_seconds"] > 0
+    for expr in policy.expressions:  # ... add, <expression>, mul, w1, s1, mul, w2, s2
+        assert expr[:2] == ["add", "add"] and expr[-6::3] == ["mul", "mul"] and expr[-4::3] == ["s1", "s2"]
 
 
 def test_target_distance_stops_the_run(tmp_path, cli):

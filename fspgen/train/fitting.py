@@ -59,6 +59,23 @@ def parametrize(expressions: Sequence[Sequence[str]], input_gains: bool = True,
     return template, np.array(theta)
 
 
+def with_feedback(template: Template, theta: np.ndarray, inputs: Sequence[str]) -> tuple[Template, np.ndarray]:
+    """The template with ``+ mul(w, sK)`` for every input in ``inputs`` added to each expression, ``w = 0``.
+
+    The search often returns an open-loop gait (expressions of the clock alone): no input gain can then
+    add the feedback that keeps a two-legged body upright. Starting at 0 leaves the policy as it was."""
+    theta = np.asarray(theta, dtype=np.float64)
+    out: Template = []
+    extra: list[float] = []
+    for expr in template:
+        expr = list(expr)
+        for tok in inputs:
+            expr = ["add", *expr, "mul", theta.size + len(extra), tok]
+            extra.append(0.0)
+        out.append(expr)
+    return out, np.concatenate([theta, extra])
+
+
 def number_token(value: float) -> str:
     """A parameter as a decimal token: 6 significant digits, the shortest Python spelling of that."""
     return repr(float(f"{float(value):.6g}"))

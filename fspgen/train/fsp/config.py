@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from ...dimx import PATTERNS
 from ...errors import FspgenError
 from ...spec import DEFAULT_PERIOD, TORQUE_COSTS
+from ...symbolic.tokens import parse_input
 from ..config import TrainConfig, at_least, option
 from ..objectives import CONFIRM_EPISODES, CONFIRM_HELP, OBJECTIVES
 
@@ -71,6 +72,9 @@ class FSPConfig(TrainConfig):
                                     "structures, --validate-every ARS steps (one validation) each, and goes on with the one "
                                     "that validated best (1: the best policy's structure alone)", fixed=True)
     validate_every: int = option(5, "polish: validate the fit every this many steps", fixed=True)
+    polish_feedback: str = option("", "polish: inputs (comma-separated, e.g. s1,s2 = the hull's angle and angular "
+                                  "velocity) added to every expression as zero-initialised linear terms, "
+                                  "so that ARS can give an open-loop gait feedback ('': none)", fixed=True)
 
     def check(self) -> None:
         super().check()
@@ -91,5 +95,13 @@ class FSPConfig(TrainConfig):
             raise FspgenError(f"--target-distance must be a finite number, got {self.target_distance}")
         if not 0 < self.epsilon <= 1:
             raise FspgenError(f"--epsilon must be in (0, 1], got {self.epsilon}")
+        for tok in self.feedback_inputs:
+            if parse_input(tok) is None:
+                raise FspgenError(f"--polish-feedback: {tok!r} is not an input (s0, s1, ...)")
         if self.min_len > self.max_len:
             raise FspgenError(f"--min-len {self.min_len} exceeds --max-len {self.max_len}")
+
+    @property
+    def feedback_inputs(self) -> tuple[str, ...]:
+        """``--polish-feedback`` as input tokens."""
+        return tuple(t.strip() for t in self.polish_feedback.split(",") if t.strip())

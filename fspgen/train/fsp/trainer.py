@@ -51,9 +51,10 @@ from ...policy import Policy
 from ...spec import LEG_ACT_DIM, LEG_OBS_DIM, MAX_EPISODE_STEPS, act_dim, obs_dim
 from ...symbolic import Library
 from ...symbolic.program import canonical_tokens
+from ...symbolic.tokens import parse_input
 from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
 from ..evaluator import EnvSpec, JointEvaluator, Result, cache_from_json, cache_to_json, make_backend
-from ..fitting import ARSConfig, ARSFitter, parametrize
+from ..fitting import ARSConfig, ARSFitter, parametrize, with_feedback
 from ..generator import GeneratorConfig, PolicyGenerator
 from ..objectives import objective
 from ..selection import HeldOut
@@ -93,6 +94,9 @@ class FSPTrainer(Trainer):
         n_in = LEG_OBS_DIM if self.dimx else obs_dim(cfg.legs)
         n_out = LEG_ACT_DIM if self.dimx else act_dim(cfg.legs)
         self.library = Library(n_inputs=n_in, constants=constants)
+        for tok in cfg.feedback_inputs:
+            if parse_input(tok) >= n_in:
+                raise FspgenError(f"--polish-feedback: {tok} is no input here (the policy reads s0…s{n_in - 1})")
         Policy(legs=cfg.legs, expressions=[["s0"]] * n_out, dimx=self.dimx, period=cfg.period)  # validates shapes
         torch.manual_seed(cfg.seed)
         self.torch_gen = torch.Generator().manual_seed(cfg.seed)
@@ -290,7 +294,7 @@ class FSPTrainer(Trainer):
         for t in trials[: self.config.polish_structures]:
             fit = t.get("fit")
             start = parametrize(t["expressions"]) if fit is None else (fit["template"], np.array(fit["theta"]))
-            fitter = self._new_fitter(*start)
+            fitter = self._new_fitter(*with_feedback(*start, self.config.feedback_inputs))
             self.polish_runs.append({"fitter": fitter, "id": self.fits, "phases": t["phases"],
                                      "pattern": t["pattern"], "score": -np.inf})
         self.polish_steps = 0
