@@ -58,3 +58,26 @@ def test_linear_methods_train_resume_and_are_exported(tmp_path, cli):
     assert rows(part) == rows(whole) and [r["iteration"] for r in rows(part)] == ["1", "2", "3", "4"]
     assert json.loads((part / "policy.json").read_text())["expressions"] == \
         json.loads((whole / "policy.json").read_text())["expressions"]
+
+
+def test_v2_folds_the_state_normalisation_into_the_written_law(tmp_path):
+    """ARS V2 searches W (s - mu) / sigma; the law it writes computes exactly that from the raw inputs."""
+    import numpy as np
+
+    from fspgen.symbolic import Program, evaluate
+    from fspgen.train.linear.config import LinearConfig
+    from fspgen.train.linear.trainer import LinearTrainer
+
+    trainer = LinearTrainer(LinearConfig(method="linear-dimx", legs=2, output=str(tmp_path)))
+    rng = np.random.default_rng(0)
+    X = rng.normal(0.5, 0.1 + np.arange(20) / 4, size=(500, 20))
+    X[:, 7] = 0.3  # an input that never moves gets no weight
+    trainer.moments.add((len(X), *X.sum(0), *np.square(X).sum(0)))
+    mean, std = trainer.moments.mean_std()
+    assert np.allclose(mean, X.mean(0)) and np.isinf(std[7])
+    assert np.allclose(np.delete(std, 7), np.delete(X.std(0, ddof=1), 7))
+    trainer.fitter.theta = 0.05 * rng.normal(size=trainer.fitter.theta.size)
+    law = trainer.fitter.theta.reshape(trainer.shape)
+    expected = law[:, 0] + np.delete((X - mean) / std, 7, axis=1) @ np.delete(law[:, 1:], 7, axis=1).T
+    written = evaluate(Program.from_lists(trainer.fitter.policy(), 20), X)
+    assert np.allclose(written, np.clip(expected, -1, 1), atol=1e-4)

@@ -49,6 +49,7 @@ class Task:
     stall_distance: float
     anchor: str | None = None            # ANCHORS key: a network drives the actions the expressions do not
     slots: tuple[int, ...] = ()          # with an anchor: the (leg-level) action each expression sets
+    moments: bool = False                # also return the moments of the rows the policy read (ARS V2)
 
 
 @dataclass
@@ -57,6 +58,7 @@ class Result:
     distance: float
     steps: int
     falls: float = 0.0  # fraction of the episodes that ended in a fall
+    moments: tuple[float, ...] = ()  # with Task.moments: (count, sum of each input, sum of its square)
 
 
 _ENVS: dict[EnvSpec, MultiLegWalker] = {}
@@ -91,6 +93,7 @@ def run_task(task: Task) -> Result:
         fn = _anchored(fn, ANCHORS[task.anchor], list(task.slots), dimx)
     total_ret = total_dist = 0.0
     steps = falls = 0
+    sums = np.zeros((2, n_in)) if task.moments else None
     for seed in task.seeds:
         obs, _ = env.reset(seed=seed)
         best_x, best_at, ret = 0.0, 0, 0.0
@@ -98,7 +101,11 @@ def run_task(task: Task) -> Result:
             if task.anchor is not None:
                 act = fn(obs, t)
             else:
-                act = DimX.global_action(fn(dimx.leg_obs(obs, t))) if dimx else fn(obs[None, :])[0]
+                rows = dimx.leg_obs(obs, t) if dimx else obs[None, :]
+                if sums is not None:
+                    sums[0] += rows.sum(0)
+                    sums[1] += np.square(rows).sum(0)
+                act = DimX.global_action(fn(rows)) if dimx else fn(rows)[0]
             obs, r, terminated, _, info = env.step(act)
             ret += r
             steps += 1
@@ -111,7 +118,8 @@ def run_task(task: Task) -> Result:
         total_dist += info["distance"]
         falls += env.fell
     k = len(task.seeds)
-    return Result(total_ret / k, total_dist / k, steps, falls / k)
+    moments = () if sums is None else (float(steps * (env.legs if dimx else 1)), *sums.ravel().tolist())
+    return Result(total_ret / k, total_dist / k, steps, falls / k, moments)
 
 
 def _anchored(fn, anchor, slots: list[int], dimx: DimX | None):
@@ -192,6 +200,7 @@ class JointEvaluator:
     cache_hits: int = 0
     anchor: str | None = None                # DSP: a registered network drives the other dimensions
     prefix: tuple[tuple[str, ...], ...] = ()  # DSP: expressions already fixed, before each evaluated one
+    moments: bool = False                     # ARS V2: results carry the moments of the inputs read
 
     def results(self, policies: Sequence[Sequence[Sequence[str]]],
                 phases: Sequence[Sequence[float] | None]) -> list[Result]:
@@ -204,7 +213,7 @@ class JointEvaluator:
         tasks = [Task(self.prefix + tuple(canonical_tokens(e) for e in p),
                       None if ph is None else tuple(float(x) for x in ph),
                       self.env, self.seeds, self.max_steps, self.stall_steps, self.stall_distance,
-                      self.anchor, slots[: len(self.prefix) + len(p)])
+                      self.anchor, slots[: len(self.prefix) + len(p)], self.moments)
                  for p, ph in zip(policies, phases)]
         todo = list(dict.fromkeys(t for t in tasks if t not in self.cache))
         self.cache_hits += len(tasks) - len(todo)
@@ -224,18 +233,19 @@ def cache_to_json(cache: dict[Task, Result]) -> str:
     """The evaluation cache as JSON text (checkpoints hold no pickles: they are read back on --resume)."""
     return json.dumps([[[list(e) for e in t.expressions], None if t.phases is None else list(t.phases),
                         [t.env.legs, t.env.period, t.env.torque_cost], list(t.seeds), t.max_steps, t.stall_steps,
-                        t.stall_distance, [r.ret, r.distance, r.steps, r.falls], t.anchor, list(t.slots)]
+                        t.stall_distance, [r.ret, r.distance, r.steps, r.falls, *r.moments], t.anchor, list(t.slots),
+                        t.moments]
                        for t, r in cache.items()])
 
 
 def cache_from_json(text: str) -> dict[Task, Result]:
     """Inverse of ``cache_to_json``; raises ValueError/TypeError on anything else."""
     out: dict[Task, Result] = {}
-    for exprs, phases, env, seeds, max_steps, stall_steps, stall_distance, res, anchor, slots in json.loads(text):
+    for exprs, phases, env, seeds, max_steps, stall_steps, stall_distance, res, anchor, slots, *rest in json.loads(text):
         task = Task(tuple(tuple(str(tok) for tok in e) for e in exprs),
                     None if phases is None else tuple(float(p) for p in phases),
                     EnvSpec(int(env[0]), int(env[1]), str(env[2])), tuple(int(x) for x in seeds), int(max_steps),
                     int(stall_steps), float(stall_distance), None if anchor is None else str(anchor),
-                    tuple(int(x) for x in slots))
-        out[task] = Result(float(res[0]), float(res[1]), int(res[2]), float(res[3]))
+                    tuple(int(x) for x in slots), bool(rest[0]) if rest else False)  # older checkpoints: no moments
+        out[task] = Result(float(res[0]), float(res[1]), int(res[2]), float(res[3]), tuple(float(x) for x in res[4:]))
     return out

@@ -94,6 +94,48 @@ class ARSConfig:
     noise: float = 0.05      # nu, in units of each parameter's scale
 
 
+class RunningMoments:
+    """Mean and spread of the inputs a policy read, over every rollout so far (ARS V2's state filter).
+
+    ARS V2 (Mania et al. 2018) explores the weights of ``W (s - mu) / sigma``: every input moves the
+    action by the same amount per unit of noise, whatever its units (a hull speed of 0.3, a lidar
+    range of 1, a leg angle of 1.2 rad). Inputs that never moved (spread below 1e-7) get no weight."""
+
+    def __init__(self, n: int) -> None:
+        self.count = 0.0
+        self.sum = np.zeros(n)
+        self.sum_sq = np.zeros(n)
+
+    def add(self, moments: Sequence[float]) -> None:
+        """Fold in a Result's ``moments`` (count, sums, sums of squares)."""
+        if not moments:
+            return
+        n = self.sum.size
+        self.count += moments[0]
+        self.sum += np.asarray(moments[1:1 + n])
+        self.sum_sq += np.asarray(moments[1 + n:1 + 2 * n])
+
+    def mean_std(self) -> tuple[np.ndarray, np.ndarray]:
+        """(mu, sigma); before any data (0, 1), and sigma = inf where an input never moved."""
+        if self.count < 2:
+            return np.zeros_like(self.sum), np.ones_like(self.sum)
+        mean = self.sum / self.count
+        var = np.maximum(self.sum_sq / self.count - mean ** 2, 0.0) * self.count / (self.count - 1)
+        std = np.sqrt(var)
+        return mean, np.where(std < 1e-7, np.inf, std)
+
+    def state(self) -> dict:
+        return {"count": self.count, "sum": self.sum.tolist(), "sum_sq": self.sum_sq.tolist()}
+
+    @classmethod
+    def from_state(cls, state: dict) -> "RunningMoments":
+        m = cls(len(state["sum"]))
+        m.count, m.sum, m.sum_sq = float(state["count"]), np.array(state["sum"], float), np.array(state["sum_sq"], float)
+        if m.sum.shape != m.sum_sq.shape:
+            raise ValueError("moments of different lengths")
+        return m
+
+
 Scorer = Callable[[list[list[list[str]]], int], np.ndarray]
 """(policies as token lists, step number) -> one score per policy, on that step's episodes."""
 
@@ -112,9 +154,14 @@ class ARSFitter:
         self.config = config
         self.rng = np.random.default_rng(seed)
         self.steps = 0
+        self.decode: Callable[[np.ndarray], np.ndarray] | None = None
+        """Search parameters -> the template's (ARS V2: the state normalisation folded in); None: the same."""
 
     def policy(self) -> list[list[str]]:
-        return instantiate(self.template, self.theta)
+        return self._instantiate(self.theta)
+
+    def _instantiate(self, theta: np.ndarray) -> list[list[str]]:
+        return instantiate(self.template, theta if self.decode is None else self.decode(theta))
 
     def step(self, score: Scorer) -> dict:
         """One ARS update; returns the mean and best candidate score of the step."""
@@ -122,7 +169,7 @@ class ARSFitter:
         deltas = self.rng.standard_normal((c.directions, self.theta.size))
         cands = [self.theta + sign * c.noise * self.scale * d for d in deltas for sign in (1.0, -1.0)]
         cands = [np.clip(x, -PARAM_LIMIT, PARAM_LIMIT) for x in cands]
-        rewards = np.asarray(score([instantiate(self.template, x) for x in cands], self.steps), dtype=np.float64)
+        rewards = np.asarray(score([self._instantiate(x) for x in cands], self.steps), dtype=np.float64)
         r_pos, r_neg = rewards[0::2], rewards[1::2]
         keep = np.argsort(-np.maximum(r_pos, r_neg), kind="stable")[: c.top]
         spread = float(np.concatenate([r_pos[keep], r_neg[keep]]).std())

@@ -13,14 +13,17 @@ from ..objectives import CONFIRM_EPISODES, CONFIRM_HELP, OBJECTIVES
 
 @dataclass
 class LinearConfig(TrainConfig):
-    """Linear: ARS (V1-t, noise in units of each input's spread) on a linear law per joint."""
+    """Linear: ARS (V2-t: inputs normalised by their running mean and spread) on a linear law per joint."""
 
     dimx: bool = option(True, "leg-level law shared by every leg (set by --method)", cli=False, fixed=True)
     ars_steps: int = option(100000, "most ARS steps (the time budget usually ends the run first)")
-    ars_directions: int = option(8, "ARS antithetic directions per step", fixed=True)
-    ars_keep: int = option(4, "ARS directions kept per step (top b)", fixed=True)
+    ars_variant: str = option("v2-t", "v2-t: ARS searches the weights of the inputs normalised by their running "
+                              "mean and spread over the training rollouts (Mania et al.'s V2-t); v1-t: of the raw "
+                              "inputs", choices=("v2-t", "v1-t"), fixed=True)
+    ars_directions: int = option(16, "ARS antithetic directions per step", fixed=True)
+    ars_keep: int = option(8, "ARS directions kept per step (top b)", fixed=True)
     ars_step_size: float = option(0.02, "ARS alpha", fixed=True)
-    ars_noise: float = option(0.03, "ARS nu, in units of each input's spread", fixed=True)
+    ars_noise: float = option(0.03, "ARS nu (v2-t: per unit of normalised input)", fixed=True)
     ars_episodes: int = option(1, "full episodes per ARS candidate", fixed=True)
     stall_steps: int = option(100, "end a training episode after this many steps without 0.1 m of progress "
                               "(0: never)")

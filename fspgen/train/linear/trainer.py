@@ -2,11 +2,14 @@
 
 The law is a token list from the start (a balanced ``add`` tree of ``mul(w, sK)`` terms and a
 bias, so a 128-leg global law of 655 inputs nests 11 deep, not 655), and ``fitting.ARSFitter``
-tunes its numbers on fresh terrain seeds, as the FSP polish does: ARS V1-t, every number starting
-at 0 and explored in units of 1. (V2's state normalisation, with the noise in units of each input's
-spread along hand-gait rollouts, was measured worse here: the lidar's small spread makes its
-weights' noise 50x larger; see README.) The best law by held-out score is policy.json; the
-checkpoint is JSON (no pickles).
+tunes its numbers on fresh terrain seeds, as the FSP polish does.
+
+``--ars-variant v2-t`` (the default) is Mania et al.'s V2-t: ARS searches the weights of
+``W (s - mu) / sigma``, with ``mu``, ``sigma`` the running mean and spread of every input over all
+training rollouts so far (``fitting.RunningMoments``); each candidate it scores, and every law it
+writes to policy.json, has the normalisation folded into its numbers (``w / sigma``,
+``b - w mu / sigma``), so the exporters see an ordinary linear law. ``v1-t`` searches the raw
+weights. The best law by held-out score is policy.json; the checkpoint is JSON (no pickles).
 """
 
 from __future__ import annotations
@@ -25,7 +28,7 @@ from ...policy import Policy
 from ...spec import LEG_ACT_DIM, LEG_OBS_DIM, MAX_EPISODE_STEPS, act_dim, obs_dim
 from ..base import Trainer
 from ..evaluator import EnvSpec, JointEvaluator, make_backend
-from ..fitting import ARSConfig, ARSFitter, parametrize
+from ..fitting import ARSConfig, ARSFitter, RunningMoments, parametrize
 from ..objectives import objective
 from ..selection import HeldOut
 from .config import LinearConfig
@@ -74,11 +77,25 @@ class LinearTrainer(Trainer):
         template, theta = parametrize([linear_law(n_in)] * n_out, input_gains=False, output_gain=False)
         self.fitter = ARSFitter(template, theta, ARSConfig(c.ars_directions, c.ars_keep, c.ars_step_size,
                                                            c.ars_noise), seed=c.seed)
+        self.shape = (n_out, 1 + n_in)  # the law's numbers: per joint, the bias then one weight per input
+        self.moments = RunningMoments(n_in)
+        self._use_moments()
         self.spec = EnvSpec(c.legs, c.period, c.torque_cost)
         self.held_out = HeldOut(self.spec, c.seed, c.validate_episodes, c.confirm_episodes, c.stall_steps, SELECTION)
         self.backend = None
         self.best: dict | None = None
         self.env_steps = 0
+
+    def _use_moments(self) -> None:
+        if self.config.ars_variant == "v2-t":
+            self.fitter.decode = self._fold
+
+    def _fold(self, theta: np.ndarray) -> np.ndarray:
+        """Normalised-input parameters -> the raw law's: ``w / sigma`` and ``b - sum(w mu / sigma)``."""
+        mean, std = self.moments.mean_std()
+        law = theta.reshape(self.shape)
+        weights = law[:, 1:] / std
+        return np.concatenate([(law[:, 0] - weights @ mean)[:, None], weights], axis=1).ravel()
 
     # -- the run loop's hooks ---------------------------------------------------------------------
     def start(self) -> None:
@@ -93,8 +110,10 @@ class LinearTrainer(Trainer):
         seeds = tuple(int(x) for x in np.random.SeedSequence([c.seed, 2, step]).generate_state(c.ars_episodes)
                       % (2 ** 31))
         ev = JointEvaluator(self.spec, seeds, max_steps=MAX_EPISODE_STEPS, stall_steps=c.stall_steps,
-                            backend=self.backend)
+                            backend=self.backend, moments=c.ars_variant == "v2-t")
         results = ev.results(policies, [self.phases] * len(policies))
+        for r in results:  # the step's candidates were all built with the moments from before it
+            self.moments.add(r.moments)
         self.env_steps += ev.env_steps
         return objective(results, c.ars_objective)
 
@@ -151,7 +170,7 @@ class LinearTrainer(Trainer):
         if self.best is not None:
             self.save_policy()
         state = {"format": "fspgen-linear-checkpoint", "config": asdict(self.config), "iteration": self.iteration,
-                 "best": self.best, "fitter": self.fitter.state(), "wall": self.wall, "walked_at": self.walked_at,
+                 "best": self.best, "fitter": self.fitter.state(), "moments": self.moments.state(), "wall": self.wall, "walked_at": self.walked_at,
                  "env_steps": self.env_steps, "rows_written": self.rows_written}
         tmp = self.dir / (self.checkpoint_name + ".tmp")
         tmp.write_text(json.dumps(state))
@@ -176,6 +195,9 @@ class LinearTrainer(Trainer):
             self.iteration, self.best, self.wall = int(state["iteration"]), state["best"], float(state["wall"])
             self.walked_at, self.env_steps = state["walked_at"], int(state["env_steps"])
             self.fitter = ARSFitter.from_state(state["fitter"])
+            if "moments" in state:  # a V1 checkpoint of an earlier version has none
+                self.moments = RunningMoments.from_state(state["moments"])
+            self._use_moments()
             self.rows_written = int(state["rows_written"])
         except (KeyError, TypeError, ValueError) as err:
             raise FspgenError(f"{path}: damaged checkpoint ({type(err).__name__})") from None
