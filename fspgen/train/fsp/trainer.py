@@ -54,7 +54,7 @@ from ...symbolic.program import canonical_tokens
 from ...symbolic.tokens import parse_input
 from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
 from ..evaluator import EnvSpec, JointEvaluator, Result, cache_from_json, cache_to_json, make_backend
-from ..fitting import ARSConfig, ARSFitter, parametrize, with_feedback
+from ..fitting import ARSConfig, ARSFitter, RunningMoments, parametrize, with_feedback
 from ..generator import GeneratorConfig, PolicyGenerator
 from ..objectives import objective
 from ..selection import HeldOut
@@ -295,9 +295,29 @@ class FSPTrainer(Trainer):
             fit = t.get("fit")
             start = parametrize(t["expressions"]) if fit is None else (fit["template"], np.array(fit["theta"]))
             fitter = self._new_fitter(*with_feedback(*start, self.config.feedback_inputs))
+            self._scale_feedback(fitter, t["expressions"], t["phases"])
             self.polish_runs.append({"fitter": fitter, "id": self.fits, "phases": t["phases"],
                                      "pattern": t["pattern"], "score": -np.inf})
         self.polish_steps = 0
+
+    def _scale_feedback(self, fitter: ARSFitter, expressions, phases) -> None:
+        """Explore each feedback weight in units of 1 / (its input's spread along the policy's own
+        rollouts): a unit of noise then moves the action alike for a hull speed of ±0.05 and a lidar
+        range of ±0.5 (ARS V2's normalisation, for the terms that start at 0)."""
+        inputs = self.config.feedback_inputs
+        if not inputs:
+            return
+        ev = JointEvaluator(self.spec, self.evaluator.seeds, max_steps=MAX_EPISODE_STEPS, stall_steps=0,
+                            backend=self.evaluator.backend, moments=True)
+        (result,) = ev.results([expressions], [phases])
+        self.fit_env_steps += ev.env_steps
+        moments = RunningMoments(self.library.n_inputs)
+        moments.add(result.moments)
+        _, std = moments.mean_std()
+        spread = np.array([std[parse_input(tok)] for tok in inputs])
+        scale = 1.0 / np.clip(spread, 1e-2, 1e2)  # an input that never moved: noise of 1 per unit
+        slots = np.arange(fitter.theta.size - len(inputs) * len(expressions), fitter.theta.size)
+        fitter.scale[slots] = np.tile(np.where(np.isinf(spread), 1.0, scale), len(expressions))
 
     def polish_step(self) -> dict:
         """One ARS step; every ``--validate-every`` steps the fit is validated. During the trials each
