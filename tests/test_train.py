@@ -144,9 +144,12 @@ def test_time_budget_polish_and_time_to_walk(tmp_path, cli):
     assert walls == sorted(walls) and walls[-2] < 0.25 * 60 <= walls[-1] + 30
     assert "time budget of 0.25 min spent" in r.stdout
     assert "time-to-walk" in r.stdout or "never reached 21.4 m" in r.stdout
-    policy = Policy.load(out / "policy.json")
-    assert policy.meta["phase"] == "polish" and policy.meta["wall_seconds"] > 0
-    for expr in policy.expressions:  # ... add, <expression>, mul, w1, s1, mul, w2, s2
+    meta = Policy.load(out / "policy.json").meta
+    assert meta["phase"] == "polish" and meta["wall_seconds"] > 0
+    import torch
+
+    (polish,) = torch.load(out / "checkpoint.pt", weights_only=True)["polish_runs"]
+    for expr in polish["fitter"]["template"]:  # add, add, <expression>, mul, w1, s1, mul, w2, s2
         assert expr[:2] == ["add", "add"] and expr[-6::3] == ["mul", "mul"] and expr[-4::3] == ["s1", "s2"]
 
 
