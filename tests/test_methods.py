@@ -81,3 +81,16 @@ def test_v2_folds_the_state_normalisation_into_the_written_law(tmp_path):
     expected = law[:, 0] + np.delete((X - mean) / std, 7, axis=1) @ np.delete(law[:, 1:], 7, axis=1).T
     written = evaluate(Program.from_lists(trainer.fitter.policy(), 20), X)
     assert np.allclose(written, np.clip(expected, -1, 1), atol=1e-4)
+
+
+def test_the_evaluator_returns_the_moments_of_every_row_a_policy_read():
+    import numpy as np
+
+    from fspgen.train.evaluator import EnvSpec, JointEvaluator
+
+    ev = JointEvaluator(EnvSpec(4), (3,), max_steps=40, moments=True)
+    (r,) = ev.results([[["s0"], ["s5"]]], [[0.0, np.pi, 0.0, np.pi]])
+    count, sums, squares = r.moments[0], np.array(r.moments[1:21]), np.array(r.moments[21:])
+    assert count == r.steps * 4  # one 20-value row per leg and step
+    assert np.all(squares >= sums ** 2 / count - 1e-9)  # a variance is never negative
+    assert JointEvaluator(EnvSpec(4), (3,), max_steps=40).results([[["s0"], ["s5"]]], [[0.0] * 4])[0].moments == ()

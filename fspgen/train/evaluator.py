@@ -94,6 +94,7 @@ def run_task(task: Task) -> Result:
     total_ret = total_dist = 0.0
     steps = falls = 0
     sums = np.zeros((2, n_in)) if task.moments else None
+    rows_read = 0
     for seed in task.seeds:
         obs, _ = env.reset(seed=seed)
         best_x, best_at, ret = 0.0, 0, 0.0
@@ -105,6 +106,7 @@ def run_task(task: Task) -> Result:
                 if sums is not None:
                     sums[0] += rows.sum(0)
                     sums[1] += np.square(rows).sum(0)
+                    rows_read += len(rows)
                 act = DimX.global_action(fn(rows)) if dimx else fn(rows)[0]
             obs, r, terminated, _, info = env.step(act)
             ret += r
@@ -118,7 +120,7 @@ def run_task(task: Task) -> Result:
         total_dist += info["distance"]
         falls += env.fell
     k = len(task.seeds)
-    moments = () if sums is None else (float(steps * (env.legs if dimx else 1)), *sums.ravel().tolist())
+    moments = () if sums is None else (float(rows_read), *sums.ravel().tolist())
     return Result(total_ret / k, total_dist / k, steps, falls / k, moments)
 
 
