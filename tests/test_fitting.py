@@ -3,7 +3,7 @@
 import numpy as np
 
 from fspgen.symbolic import Program, evaluate
-from fspgen.train.fitting import ARSConfig, ARSFitter, instantiate, number_token, parametrize, with_feedback
+from fspgen.train.fitting import ARSConfig, ARSFitter, Feedback, instantiate, number_token, parametrize, with_feedback
 
 
 def test_parametrize_starts_at_the_sampled_policy():
@@ -17,15 +17,23 @@ def test_parametrize_starts_at_the_sampled_policy():
 
 def test_feedback_terms_start_silent_and_are_linear_in_their_inputs():
     exprs = [["sin", "s0"], ["mul", "5.0", "s0"]]
-    template, theta = with_feedback(*parametrize(exprs), ("s1", "s2"))
-    assert theta.size == parametrize(exprs)[1].size + 4 and not theta[-4:].any()
+    template, theta, fb = with_feedback(*parametrize(exprs), ("s1", "s2"))
+    assert theta.size == parametrize(exprs)[1].size + 6 and not theta[fb.slots()].any()
     X = 0.05 * np.random.default_rng(0).normal(size=(64, 20))  # small enough that no action clips
     base = evaluate(Program.from_lists(exprs, 20), X)
     assert np.allclose(evaluate(Program.from_lists(instantiate(template, theta), 20), X), base, atol=1e-12)
-    theta[-4:] = [0.5, -2.0, 0.0, 1.5]  # expression 0: +0.5 s1 - 2 s2; expression 1: +1.5 s2
+    # expression 0: 0.25 + 0.5 s1 - 2 s2; expression 1: +1.5 s2
+    theta[[fb.biases[0], *fb.weights[0], fb.biases[1], *fb.weights[1]]] = [0.25, 0.5, -2.0, 0.0, 0.0, 1.5]
     moved = evaluate(Program.from_lists(instantiate(template, theta), 20), X)
-    assert np.allclose(moved[:, 0], base[:, 0] + 0.5 * X[:, 1] - 2.0 * X[:, 2], atol=1e-9)
+    assert np.allclose(moved[:, 0], base[:, 0] + 0.25 + 0.5 * X[:, 1] - 2.0 * X[:, 2], atol=1e-9)
     assert np.allclose(moved[:, 1], base[:, 1] + 1.5 * X[:, 2], atol=1e-9)
+    # searched on normalised inputs: the folded law computes w (s - mu) / sigma + b from the raw ones
+    mean, std = np.full(20, 0.01), np.full(20, 0.5)
+    std[2] = np.inf  # an input that never moved gets no weight
+    folded = evaluate(Program.from_lists(instantiate(template, fb.fold(theta, mean, std)), 20), X)
+    assert np.allclose(folded[:, 0], base[:, 0] + 0.25 + 0.5 * (X[:, 1] - 0.01) / 0.5, atol=1e-6)
+    assert np.allclose(folded[:, 1], base[:, 1], atol=1e-9)
+    assert Feedback.from_state(fb.state()) == fb
 
 
 def test_number_tokens_read_back_as_the_printed_value():

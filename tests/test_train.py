@@ -148,9 +148,12 @@ def test_time_budget_polish_and_time_to_walk(tmp_path, cli):
     assert meta["phase"] == "polish" and meta["wall_seconds"] > 0
     import torch
 
-    (polish,) = torch.load(out / "checkpoint.pt", weights_only=True)["polish_runs"]
-    for expr in polish["fitter"]["template"]:  # add, add, <expression>, mul, w1, s1, mul, w2, s2
-        assert expr[:2] == ["add", "add"] and expr[-6::3] == ["mul", "mul"] and expr[-4::3] == ["s1", "s2"]
+    state = torch.load(out / "checkpoint.pt", weights_only=True)
+    (polish,) = state["polish_runs"]
+    for expr in polish["fitter"]["template"]:  # add, add, add, <expression>, b, mul, w1, s1, mul, w2, s2
+        assert expr[:3] == ["add"] * 3 and expr[-6::3] == ["mul", "mul"] and expr[-4::3] == ["s1", "s2"]
+    assert len(polish["feedback"]["biases"]) == 2 and polish["feedback"]["inputs"] == [1, 2]
+    assert state["polish_moments"]["count"] > 0  # the feedback is searched on normalised inputs
 
 
 def test_target_distance_stops_the_run(tmp_path, cli):

@@ -59,21 +59,67 @@ def parametrize(expressions: Sequence[Sequence[str]], input_gains: bool = True,
     return template, np.array(theta)
 
 
-def with_feedback(template: Template, theta: np.ndarray, inputs: Sequence[str]) -> tuple[Template, np.ndarray]:
-    """The template with ``+ mul(w, sK)`` for every input in ``inputs`` added to each expression, ``w = 0``.
+@dataclass(frozen=True)
+class Feedback:
+    """Where ``with_feedback`` put its terms: per expression a bias slot and one weight slot per input.
+
+    The weights are searched on *normalised* inputs (ARS V2): ``fold`` turns search parameters into
+    the template's, ``w / sigma`` and ``b - sum(w mu / sigma)``, so what is scored and written is an
+    ordinary expression of the raw inputs."""
+
+    inputs: tuple[int, ...]              # input indices, in term order
+    weights: tuple[tuple[int, ...], ...]  # per expression, the slot of each input's weight
+    biases: tuple[int, ...]              # per expression, the slot of its bias
+
+    def slots(self) -> np.ndarray:
+        return np.array([*self.biases, *(s for w in self.weights for s in w)], dtype=int)
+
+    def fold(self, theta: np.ndarray, mean: np.ndarray, std: np.ndarray) -> np.ndarray:
+        out = np.array(theta, dtype=np.float64)
+        idx = list(self.inputs)
+        for w_slots, b in zip(self.weights, self.biases):
+            w = out[list(w_slots)] / std[idx]  # sigma = inf (an input that never moved): no weight
+            out[list(w_slots)] = w
+            out[b] = theta[b] - float(w @ mean[idx])
+        return out
+
+    def state(self) -> dict:
+        return {"inputs": list(self.inputs), "weights": [list(w) for w in self.weights], "biases": list(self.biases)}
+
+    @classmethod
+    def from_state(cls, state: dict) -> "Feedback":
+        fb = cls(tuple(int(i) for i in state["inputs"]), tuple(tuple(int(s) for s in w) for w in state["weights"]),
+                 tuple(int(b) for b in state["biases"]))
+        if len(fb.weights) != len(fb.biases) or any(len(w) != len(fb.inputs) for w in fb.weights):
+            raise ValueError("feedback slots of different lengths")
+        return fb
+
+
+def with_feedback(template: Template, theta: np.ndarray,
+                  inputs: Sequence[str]) -> tuple[Template, np.ndarray, Feedback]:
+    """The template with ``+ b + sum_k mul(w_k, sK)`` over ``inputs`` added to each expression, all 0.
 
     The search often returns an open-loop gait (expressions of the clock alone): no input gain can then
     add the feedback that keeps a two-legged body upright. Starting at 0 leaves the policy as it was."""
     theta = np.asarray(theta, dtype=np.float64)
+    index = tuple(parse_input(tok) for tok in inputs)
+    if any(i is None for i in index):
+        raise ValueError(f"not inputs: {[t for t, i in zip(inputs, index) if i is None]}")
     out: Template = []
-    extra: list[float] = []
+    n = theta.size
+    weights, biases = [], []
     for expr in template:
-        expr = list(expr)
+        expr = ["add", *expr, n]
+        biases.append(n)
+        n += 1
+        slots = []
         for tok in inputs:
-            expr = ["add", *expr, "mul", theta.size + len(extra), tok]
-            extra.append(0.0)
+            expr = ["add", *expr, "mul", n, tok]
+            slots.append(n)
+            n += 1
+        weights.append(tuple(slots))
         out.append(expr)
-    return out, np.concatenate([theta, extra])
+    return out, np.concatenate([theta, np.zeros(n - theta.size)]), Feedback(index, tuple(weights), tuple(biases))
 
 
 def number_token(value: float) -> str:
@@ -159,6 +205,10 @@ class ARSFitter:
 
     def policy(self) -> list[list[str]]:
         return self._instantiate(self.theta)
+
+    def numbers(self) -> np.ndarray:
+        """The template's parameters of the current search point (``decode`` applied)."""
+        return self.theta.copy() if self.decode is None else self.decode(self.theta)
 
     def _instantiate(self, theta: np.ndarray) -> list[list[str]]:
         return instantiate(self.template, theta if self.decode is None else self.decode(theta))

@@ -73,8 +73,10 @@ class FSPConfig(TrainConfig):
                                     "that validated best (1: the best policy's structure alone)", fixed=True)
     validate_every: int = option(5, "polish: validate the fit every this many steps", fixed=True)
     polish_feedback: str = option("", "polish: inputs (comma-separated, e.g. s1,s2 = the hull's angle and angular "
-                                  "velocity) added to every expression as zero-initialised linear terms, "
-                                  "so that ARS can give an open-loop gait feedback ('': none)", fixed=True)
+                                  "velocity; all: every input) of a zero-started linear law added to every "
+                                  "expression, its weights searched on inputs normalised by their running mean and "
+                                  "spread (ARS V2), so that ARS can give an open-loop gait feedback ('': none)",
+                                  fixed=True)
 
     def check(self) -> None:
         super().check()
@@ -95,13 +97,14 @@ class FSPConfig(TrainConfig):
             raise FspgenError(f"--target-distance must be a finite number, got {self.target_distance}")
         if not 0 < self.epsilon <= 1:
             raise FspgenError(f"--epsilon must be in (0, 1], got {self.epsilon}")
-        for tok in self.feedback_inputs:
+        for tok in () if self.polish_feedback.strip() == "all" else self.feedback_inputs_of(0):
             if parse_input(tok) is None:
                 raise FspgenError(f"--polish-feedback: {tok!r} is not an input (s0, s1, ...)")
         if self.min_len > self.max_len:
             raise FspgenError(f"--min-len {self.min_len} exceeds --max-len {self.max_len}")
 
-    @property
-    def feedback_inputs(self) -> tuple[str, ...]:
-        """``--polish-feedback`` as input tokens."""
+    def feedback_inputs_of(self, n_inputs: int) -> tuple[str, ...]:
+        """``--polish-feedback`` as input tokens of a policy that reads ``n_inputs`` inputs."""
+        if self.polish_feedback.strip() == "all":
+            return tuple(f"s{k}" for k in range(n_inputs))
         return tuple(t.strip() for t in self.polish_feedback.split(",") if t.strip())

@@ -27,7 +27,10 @@ policies gets a short trial first, and the one that validates best is polished o
 ``--fit-top K`` the K best new structures of every batch are also fitted for ``--fit-steps`` steps
 during the search, and validated like any other. The generator is trained on the batch as sampled
 (eq. 8–9); the fitted score of a structure replaces its sampled one in that gradient, so the RNN
-learns which shapes fit well (as DSO does with its constant optimiser).
+learns which shapes fit well (as DSO does with its constant optimiser). With ``--polish-feedback``
+the polish also adds a zero-started linear law over the chosen inputs (``all``: every one) to each
+expression and searches its weights on inputs normalised by their running mean and spread (ARS V2),
+folded into plain numbers in every candidate and in policy.json.
 
 The run directory holds metrics.csv (one row per iteration), policy.json (best
 so far, rewritten whenever it improves), and checkpoint.pt (everything needed to
@@ -54,7 +57,7 @@ from ...symbolic.program import canonical_tokens
 from ...symbolic.tokens import parse_input
 from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
 from ..evaluator import EnvSpec, JointEvaluator, Result, cache_from_json, cache_to_json, make_backend
-from ..fitting import ARSConfig, ARSFitter, RunningMoments, parametrize, with_feedback
+from ..fitting import ARSConfig, ARSFitter, Feedback, RunningMoments, parametrize, with_feedback
 from ..generator import GeneratorConfig, PolicyGenerator
 from ..objectives import objective
 from ..selection import HeldOut
@@ -62,6 +65,9 @@ from ..priors import input_prior
 from ..queue import PriorityQueue
 from .config import FSPConfig
 
+FEEDBACK_SCALE = 0.6
+"""Feedback terms move in units of 0.6 of a normalised input: with the polish's alpha = nu = 0.05 that is
+ARS V2's nu = 0.03 (the linear baseline's, which walks) and alpha = 0.03."""
 METRICS = ["iteration", "best_return", "best_distance", "best_validation_return", "best_validation_distance",
            "validated", "best_score", "best_validation_score", "batch_best_return", "batch_mean_return",
            "batch_mean_distance", "quantile_return", "entropy", "loss", "seconds", "env_steps", "cache_hits",
@@ -94,9 +100,11 @@ class FSPTrainer(Trainer):
         n_in = LEG_OBS_DIM if self.dimx else obs_dim(cfg.legs)
         n_out = LEG_ACT_DIM if self.dimx else act_dim(cfg.legs)
         self.library = Library(n_inputs=n_in, constants=constants)
-        for tok in cfg.feedback_inputs:
+        self.feedback_inputs = cfg.feedback_inputs_of(n_in)
+        for tok in self.feedback_inputs:
             if parse_input(tok) >= n_in:
                 raise FspgenError(f"--polish-feedback: {tok} is no input here (the policy reads s0…s{n_in - 1})")
+        self.polish_moments = RunningMoments(n_in)  # of the inputs along the polish's rollouts (ARS V2)
         Policy(legs=cfg.legs, expressions=[["s0"]] * n_out, dimx=self.dimx, period=cfg.period)  # validates shapes
         torch.manual_seed(cfg.seed)
         self.torch_gen = torch.Generator().manual_seed(cfg.seed)
@@ -203,16 +211,21 @@ class FSPTrainer(Trainer):
         return logp
 
     # -- constant fitting ---------------------------------------------------------------------------
-    def _fit_score(self, fit_id: int, phases: list[float] | None) -> "Callable":
-        """The ARS scorer of one fit: every step runs all candidates on the same fresh terrain seeds."""
+    def _fit_score(self, fit_id: int, phases: list[float] | None,
+                   moments: RunningMoments | None = None) -> "Callable":
+        """The ARS scorer of one fit: every step runs all candidates on the same fresh terrain seeds;
+        ``moments`` (if given) takes in the inputs of every rollout."""
         a = self.config
 
         def score(policies: list[list[list[str]]], step: int) -> np.ndarray:
             seq = np.random.SeedSequence([a.seed, 2, fit_id, step])
             seeds = tuple(int(x) for x in seq.generate_state(a.fit_episodes) % (2 ** 31))
             ev = JointEvaluator(self.spec, seeds, max_steps=MAX_EPISODE_STEPS, stall_steps=a.stall_steps,
-                                backend=self.evaluator.backend)
+                                backend=self.evaluator.backend, moments=moments is not None)
             results = ev.results(policies, [phases] * len(policies))
+            if moments is not None:  # the step's candidates were all built with the moments from before it
+                for r in results:
+                    moments.add(r.moments)
             self.fit_env_steps += ev.env_steps
             return objective(results, a.objective)
 
@@ -257,7 +270,7 @@ class FSPTrainer(Trainer):
         """Make a fitted policy the best if its held-out score beats the best so far."""
         if self.best is None or val_score > self.best.get("validation_score", -np.inf):
             self._set_best(policy, phases, name, val_score, held_out.ret, held_out.distance, val_score, held_out)
-            self.best["fit"] = {"template": fitter.template, "theta": fitter.theta.tolist()}
+            self.best["fit"] = {"template": fitter.template, "theta": fitter.numbers().tolist()}
 
     @staticmethod
     def _key(expressions, phases) -> tuple:
@@ -293,31 +306,25 @@ class FSPTrainer(Trainer):
         self.polish_runs = []
         for t in trials[: self.config.polish_structures]:
             fit = t.get("fit")
-            start = parametrize(t["expressions"]) if fit is None else (fit["template"], np.array(fit["theta"]))
-            fitter = self._new_fitter(*with_feedback(*start, self.config.feedback_inputs))
-            self._scale_feedback(fitter, t["expressions"], t["phases"])
-            self.polish_runs.append({"fitter": fitter, "id": self.fits, "phases": t["phases"],
-                                     "pattern": t["pattern"], "score": -np.inf})
+            template, theta = parametrize(t["expressions"]) if fit is None else (fit["template"], np.array(fit["theta"]))
+            feedback = None
+            if self.feedback_inputs:
+                template, theta, feedback = with_feedback(template, theta, self.feedback_inputs)
+            fitter = self._new_fitter(template, theta)
+            run = {"fitter": fitter, "id": self.fits, "phases": t["phases"], "pattern": t["pattern"], "score": -np.inf,
+                   "feedback": None if feedback is None else feedback.state()}
+            if feedback is not None:
+                fitter.scale[feedback.slots()] = FEEDBACK_SCALE
+            self._attach_feedback(run)
+            self.polish_runs.append(run)
         self.polish_steps = 0
 
-    def _scale_feedback(self, fitter: ARSFitter, expressions, phases) -> None:
-        """Explore each feedback weight in units of 1 / (its input's spread along the policy's own
-        rollouts): a unit of noise then moves the action alike for a hull speed of ±0.05 and a lidar
-        range of ±0.5 (ARS V2's normalisation, for the terms that start at 0)."""
-        inputs = self.config.feedback_inputs
-        if not inputs:
+    def _attach_feedback(self, run: dict) -> None:
+        """Search the run's feedback terms on inputs normalised by the polish's running moments."""
+        if run.get("feedback") is None:
             return
-        ev = JointEvaluator(self.spec, self.evaluator.seeds, max_steps=MAX_EPISODE_STEPS, stall_steps=0,
-                            backend=self.evaluator.backend, moments=True)
-        (result,) = ev.results([expressions], [phases])
-        self.fit_env_steps += ev.env_steps
-        moments = RunningMoments(self.library.n_inputs)
-        moments.add(result.moments)
-        _, std = moments.mean_std()
-        spread = np.array([std[parse_input(tok)] for tok in inputs])
-        scale = 1.0 / np.clip(spread, 1e-2, 1e2)  # an input that never moved: noise of 1 per unit
-        slots = np.arange(fitter.theta.size - len(inputs) * len(expressions), fitter.theta.size)
-        fitter.scale[slots] = np.tile(np.where(np.isinf(spread), 1.0, scale), len(expressions))
+        feedback = Feedback.from_state(run["feedback"])
+        run["fitter"].decode = lambda theta: feedback.fold(theta, *self.polish_moments.mean_std())
 
     def polish_step(self) -> dict:
         """One ARS step; every ``--validate-every`` steps the fit is validated. During the trials each
@@ -331,7 +338,8 @@ class FSPTrainer(Trainer):
             self.polish_runs = [max(self.polish_runs, key=lambda r: r["score"])]
         run = self.polish_runs[self.polish_steps // trial if len(self.polish_runs) > 1 else 0]
         fitter = run["fitter"]
-        stats = fitter.step(self._fit_score(run["id"], run["phases"]))
+        moments = self.polish_moments if run.get("feedback") is not None else None
+        stats = fitter.step(self._fit_score(run["id"], run["phases"], moments))
         self.polish_steps += 1
         validated, distance = 0, ""
         if self.polish_steps % a.validate_every == 0:
@@ -429,7 +437,8 @@ class FSPTrainer(Trainer):
                  "walked_at": self.walked_at, "fit_env_steps": self.fit_env_steps,
                  "contenders": self.contenders,
                  "polish_runs": [dict(r, fitter=r["fitter"].state()) for r in self.polish_runs],
-                 "polish_steps": self.polish_steps, "rows_written": self.rows_written,
+                 "polish_steps": self.polish_steps, "polish_moments": self.polish_moments.state(),
+                 "rows_written": self.rows_written,
                  "queue": self.queue.state(), "extra": self.extra_state()}
         tmp = self.dir / (CHECKPOINT + ".tmp")
         torch.save(state, tmp)
@@ -475,11 +484,15 @@ class FSPTrainer(Trainer):
         self.contenders = list(state.get("contenders", []))
         if "polish_runs" in state:
             self.polish_runs = [dict(r, fitter=ARSFitter.from_state(r["fitter"])) for r in state["polish_runs"]]
+            for run in self.polish_runs:
+                self._attach_feedback(run)
         else:  # a checkpoint from before --polish-structures: one fitter, on the best's phases
             self.polish_runs = [] if state["polisher"] is None else [
                 {"fitter": ARSFitter.from_state(state["polisher"]), "id": state["polish_id"],
                  "phases": self.best["phases"], "pattern": self.best["pattern"], "score": -np.inf}]
         self.polish_steps = state["polish_steps"]
+        if "polish_moments" in state:
+            self.polish_moments = RunningMoments.from_state(state["polish_moments"])
         self.rows_written = int(state["rows_written"])
         self.queue.restore(state.get("queue", []))
 
