@@ -65,18 +65,18 @@ class FSPConfig(TrainConfig):
     fit_step_size: float = option(0.05, "ARS alpha, relative to each parameter's scale", fixed=True)
     fit_noise: float = option(0.05, "ARS nu, relative to each parameter's scale", fixed=True)
     fit_episodes: int = option(1, "full episodes per ARS candidate", fixed=True)
-    polish_fraction: float = option(0.25, "share of --time-budget spent fitting the best structure alone "
+    polish_fraction: float = option(0.5, "share of --time-budget spent fitting the best structure alone "
                                     "after the search")
     polish_steps: int = option(0, "most ARS steps of the polish (0: until the budget)")
     polish_structures: int = option(1, "the polish first tries this many of the best distinct validated "
                                     "structures, --validate-every ARS steps (one validation) each, and goes on with the one "
                                     "that validated best (1: the best policy's structure alone)", fixed=True)
     validate_every: int = option(5, "polish: validate the fit every this many steps", fixed=True)
-    polish_feedback: str = option("", "polish: inputs (comma-separated, e.g. s1,s2 = the hull's angle and angular "
-                                  "velocity; all: every input) of a zero-started linear law added to every "
-                                  "expression, its weights searched on inputs normalised by their running mean and "
-                                  "spread (ARS V2), so that ARS can give an open-loop gait feedback ('': none)",
-                                  fixed=True)
+    polish_feedback: str = option("auto", "polish: inputs (comma-separated, e.g. s1,s2 = the hull's angle and "
+                                  "angular velocity; all: every input; auto: all with Dim-X, none without) of a "
+                                  "zero-started linear law added to every expression, its weights searched on inputs "
+                                  "normalised by their running mean and spread (ARS V2), so that ARS can give an "
+                                  "open-loop gait feedback ('': none)", fixed=True)
 
     def check(self) -> None:
         super().check()
@@ -97,7 +97,7 @@ class FSPConfig(TrainConfig):
             raise FspgenError(f"--target-distance must be a finite number, got {self.target_distance}")
         if not 0 < self.epsilon <= 1:
             raise FspgenError(f"--epsilon must be in (0, 1], got {self.epsilon}")
-        for tok in () if self.polish_feedback.strip() == "all" else self.feedback_inputs_of(0):
+        for tok in () if self.polish_feedback.strip() in ("all", "auto") else self.feedback_inputs_of(0):
             if parse_input(tok) is None:
                 raise FspgenError(f"--polish-feedback: {tok!r} is not an input (s0, s1, ...)")
         if self.min_len > self.max_len:
@@ -105,6 +105,9 @@ class FSPConfig(TrainConfig):
 
     def feedback_inputs_of(self, n_inputs: int) -> tuple[str, ...]:
         """``--polish-feedback`` as input tokens of a policy that reads ``n_inputs`` inputs."""
-        if self.polish_feedback.strip() == "all":
+        text = self.polish_feedback.strip()
+        if text == "all" or (text == "auto" and self.dimx):
             return tuple(f"s{k}" for k in range(n_inputs))
+        if text == "auto":  # a global policy reads hundreds of inputs from 16 legs: not measured, not on
+            return ()
         return tuple(t.strip() for t in self.polish_feedback.split(",") if t.strip())
