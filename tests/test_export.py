@@ -1,6 +1,7 @@
 """Exported controllers compile warning-free everywhere and reproduce the reference."""
 
 import json
+import re
 import subprocess
 from pathlib import Path
 
@@ -13,11 +14,12 @@ from fspgen.policy import Policy
 from fspgen.harness.toolchain import STRICT_FLAGS, HostController, build_shared
 from fspgen.harness.recording import T_MAX, build_controller, record
 from fspgen.harness.verify import closed_loop
-from cases import GLOBAL, PROTECTED, probe_observations
+from cases import FEEDBACK, GLOBAL, PROTECTED, probe_observations
 
 ROOT = Path(__file__).resolve().parents[1]
 
-@pytest.mark.parametrize("policy", [PROTECTED, GLOBAL, hand_gait(8)], ids=["protected", "global", "gait8"])
+@pytest.mark.parametrize("policy", [PROTECTED, GLOBAL, hand_gait(8), FEEDBACK],
+                         ids=["protected", "global", "gait8", "feedback"])
 def test_host_c_and_python_match_reference(tmp_path, policy):
     export(policy, "c", tmp_path)
     ctrl = HostController(build_shared(tmp_path / "fsp_policy.c", tmp_path / "lib.so"), "fsp_policy", policy.act_dim)
@@ -28,6 +30,16 @@ def test_host_c_and_python_match_reference(tmp_path, policy):
             ref = policy.act(obs, t)
             np.testing.assert_allclose(py(obs, t), ref, atol=1e-9)
             np.testing.assert_allclose(ctrl(obs, t), ref, atol=2e-4)
+
+
+def test_step_wide_terms_are_computed_once_per_step_not_per_leg():
+    """The feedback law's hull and lidar terms (s1, s2, s10, s12, s13) leave the leg loop; the leg's own do not."""
+    code = render(FEEDBACK, "c")["fsp_policy.c"]
+    body = code[code.index("void fsp_policy_step"):]
+    before, loop = body.split("for (leg = 0;", 1)
+    for sym in ("s1", "s2", "s10", "s12", "s13"):
+        assert re.search(rf"\b{sym}\b", before) and not re.search(rf"\b{sym}\b", loop), sym
+    assert re.search(r"\bs5\b", loop) and re.search(r"\bs7\b", loop)
 
 
 def test_recorded_rollouts_match_including_falls(tmp_path):

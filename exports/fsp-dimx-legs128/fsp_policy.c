@@ -75,6 +75,7 @@ void fsp_policy_step(uint32_t t, const float obs[FSP_POLICY_OBS_DIM], float act[
     const float theta = (float)(t % FSP_POLICY_PERIOD) * FSP_POLICY_OMEGA;  /* exact for every t */
     const float s11 = obs[646];
     const float s17 = obs[652];
+    const float h0 = fsp_policy_log((0.907624F * s11));
     uint32_t leg;
     (void)theta;
     for (leg = 0; leg < FSP_POLICY_NUM_LEGS; ++leg) {
@@ -82,7 +83,7 @@ void fsp_policy_step(uint32_t t, const float obs[FSP_POLICY_OBS_DIM], float act[
         const float s8 = obs[5u + 5u * leg + 3u];
         const float s9 = obs[5u + 5u * leg + 4u];
         act[2u * leg + 0u] = FSP_POLICY_INLINE_FINISH(((-0.9776406F * s8) + (1.05671F * fsp_policy_div(0.323632F, fsp_policy_div(fsp_policy_exp((0.995473F * s17 * fsp_policy_log((0.712289F * s9)))), fsp_policy_log((0.94976F * s8)))))));
-        act[2u * leg + 1u] = FSP_POLICY_INLINE_FINISH((1.03952F * f32_sin(((1.00666F * s6) + fsp_policy_log((0.907624F * s11)) + fsp_policy_log((0.73886F * s8))))));
+        act[2u * leg + 1u] = FSP_POLICY_INLINE_FINISH((1.03952F * f32_sin((h0 + (1.00666F * s6) + fsp_policy_log((0.73886F * s8))))));
     }
 #if FSP_POLICY_FINISH_PASS
     {

@@ -122,12 +122,14 @@ void fsp_policy_step(uint32_t t, const float obs[FSP_POLICY_OBS_DIM], float act[
     const float s15 = obs[90];
     const float s16 = obs[91];
     const float s19 = obs[94];
+    const float h0 = f32_cos((s19 * (-0.12732612F + (1.0973668F * s15))));
+    const float h1 = ((0.9853931F * s14) - (1.1539732F * s16));
     float phase_values[2][2];
     uint32_t phase;
     for (phase = 0; phase < 2u; ++phase) {
         const float s0 = clock_sin * FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE_COS[phase]) + clock_cos * FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE_SIN[phase]);
-        const float q0 = (1.03808F * fsp_policy_div(f32_cos((s19 * (-0.12732612F + (1.0973668F * s15)))), (1.06784F * s0)));
-        const float q1 = ((-1.3505006F * s0) + (0.9853931F * s14) - (1.1539732F * s16));
+        const float q0 = (1.03808F * fsp_policy_div(h0, (1.06784F * s0)));
+        const float q1 = (h1 - (1.3505006F * s0));
         phase_values[phase][0] = q0;
         phase_values[phase][1] = q1;
     }

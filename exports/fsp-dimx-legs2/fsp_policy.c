@@ -104,13 +104,15 @@ void fsp_policy_step(uint32_t t, const float obs[FSP_POLICY_OBS_DIM], float act[
     const float clock_cos = fsp_policy_clock_cos(t);
     const float s11 = obs[16];
     const float s14 = obs[19];
+    const float h0 = fsp_policy_exp(f32_sin(s14));
+    const float h1 = f32_cos(s11);
     uint32_t leg;
     (void)theta;
     for (leg = 0; leg < FSP_POLICY_NUM_LEGS; ++leg) {
         const float s0 = clock_sin * FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE_COS[leg]) + clock_cos * FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE_SIN[leg]);
         const float s6 = obs[5u + 5u * leg + 1u];
-        act[2u * leg + 0u] = fsp_policy_finish((f32_sin((s0 * (-1.0F + s6))) * fsp_policy_exp(f32_sin(s14))));
-        act[2u * leg + 1u] = fsp_policy_finish(((-s0) + f32_cos(s11)));
+        act[2u * leg + 0u] = fsp_policy_finish((h0 * f32_sin((s0 * (-1.0F + s6)))));
+        act[2u * leg + 1u] = fsp_policy_finish((h1 - s0));
     }
     (void)obs;
 }

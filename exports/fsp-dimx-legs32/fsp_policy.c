@@ -126,12 +126,14 @@ void fsp_policy_step(uint32_t t, const float obs[FSP_POLICY_OBS_DIM], float act[
     const float s4 = obs[4];
     const float s13 = obs[168];
     const float s14 = obs[169];
+    const float h0 = ((-0.952451F * s14) + (1.07233F * fsp_policy_exp((1.09825F * s13))));
+    const float h1 = (-1.0991529F * s2 * s4);
     float phase_values[2][2];
     uint32_t phase;
     for (phase = 0; phase < 2u; ++phase) {
         const float s0 = clock_sin * FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE_COS[phase]) + clock_cos * FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE_SIN[phase]);
         const float q0 = (1.0230682F * s0);
-        const float q1 = fsp_policy_exp(((0.868147F * s0) - (1.0991529F * s2 * s4)));
+        const float q1 = fsp_policy_exp((h1 + (0.868147F * s0)));
         phase_values[phase][0] = q0;
         phase_values[phase][1] = q1;
     }
@@ -143,7 +145,7 @@ void fsp_policy_step(uint32_t t, const float obs[FSP_POLICY_OBS_DIM], float act[
         const float q1 = phase_values[leg_phase][1];
         const float s5 = obs[5u + 5u * leg + 0u];
         const float s6 = obs[5u + 5u * leg + 1u];
-        act[2u * leg + 0u] = FSP_POLICY_INLINE_FINISH((q0 - (0.952451F * s14) + (1.2331902F * s6) + (1.07233F * fsp_policy_exp((1.09825F * s13))) - (1.07233F * fsp_policy_exp((0.661797F * s5)))));
+        act[2u * leg + 0u] = FSP_POLICY_INLINE_FINISH((h0 + q0 + (1.2331902F * s6) - (1.07233F * fsp_policy_exp((0.661797F * s5)))));
         act[2u * leg + 1u] = FSP_POLICY_INLINE_FINISH((1.17198F * f32_cos((q1 + (0.840104F * s5)))));
     }
 #if FSP_POLICY_FINISH_PASS

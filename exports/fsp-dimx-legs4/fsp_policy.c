@@ -108,11 +108,12 @@ void fsp_policy_step(uint32_t t, const float obs[FSP_POLICY_OBS_DIM], float act[
     const float clock_cos = fsp_policy_clock_cos(t);
     const float s11 = obs[26];
     const float s17 = obs[32];
+    const float h0 = f32_sin((0.937333F * s11));
     float phase_values[2][2];
     uint32_t phase;
     for (phase = 0; phase < 2u; ++phase) {
         const float s0 = clock_sin * FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE_COS[phase]) + clock_cos * FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE_SIN[phase]);
-        const float q0 = (1.11556F * fsp_policy_div(f32_sin((0.937333F * s11)), f32_sin((1.13738F * s0))));
+        const float q0 = (1.11556F * fsp_policy_div(h0, f32_sin((1.13738F * s0))));
         const float q1 = ((1.01467F * s17 * fsp_policy_exp((0.897123F * s0))) - fsp_policy_exp((0.973866F * s0)));
         phase_values[phase][0] = q0;
         phase_values[phase][1] = q1;

@@ -131,6 +131,8 @@ void fsp_policy_step(uint32_t t, const float obs[FSP_POLICY_OBS_DIM], float act[
     const float clock_cos = fsp_policy_clock_cos(t);
     const float s4 = obs[4];
     const float s10 = obs[325];
+    const float h0 = (1.05317F * s10);
+    const float h1 = (-1.04195F * s4);
     float phase_values[2][1];
     uint32_t phase;
     for (phase = 0; phase < 2u; ++phase) {
@@ -145,8 +147,8 @@ void fsp_policy_step(uint32_t t, const float obs[FSP_POLICY_OBS_DIM], float act[
         const float q0 = phase_values[leg_phase][0];
         const float s6 = obs[5u + 5u * leg + 1u];
         const float s9 = obs[5u + 5u * leg + 4u];
-        act[2u * leg + 0u] = FSP_POLICY_INLINE_FINISH((1.09143F * f32_sin(((1.05317F * s10) - (0.884838F * s9 * fsp_policy_exp((0.843611F * s9)))))));
-        act[2u * leg + 1u] = FSP_POLICY_INLINE_FINISH(((-1.3624787F * s6) + (1.10374F * f32_sin((q0 - (1.04195F * s4) + (1.07239F * s6))))));
+        act[2u * leg + 0u] = FSP_POLICY_INLINE_FINISH((1.09143F * f32_sin((h0 - (0.884838F * s9 * fsp_policy_exp((0.843611F * s9)))))));
+        act[2u * leg + 1u] = FSP_POLICY_INLINE_FINISH(((-1.3624787F * s6) + (1.10374F * f32_sin((h1 + q0 + (1.07239F * s6))))));
     }
 #if FSP_POLICY_FINISH_PASS
     {

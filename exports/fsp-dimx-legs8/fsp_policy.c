@@ -119,11 +119,13 @@ void fsp_policy_step(uint32_t t, const float obs[FSP_POLICY_OBS_DIM], float act[
     const float clock_cos = fsp_policy_clock_cos(t);
     const float s11 = obs[46];
     const float s15 = obs[50];
+    const float h0 = (1.0877556F + (1.1292216F * s15));
+    const float h1 = f32_sin((s15 * (4.890854F + (0.8781125F * s11))));
     float phase_values[2][1];
     uint32_t phase;
     for (phase = 0; phase < 2u; ++phase) {
         const float s0 = clock_sin * FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE_COS[phase]) + clock_cos * FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE_SIN[phase]);
-        const float q0 = (1.31187F * fsp_policy_log(fsp_policy_div(f32_sin((s15 * (4.890854F + (0.8781125F * s11)))), (1.28539F * s0))));
+        const float q0 = (1.31187F * fsp_policy_log(fsp_policy_div(h1, (1.28539F * s0))));
         phase_values[phase][0] = q0;
     }
     uint32_t leg;
@@ -132,7 +134,7 @@ void fsp_policy_step(uint32_t t, const float obs[FSP_POLICY_OBS_DIM], float act[
         const uint32_t leg_phase = FSP_POLICY_ROM_BYTE(&FSP_POLICY_PHASE_INDEX[leg]);
         const float q0 = phase_values[leg_phase][0];
         const float s9 = obs[5u + 5u * leg + 4u];
-        act[2u * leg + 0u] = FSP_POLICY_INLINE_FINISH((1.0877556F + (1.1292216F * s15) - (0.99744505F * s9 * fsp_policy_exp((1.03178F * s9)))));
+        act[2u * leg + 0u] = FSP_POLICY_INLINE_FINISH((h0 - (0.99744505F * s9 * fsp_policy_exp((1.03178F * s9)))));
         act[2u * leg + 1u] = FSP_POLICY_INLINE_FINISH(q0);
     }
 #if FSP_POLICY_FINISH_PASS

@@ -8,7 +8,9 @@ the leg (clock with phase, joint state: computed inside the leg loop).
 With Dim-X, ``hoist_phases`` goes one step further: the subexpressions that depend on the
 leg only through its clock ``s0`` (``sin(s0)``, ``exp(1.2*s0)``, ``1.5*s0``) are the same for
 every leg that shares a phase, so they become *phase temporaries*, computed once per distinct
-phase (2 for the alternating gait, whatever the leg count) and looked up per leg.
+phase (2 for the alternating gait, whatever the leg count) and looked up per leg; and
+``hoist_step_invariant`` moves the parts of a per-leg expression that read only step-wide values
+(the hull and lidar terms of a trained policy's feedback law) out of the leg loop.
 """
 
 from __future__ import annotations
@@ -70,6 +72,48 @@ def lower(policy: Policy) -> Lowered:
         tokens_before=simp.tokens_before, tokens_after=simp.tokens_after, digest=policy_digest(policy),
         timed_out=[j for j, late in enumerate(simp.timed_out) if late])
 
+
+
+def hoist_step_invariant(low: Lowered) -> Lowered:
+    """Compute once per step what every leg computes alike: ``h0, h1, ...`` shared temporaries.
+
+    With Dim-X a per-leg expression such as ``0.3 - 4.3*s10 + 2.6*s2 - 0.04*s5 + sin(...)`` (the
+    polish's feedback law) has a part that reads only hull and lidar inputs; that part is the same
+    for every leg. Maximal step-wide subtrees are replaced, and in a sum or product the step-wide
+    operands (numbers included) are grouped into one temporary: a regrouping that changes float
+    rounding only (~1 ulp of the sum; the C target's float32 check runs on the hoisted program).
+    """
+    policy = low.policy
+    if not policy.dimx:
+        return low
+    syms = input_symbols(policy.input_dim)
+    per_leg = {syms[i] for i in LEG_LOCAL_INPUTS if i < len(syms)} | {sym for sym, _ in low.local}
+    hoisted: list[tuple[sp.Symbol, sp.Expr]] = []
+    names = sp.numbered_symbols("h")
+
+    def step_wide(e: sp.Expr) -> bool:
+        return not (e.free_symbols & per_leg)
+
+    def temp(e: sp.Expr) -> sp.Symbol:
+        sym = next(names)
+        hoisted.append((sym, e))
+        return sym
+
+    def hoist(e: sp.Expr) -> sp.Expr:
+        if e.is_Atom:
+            return e
+        if step_wide(e):
+            return temp(e)
+        if isinstance(e, (sp.Add, sp.Mul)):
+            wide = [a for a in e.args if step_wide(a)]
+            if sum(not a.is_Number for a in wide) > 1 or any(not a.is_Atom and not a.is_Number for a in wide):
+                rest = [hoist(a) for a in e.args if a not in wide]
+                return e.func(temp(e.func(*wide)), *rest)
+        return e.func(*[hoist(a) for a in e.args])
+
+    local = [(sym, hoist(expr)) for sym, expr in low.local]
+    outputs = [hoist(e) for e in low.outputs]
+    return replace(low, shared=[*low.shared, *hoisted], local=local, outputs=outputs) if hoisted else low
 
 
 MAX_PHASE_TABLE = 64

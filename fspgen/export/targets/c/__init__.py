@@ -73,9 +73,9 @@ class CTarget(ExportTarget):
                 f"clock_cos * {P}_ROM_FLOAT(&{P}_PHASE_SIN[{index}])")
 
     def prepare(self, lowered):
-        from ...lowering import hoist_phases
+        from ...lowering import hoist_phases, hoist_step_invariant
 
-        return hoist_phases(lowered)
+        return hoist_phases(hoist_step_invariant(lowered))
 
     def phase_load(self, prefix: str, value: int) -> str:
         return f"phase_values[leg_phase][{value}]"
