@@ -34,12 +34,13 @@ def test_host_c_and_python_match_reference(tmp_path, policy):
 
 def test_step_wide_terms_are_computed_once_per_step_not_per_leg():
     """The feedback law's hull and lidar terms (s1, s2, s10, s12, s13) leave the leg loop; the leg's own do not."""
-    code = render(FEEDBACK, "c")["fsp_policy.c"]
-    body = code[code.index("void fsp_policy_step"):]
-    before, loop = body.split("for (leg = 0;", 1)
-    for sym in ("s1", "s2", "s10", "s12", "s13"):
-        assert re.search(rf"\b{sym}\b", before) and not re.search(rf"\b{sym}\b", loop), sym
-    assert re.search(r"\bs5\b", loop) and re.search(r"\bs7\b", loop)
+    for lang, file, start, loop_head in (("c", "fsp_policy.c", "void fsp_policy_step", "for (leg = 0;"),
+                                         ("python", "fsp_policy.py", "def step", "for leg in range")):
+        code = render(FEEDBACK, lang)[file]
+        before, loop = code[code.index(start):].split(loop_head, 1)
+        for sym in ("s1", "s2", "s10", "s12", "s13"):
+            assert re.search(rf"\b{sym}\b", before) and not re.search(rf"\b{sym}\b", loop), (lang, sym)
+        assert re.search(r"\bs5\b", loop) and re.search(r"\bs7\b", loop)
 
 
 def test_recorded_rollouts_match_including_falls(tmp_path):

@@ -74,11 +74,12 @@ def step(t, obs):
     theta = OMEGA * (t % PERIOD)
     s11 = obs[646]
     s17 = obs[652]
+    h0 = _log((0.907624 * s11))
     act = []
     for leg in range(NUM_LEGS):
         s6 = obs[5 + 5 * leg + 1]
         s8 = obs[5 + 5 * leg + 3]
         s9 = obs[5 + 5 * leg + 4]
         act.append(_finish(((-0.9776406175400001 * s8) + (1.05671 * _div(0.323632, _div(_exp((0.995473 * s17 * _log((0.712289 * s9)))), _log((0.94976 * s8))))))))
-        act.append(_finish((1.03952 * _sin(((1.00666 * s6) + _log((0.907624 * s11)) + _log((0.73886 * s8)))))))
+        act.append(_finish((1.03952 * _sin((h0 + (1.00666 * s6) + _log((0.73886 * s8)))))))
     return act

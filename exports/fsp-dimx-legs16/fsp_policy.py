@@ -57,9 +57,11 @@ def step(t, obs):
     s15 = obs[90]
     s16 = obs[91]
     s19 = obs[94]
+    h0 = _cos((s19 * (-0.12732610935 + (1.0973668145 * s15))))
+    h1 = ((0.98539308768 * s14) - (1.1539732167 * s16))
     act = []
     for leg in range(NUM_LEGS):
         s0 = math.sin(theta + PHASE[leg])
-        act.append(_finish((1.03808 * _div(_cos((s19 * (-0.12732610935 + (1.0973668145 * s15)))), (1.06784 * s0)))))
-        act.append(_finish(((-1.3505005926 * s0) + (0.98539308768 * s14) - (1.1539732167 * s16))))
+        act.append(_finish((1.03808 * _div(h0, (1.06784 * s0)))))
+        act.append(_finish((h1 - (1.3505005926 * s0))))
     return act

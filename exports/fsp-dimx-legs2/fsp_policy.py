@@ -53,10 +53,12 @@ def step(t, obs):
     theta = OMEGA * (t % PERIOD)
     s11 = obs[16]
     s14 = obs[19]
+    h0 = _exp(_sin(s14))
+    h1 = _cos(s11)
     act = []
     for leg in range(NUM_LEGS):
         s0 = math.sin(theta + PHASE[leg])
         s6 = obs[5 + 5 * leg + 1]
-        act.append(_finish((_sin((s0 * (-1.0 + s6))) * _exp(_sin(s14)))))
-        act.append(_finish(((-s0) + _cos(s11))))
+        act.append(_finish((h0 * _sin((s0 * (-1.0 + s6))))))
+        act.append(_finish((h1 - s0)))
     return act

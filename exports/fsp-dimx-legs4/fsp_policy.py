@@ -53,10 +53,11 @@ def step(t, obs):
     theta = OMEGA * (t % PERIOD)
     s11 = obs[26]
     s17 = obs[32]
+    h0 = _sin((0.937333 * s11))
     act = []
     for leg in range(NUM_LEGS):
         s0 = math.sin(theta + PHASE[leg])
         s7 = obs[5 + 5 * leg + 2]
-        act.append(_finish((1.11556 * _div(_sin((0.937333 * s11)), _sin((1.13738 * s0))))))
+        act.append(_finish((1.11556 * _div(h0, _sin((1.13738 * s0))))))
         act.append(_finish((-1.12304 * _sin(((1.00282 * s7) + (1.01467 * s17 * _exp((0.897123 * s0))) - _exp((0.973866 * s0)))))))
     return act

@@ -63,11 +63,13 @@ def step(t, obs):
     theta = OMEGA * (t % PERIOD)
     s4 = obs[4]
     s10 = obs[325]
+    h0 = (1.05317 * s10)
+    h1 = (-1.04195 * s4)
     act = []
     for leg in range(NUM_LEGS):
         s0 = math.sin(theta + PHASE[leg])
         s6 = obs[5 + 5 * leg + 1]
         s9 = obs[5 + 5 * leg + 4]
-        act.append(_finish((1.09143 * _sin(((1.05317 * s10) - (0.884838 * s9 * _exp((0.843611 * s9))))))))
-        act.append(_finish(((-1.3624787308 * s6) + (1.10374 * _sin(((-1.04195 * s4) + (1.07239 * s6) + _log((1.18996 * s0))))))))
+        act.append(_finish((1.09143 * _sin((h0 - (0.884838 * s9 * _exp((0.843611 * s9))))))))
+        act.append(_finish(((-1.3624787308 * s6) + (1.10374 * _sin((h1 + (1.07239 * s6) + _log((1.18996 * s0))))))))
     return act

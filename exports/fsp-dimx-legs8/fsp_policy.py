@@ -54,10 +54,12 @@ def step(t, obs):
     theta = OMEGA * (t % PERIOD)
     s11 = obs[46]
     s15 = obs[50]
+    h0 = (1.0877555247 + (1.1292215687999998 * s15))
+    h1 = _sin((s15 * (4.8908539121 + (0.87811250872 * s11))))
     act = []
     for leg in range(NUM_LEGS):
         s0 = math.sin(theta + PHASE[leg])
         s9 = obs[5 + 5 * leg + 4]
-        act.append(_finish((1.0877555247 + (1.1292215687999998 * s15) - (0.9974450228599999 * s9 * _exp((1.03178 * s9))))))
-        act.append(_finish((1.31187 * _log(_div(_sin((s15 * (4.8908539121 + (0.87811250872 * s11)))), (1.28539 * s0))))))
+        act.append(_finish((h0 - (0.9974450228599999 * s9 * _exp((1.03178 * s9))))))
+        act.append(_finish((1.31187 * _log(_div(h1, (1.28539 * s0))))))
     return act

@@ -54,6 +54,11 @@ class PythonTarget(ExportTarget):
     def leg_clock(self, prefix: str, index: str = "leg") -> tuple[list[str], str]:
         return [], f"math.sin(theta + PHASE[{index}])"
 
+    def prepare(self, lowered):
+        from ...lowering import hoist_step_invariant
+
+        return hoist_step_invariant(lowered)  # the hull and lidar terms once per step, not once per leg
+
     def extra_context(self, policy, prefix: str) -> dict:
         return {"prelude": MATH_PRELUDE.strip()}
 
