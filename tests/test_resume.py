@@ -12,9 +12,12 @@ import sys
 import time
 
 from conftest import spawn
-from test_train import TINY
+from test_train import BASE, TINY
 
 RUN = [*TINY, "--iterations", "6", "--seed", "3"]
+# 2 search iterations, then 4 polish steps (the feedback law on running moments, validated every 2)
+POLISH = [*BASE, "--seed", "3", "--time-budget", "600", "--polish-fraction", "0.5", "--polish-steps", "4",
+          "--validate-every", "2", "--confirm-episodes", "0"]
 TIMING = {"seconds", "wall_seconds"}
 
 
@@ -32,8 +35,8 @@ def _policy(run):
     return doc
 
 
-def _start(run, resume):
-    cmd = [sys.executable, "-m", "fspgen.cli", "train", *RUN, "-o", str(run)] + (["--resume"] if resume else [])
+def _start(run, resume, args=RUN):
+    cmd = [sys.executable, "-m", "fspgen.cli", "train", *args, "-o", str(run)] + (["--resume"] if resume else [])
     return spawn(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
@@ -44,22 +47,34 @@ def _count_rows(run):
         return 0
 
 
-def test_kill_and_resume_at_five_moments_matches_an_uninterrupted_run(tmp_path, cli):
+def _kill_and_resume(tmp_path, cli, args, plan):
     whole = tmp_path / "whole"
-    assert cli("train", *RUN, "-o", str(whole)).returncode == 0
+    assert cli("train", *args, "-o", str(whole)).returncode == 0
     run = tmp_path / "killed"
-    # SIGKILL right after row k reached the disk (before or after its checkpoint, whichever the
-    # moment hits), then SIGINT and SIGTERM in mid-run
-    plan = [(1, signal.SIGKILL), (2, signal.SIGKILL), (3, signal.SIGINT), (4, signal.SIGKILL), (5, signal.SIGTERM)]
     for k, sig in plan:
-        proc = _start(run, resume=(run / "checkpoint.pt").exists())
+        proc = _start(run, (run / "checkpoint.pt").exists(), args)
         deadline = time.time() + 120
         while _count_rows(run) < k and proc.poll() is None and time.time() < deadline:
             time.sleep(0.005)
         proc.send_signal(sig)
         code = proc.wait(timeout=60)
         assert code == (130 if sig != signal.SIGKILL else -signal.SIGKILL), (k, sig, code)  # it landed mid-run
-    r = cli("train", *RUN, "--resume", "-o", str(run))
+    r = cli("train", *args, "--resume", "-o", str(run))
     assert r.returncode == 0, r.stderr
     assert _rows(run) == _rows(whole)
     assert _policy(run) == _policy(whole)
+    return _rows(whole)
+
+
+def test_kill_and_resume_at_five_moments_matches_an_uninterrupted_run(tmp_path, cli):
+    # SIGKILL right after row k reached the disk (before or after its checkpoint, whichever the
+    # moment hits), then SIGINT and SIGTERM in mid-run
+    plan = [(1, signal.SIGKILL), (2, signal.SIGKILL), (3, signal.SIGINT), (4, signal.SIGKILL), (5, signal.SIGTERM)]
+    _kill_and_resume(tmp_path, cli, RUN, plan)
+
+
+def test_a_polish_killed_and_resumed_matches_an_uninterrupted_one(tmp_path, cli):
+    """The polish's fitter, its feedback slots and the running moments its weights are normalised by
+    are all in the checkpoint: a polish cut twice ends exactly where an uncut one does."""
+    rows = _kill_and_resume(tmp_path, cli, POLISH, [(3, signal.SIGKILL), (4, signal.SIGTERM)])
+    assert [r["phase"] for r in rows] == ["search"] * 2 + ["polish"] * 4
