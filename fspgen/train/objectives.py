@@ -11,7 +11,7 @@ from ..spec import FALL_REWARD
 if TYPE_CHECKING:
     from .evaluator import Result
 
-OBJECTIVES = ("walk", "return", "progress", "distance", "return30")
+OBJECTIVES = ("walk", "return", "progress", "distance", "return30", "upright")
 SOFT_FALL_REWARD = -30.0
 """``return30``: the env's return with a fall costing 30 instead of 100 (ARS on linear laws learns to walk
 with it where the full penalty makes standing still the optimum and no penalty rewards lunging)."""
@@ -28,6 +28,8 @@ def objective(results: "list[Result]", kind: str) -> np.ndarray:
         return np.array([r.distance * (1.0 - 0.5 * r.falls) for r in results])
     if kind == "distance":
         return np.array([r.distance for r in results])
+    if kind == "upright":  # the held-out selection's score (a fall costs 50 m), as a training objective
+        return selection_score(results, "walk")
     if kind == "progress":
         return np.array([r.ret - FALL_REWARD * r.falls for r in results])
     if kind == "return30":

@@ -64,6 +64,9 @@ class FSPConfig(TrainConfig):
     fit_keep: int = option(4, "ARS directions kept per step (top b)", fixed=True)
     fit_step_size: float = option(0.05, "ARS alpha, relative to each parameter's scale", fixed=True)
     fit_noise: float = option(0.05, "ARS nu, relative to each parameter's scale", fixed=True)
+    fit_objective: str = option("", "what the ARS fits (and the polish) maximise ('': --objective; upright: "
+                                "distance, an episode that falls counting -50 m, the held-out selection's score)",
+                                choices=("",) + OBJECTIVES, fixed=True)
     fit_episodes: int = option(1, "full episodes per ARS candidate", fixed=True)
     polish_fraction: float = option(0.5, "share of --time-budget spent fitting the best structure alone "
                                     "after the search")

@@ -227,7 +227,7 @@ class FSPTrainer(Trainer):
                 for r in results:
                     moments.add(r.moments)
             self.fit_env_steps += ev.env_steps
-            return objective(results, a.objective)
+            return objective(results, a.fit_objective or a.objective)
 
         return score
 
