@@ -61,7 +61,8 @@ def parametrize(expressions: Sequence[Sequence[str]], input_gains: bool = True,
 
 @dataclass(frozen=True)
 class Feedback:
-    """Where ``with_feedback`` put its terms: per expression a bias slot and one weight slot per input.
+    """Where a template's linear law sits: per expression a bias slot and one weight slot per input
+    (``with_feedback``'s terms, or the whole law of the linear baseline).
 
     The weights are searched on *normalised* inputs (ARS V2): ``fold`` turns search parameters into
     the template's, ``w / sigma`` and ``b - sum(w mu / sigma)``, so what is scored and written is an

@@ -28,7 +28,7 @@ from ...policy import Policy
 from ...spec import LEG_ACT_DIM, LEG_OBS_DIM, MAX_EPISODE_STEPS, act_dim, obs_dim
 from ..base import Trainer
 from ..evaluator import EnvSpec, JointEvaluator, make_backend
-from ..fitting import ARSConfig, ARSFitter, RunningMoments, parametrize
+from ..fitting import ARSConfig, ARSFitter, Feedback, RunningMoments, parametrize
 from ..objectives import objective
 from ..selection import HeldOut
 from .config import LinearConfig
@@ -77,7 +77,11 @@ class LinearTrainer(Trainer):
         template, theta = parametrize([linear_law(n_in)] * n_out, input_gains=False, output_gain=False)
         self.fitter = ARSFitter(template, theta, ARSConfig(c.ars_directions, c.ars_keep, c.ars_step_size,
                                                            c.ars_noise), seed=c.seed)
-        self.shape = (n_out, 1 + n_in)  # the law's numbers: per joint, the bias then one weight per input
+        # the law's numbers, per joint: the bias, then one weight per input (linear_law's token order)
+        width = 1 + n_in
+        self.shape = (n_out, width)
+        self.law = Feedback(tuple(range(n_in)), tuple(tuple(j * width + 1 + k for k in range(n_in)) for j in range(n_out)),
+                            tuple(j * width for j in range(n_out)))
         self.moments = RunningMoments(n_in)
         self._use_moments()
         self.spec = EnvSpec(c.legs, c.period, c.torque_cost)
@@ -92,10 +96,7 @@ class LinearTrainer(Trainer):
 
     def _fold(self, theta: np.ndarray) -> np.ndarray:
         """Normalised-input parameters -> the raw law's: ``w / sigma`` and ``b - sum(w mu / sigma)``."""
-        mean, std = self.moments.mean_std()
-        law = theta.reshape(self.shape)
-        weights = law[:, 1:] / std
-        return np.concatenate([(law[:, 0] - weights @ mean)[:, None], weights], axis=1).ravel()
+        return self.law.fold(theta, *self.moments.mean_std())
 
     # -- the run loop's hooks ---------------------------------------------------------------------
     def start(self) -> None:
