@@ -14,7 +14,8 @@ DSP = ["--legs", "4", "--iterations", "1", "--batch-size", "8", "--episodes", "1
 
 def test_dsp_dimx_trains_its_anchor_then_fixes_both_dimensions(tmp_path, cli):
     out = tmp_path / "run"
-    r = cli("train", "--method", "dsp-dimx", *DSP, "--anchor-timesteps", "1200", "-o", str(out))
+    r = cli("train", "--method", "dsp-dimx", *DSP, "--anchor-timesteps", "1200", "--anchor-net", "32,32",
+            "-o", str(out))
     assert r.returncode == 0, r.stderr[-2000:]
     doc = json.loads((out / "policy.json").read_text())
     assert doc["format"] == "fspgen-policy" and len(doc["expressions"]) == 2 and doc["dimx"]["enabled"]

@@ -14,10 +14,15 @@ ARGS = ["--budget", "smoke", "--set", "time_budget=0.1", "--set", "validate_epis
 
 def test_experiment_writes_tables_figures_and_skips_finished_cells(tmp_path, cli):
     out = tmp_path / "exp"
-    r = cli("experiment", "--methods", "fsp-dimx,linear-dimx,nn", "--legs", "2", "--seeds", "0", *ARGS, "-o", str(out))
+    # dsp named first: the runner trains nn before it and hands that cell over as dsp's anchor
+    r = cli("experiment", "--methods", "dsp,fsp-dimx,linear-dimx,nn", "--legs", "2", "--seeds", "0", *ARGS,
+            "-o", str(out))
     assert r.returncode == 0, r.stderr[-2000:]
     rows = list(csv.DictReader((out / "results.csv").open()))
-    assert sorted(r["method"] for r in rows) == ["fsp-dimx", "linear-dimx", "nn"]
+    assert sorted(r["method"] for r in rows) == ["dsp", "fsp-dimx", "linear-dimx", "nn"]
+    dsp = next(r for r in rows if r["method"] == "dsp")
+    assert f"--anchor {out / 'nn' / 'legs2' / 'seed0'}" in dsp["command"] and "--anchor-timesteps" not in dsp["command"]
+    assert not (out / "dsp" / "legs2" / "seed0" / "anchor").exists()
     nn_row = next(ln for ln in (out / "tables.md").read_text().splitlines() if ln.startswith("| NN (baseline) |"))
     assert not nn_row.startswith("| NN (baseline) | — (21.5)")  # NN ran: ours shown at 2 legs
     assert all(float(r["distance_mean"]) == float(r["distance_mean"]) and int(r["episodes"]) == 2 for r in rows)
@@ -26,7 +31,8 @@ def test_experiment_writes_tables_figures_and_skips_finished_cells(tmp_path, cli
         assert title in tables
     assert "(21.4)" in tables and "(193.9)" in tables and "(19.1)" in tables  # the paper beside ours
     assert "| — (22.5) |" in tables  # NN not run at 4 legs: ours "—", the paper's value still shown
-    for name in ("fig4_distance.png", "fig5_train_time.png", "fig6_inference.png", "fsp-dimx_legs2.gif"):
+    for name in ("fig4_distance.png", "fig5_train_time.png", "fig6_inference.png", "fig7_learning_curves.png",
+                 "fsp-dimx_legs2.gif"):
         assert (out / name).stat().st_size > 1000
     result = out / "fsp-dimx" / "legs2" / "seed0" / "result.json"
     stamp = result.stat().st_mtime_ns
@@ -35,8 +41,8 @@ def test_experiment_writes_tables_figures_and_skips_finished_cells(tmp_path, cli
     assert again.returncode == 0 and "finished before, skipped" in again.stdout
     assert result.stat().st_mtime_ns == stamp
     # a smaller grid into the same folder: the folder's tables still hold every finished cell
-    assert sorted(r["method"] for r in csv.DictReader((out / "results.csv").open())) == ["fsp-dimx", "linear-dimx",
-                                                                                        "nn"]
+    assert sorted(r["method"] for r in csv.DictReader((out / "results.csv").open())) == ["dsp", "fsp-dimx",
+                                                                                        "linear-dimx", "nn"]
 
 
 def test_interrupted_experiment_resumes_without_redoing_cells(tmp_path, cli):

@@ -1,4 +1,5 @@
-"""Figures 4–6 of the paper from an experiment's results (ours solid, the paper's dashed), and GIFs."""
+"""Figures 4–6 of the paper from an experiment's results (ours solid, the paper's dashed), the learning
+curves of every cell (held-out distance over wall time: what a budget buys), and GIFs."""
 
 from __future__ import annotations
 
@@ -13,6 +14,67 @@ FIGURES = (("fig4_distance.png", "distance_mean", paper.TABLE_I, "distance in 10
            ("fig6_inference.png", "ns_per_step_c", paper.TABLE_III, "ns per control step", True))
 
 
+CURVES = "fig7_learning_curves.png"
+
+
+def _colors(plt, methods: list[str]) -> dict:
+    return {m: plt.cm.tab10(i % 10) for i, m in enumerate(list(paper.NAMES) + [m for m in methods
+                                                                             if m not in paper.NAMES])}
+
+
+def learning_curve(folder: Path) -> tuple[list[float], list[float]]:
+    """(wall minutes, best held-out distance so far) from a cell's metrics.csv; every trainer writes both
+    columns. Rows before the first validation (an empty or NaN best) are left out."""
+    import csv
+    import math
+
+    path = folder / "metrics.csv"
+    if not path.exists():
+        return [], []
+    xs, ys = [], []
+    with path.open(newline="") as f:
+        for row in csv.DictReader(f):
+            try:
+                x, y = float(row["wall_seconds"]) / 60, float(row["best_validation_distance"])
+            except (KeyError, TypeError, ValueError):
+                continue
+            if math.isfinite(x) and math.isfinite(y):
+                xs.append(x)
+                ys.append(y)
+    return xs, ys
+
+
+def draw_curves(results: list[dict], root: Path, out: Path) -> Path:
+    """One panel per leg count, one line per cell (a seed), the paper's Table I value as a dotted line."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    methods = sorted({r["method"] for r in results})
+    colors = _colors(plt, methods)
+    legs = sorted({r["legs"] for r in results})
+    fig, axes = plt.subplots(1, len(legs), figsize=(4.2 * len(legs), 3.8), squeeze=False)
+    for ax, n in zip(axes[0], legs):
+        for r in sorted((r for r in results if r["legs"] == n), key=lambda r: (r["method"], r["seed"])):
+            xs, ys = learning_curve(root / r["method"] / f"legs{n}" / f"seed{r['seed']}")
+            if xs:
+                first = not any(line.get_label() == paper.NAMES.get(r["method"], r["method"]) for line in ax.lines)
+                ax.step(xs, ys, where="post", color=colors[r["method"]],
+                        label=paper.NAMES.get(r["method"], r["method"]) if first else "_")
+        if n in paper.TABLE_I.get("fsp-dimx", {}):
+            ax.axhline(paper.TABLE_I["fsp-dimx"][n], color="k", ls=":", lw=1, label="paper, FSP w/ Dim-X")
+        ax.set_title(f"{n} legs")
+        ax.set_xlabel("wall time (min, this machine)")
+        ax.grid(True, alpha=0.3)
+    axes[0][0].set_ylabel("best held-out distance (m)")
+    axes[0][-1].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / CURVES, dpi=110)
+    plt.close(fig)
+    return out / CURVES
+
+
 def draw(results: list[dict], out: Path) -> list[Path]:
     import matplotlib
 
@@ -20,8 +82,7 @@ def draw(results: list[dict], out: Path) -> list[Path]:
     import matplotlib.pyplot as plt
 
     methods = sorted({r["method"] for r in results})
-    colors = {m: plt.cm.tab10(i % 10) for i, m in enumerate(list(paper.NAMES) + [m for m in methods
-                                                                               if m not in paper.NAMES])}
+    colors = _colors(plt, methods)
     paths = []
     for name, key, table, label, log_y in FIGURES:
         fig, ax = plt.subplots(figsize=(7, 4.5))
@@ -46,7 +107,7 @@ def draw(results: list[dict], out: Path) -> list[Path]:
         fig.savefig(out / name, dpi=110)
         plt.close(fig)
         paths.append(out / name)
-    return paths
+    return paths + [draw_curves(results, out, out)]
 
 
 def gifs(results: list[dict], root: Path, out: Path, steps: int = 200) -> list[Path]:

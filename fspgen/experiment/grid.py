@@ -50,6 +50,9 @@ def grid(methods: str, legs: str, seeds: str) -> list[Cell]:
         raise FspgenError(f"--methods: {', '.join(unknown)} not available in this version "
                           f"(available: {', '.join(known)})")
     leg_counts = [check_legs(n) for n in parse_list(legs, "legs", int)]
+    # a method's anchor (DSP's network) trains before it when the grid holds both
+    chosen = set(names)  # (a list being sorted reads as empty inside its key)
+    names.sort(key=lambda m: known[m].anchor_method in chosen)
     return [Cell(m, n, s) for m in names for n in leg_counts for s in parse_list(seeds, "seeds", int)]
 
 
@@ -63,9 +66,21 @@ def parse_overrides(items: list[str]) -> dict[str, str]:
     return out
 
 
-def train_command(cell: Cell, folder: Path, budget: str, overrides: dict[str, str], resume: bool) -> list[str]:
+def anchor_cell(cell: Cell, root: Path) -> Path | None:
+    """The finished cell of the same legs and seed that this cell can take as its anchor, if the folder has one."""
+    method = registry.get(cell.method).anchor_method
+    if method is None:
+        return None
+    folder = Cell(method, cell.legs, cell.seed).folder(root)
+    return folder if (folder / RESULT).exists() and (folder / "policy.json").exists() else None
+
+
+def train_command(cell: Cell, folder: Path, budget: str, overrides: dict[str, str], resume: bool,
+                  anchor: Path | None = None) -> list[str]:
     info = registry.get(cell.method)
     fields = {k: str(v) for k, v in info.budgets.get(budget, {}).items()} | overrides
+    if anchor is not None and "anchor" not in overrides:
+        fields = {k: v for k, v in fields.items() if k != "anchor_timesteps"} | {"anchor": str(anchor)}
     cmd = [sys.executable, "-m", "fspgen", "train", "--method", cell.method, "--legs", str(cell.legs),
            "--seed", str(cell.seed), "-o", str(folder)]
     for key, value in fields.items():
@@ -123,7 +138,7 @@ def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], epi
     info = registry.get(cell.method)
     checkpoint = folder / info.trainer_class().checkpoint_name
     folder.parent.mkdir(parents=True, exist_ok=True)
-    cmd = train_command(cell, folder, budget, overrides, resume=checkpoint.exists())
+    cmd = train_command(cell, folder, budget, overrides, resume=checkpoint.exists(), anchor=anchor_cell(cell, root))
     t0 = time.perf_counter()
     code = _run_child(cmd, folder.parent / f"seed{cell.seed}.log")
     if code == 130:

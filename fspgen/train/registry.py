@@ -40,6 +40,9 @@ class MethodInfo:
     """``fspgen experiment --budget NAME`` -> config fields (smoke: minutes for a first look; default:
     the README's tables; paper: the paper's budget)."""
     batch_field: str | None = None                 # the config field that is the batch (s/iteration at 1000)
+    anchor_method: str | None = None
+    """The method whose run this one can take as ``--anchor`` (DSP's network): an experiment grid that
+    holds both trains that one first and hands its cell over, instead of training a second network."""
 
     def trainer_class(self) -> type["Trainer"]:
         module, _, cls = self.trainer.partition(":")

@@ -11,7 +11,7 @@ BUDGETS = {"smoke": {"time_budget": 1.0, "batch_size": 16, "validate_episodes": 
            "paper": {"time_budget": 100000.0, "iterations": 1000, "batch_size": 1000, "anchor_timesteps": 1000000}}
 METHODS = {
     "dsp": MethodInfo("dsp", "DSP: one expression per action dimension in turn, an NN (TD3) anchor for the rest",
-                      DSPConfig, _TRAINER, {"dimx": False, "fit": "none"}, BUDGETS, "batch_size"),
+                      DSPConfig, _TRAINER, {"dimx": False, "fit": "none"}, BUDGETS, "batch_size", "nn"),
     "dsp-dimx": MethodInfo("dsp-dimx", "DSP over the 2 leg-level dimensions with an nn-dimx anchor", DSPConfig,
-                           _TRAINER, {"dimx": True, "fit": "none"}, BUDGETS, "batch_size"),
+                           _TRAINER, {"dimx": True, "fit": "none"}, BUDGETS, "batch_size", "nn-dimx"),
 }

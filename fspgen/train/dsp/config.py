@@ -6,6 +6,7 @@ from dataclasses import dataclass
 
 from ..config import at_least, option
 from ..fsp.config import FSPConfig
+from ..nn.config import parse_widths
 
 
 @dataclass
@@ -15,7 +16,10 @@ class DSPConfig(FSPConfig):
     anchor: str = option("", "run directory (or NN policy file) of an nn / nn-dimx run to use as the anchor; "
                          "empty: train one first, with --anchor-timesteps", fixed=True)
     anchor_timesteps: int = option(20000, "TD3 steps of the anchor trained when --anchor is not given", fixed=True)
+    anchor_net: str = option("400,300", "hidden widths of the anchor trained when --anchor is not given "
+                             "(rl-zoo's TD3)", fixed=True)
 
     def check(self) -> None:
         super().check()
         at_least(self, 1, "anchor_timesteps")
+        parse_widths(self.anchor_net, "--anchor-net")

@@ -69,7 +69,7 @@ class DSPTrainer(FSPTrainer):
         print(f"training the anchor: {'nn-dimx' if c.dimx else 'nn'}, {c.anchor_timesteps} steps -> {folder}")
         resume = (folder / "checkpoint.pt").exists()
         anchor = NNConfig(method="nn-dimx" if c.dimx else "nn", legs=c.legs, output=str(folder), resume=resume,
-                          seed=c.seed, time_budget=c.time_budget, dimx=c.dimx, timesteps=c.anchor_timesteps,
+                          seed=c.seed, time_budget=c.time_budget, dimx=c.dimx, timesteps=c.anchor_timesteps, net=c.anchor_net,
                           learning_starts=min(10000, c.anchor_timesteps // 2), phases=c.phases, period=c.period,
                           torque_cost=c.torque_cost)
         if run(NNTrainer, anchor) != 0:

@@ -33,13 +33,7 @@ class NNConfig(TrainConfig):
                               choices=TORQUE_COSTS, fixed=True)
 
     def widths(self) -> list[int]:
-        try:
-            out = [int(v) for v in self.net.split(",")]
-        except ValueError:
-            raise FspgenError(f"--net: {self.net!r} is not a comma-separated list of widths") from None
-        if not out or any(not 1 <= w <= 4096 for w in out):
-            raise FspgenError(f"--net: widths must be from 1 to 4096, got {self.net!r}")
-        return out
+        return parse_widths(self.net, "--net")
 
     def check(self) -> None:
         super().check()
@@ -51,3 +45,14 @@ class NNConfig(TrainConfig):
             raise FspgenError(f"--gamma must be in (0, 1], got {self.gamma}")
         if not self.learning_rate > 0 or not self.action_noise >= 0:
             raise FspgenError("--learning-rate must be positive and --action-noise at least 0")
+
+
+def parse_widths(text: str, flag: str) -> list[int]:
+    """Hidden widths from ``"400,300"``; a one-line error naming ``flag`` otherwise."""
+    try:
+        out = [int(v) for v in text.split(",")]
+    except ValueError:
+        raise FspgenError(f"{flag}: {text!r} is not a comma-separated list of widths") from None
+    if not out or any(not 1 <= w <= 4096 for w in out):
+        raise FspgenError(f"{flag}: widths must be from 1 to 4096, got {text!r}")
+    return out
