@@ -1,7 +1,7 @@
 """Ship trained policies as the zoo in ``exports/fsp-dimx-legs<N>/``.
 
 For each leg count, the best finished cell of a ``bench/train_quality.py`` output folder (fewest
-falls over the 5-in-100 limit first, then the longest mean distance) is copied in as
+falls over the 5-in-100 limit first, then the longest mean distance) that passes ``fspgen verify`` is copied in as
 ``policy.json``; its C and Python exports are written by ``fspgen.shipped`` (a test fails if they
 drift); ``fspgen verify`` (host C, Python export, and the ATmega328P where the walker fits its
 2 KB RAM) gives the verdict and the AVR cycles; ``README.md`` records the training command,
@@ -103,16 +103,26 @@ def main() -> None:
         folder = ROOT / "exports" / f"fsp-dimx-legs{legs}"
         ranked = sorted(cells[legs], key=lambda r: (r["falls"] <= 5 * r["episodes"] / 100, r["distance_mean"]),
                         reverse=True)
-        for cell in ranked:  # the best cell whose exports exist (the C target may refuse an ill-conditioned one)
+        shipped = None
+        for cell in ranked:  # the best cell whose exports exist and pass verify (float32 can fail a policy)
             policy = Policy.load(cell["dir"] / "policy.json")
             try:
                 files = export_files(policy, str(folder.relative_to(ROOT)))
-                break
             except FspgenError as err:
                 print(f"{legs} legs: seed {cell['seed']} skipped: {err}")
-        else:
-            print(f"{legs} legs: no cell can be exported")
+                continue
+            report = verify(cell["dir"] / "policy.json", legs)
+            if report["pass"]:
+                shipped = cell
+                break
+            failed = [f"{row} {name}" for row, checks in report["checks"].items() for name, c in checks.items()
+                      if not c.get("pass")]
+            print(f"{legs} legs: seed {cell['seed']} ({cell['distance_mean']:.2f} m) skipped: verify FAIL "
+                  f"({', '.join(failed) or 'see fspgen verify'})")
+        if shipped is None:
+            print(f"{legs} legs: no cell exports and passes verify; {folder.relative_to(ROOT)} left as it was")
             continue
+        cell = shipped
         folder.mkdir(parents=True, exist_ok=True)
         shutil.copyfile(cell["dir"] / "policy.json", folder / "policy.json")
         for rel, text in files.items():
@@ -124,7 +134,6 @@ def main() -> None:
         if ev.returncode != 0:
             raise SystemExit(f"eval failed for {legs} legs: {ev.stderr.strip()}")
         cell = cell | json.loads(ev.stdout)
-        report = verify(folder / "policy.json", legs)
         (folder / "README.md").write_text(readme(legs, cell, report, policy))
         print(f"{legs} legs: seed {cell['seed']}, {cell['distance_mean']:.2f} m, falls {cell['falls']}, "
               f"verify {'PASS' if report['pass'] else 'FAIL'} -> {folder.relative_to(ROOT)}")

@@ -126,6 +126,16 @@ def seconds_per_iteration(folder: Path, batch_field: str | None, config: dict[st
     return mean, "per iteration as run"
 
 
+def env_steps(folder: Path) -> int | None:
+    """Environment steps the run took (every trainer's metrics.csv has an ``env_steps`` column per row):
+    the one budget all methods share, whatever they call an iteration."""
+    path = folder / "metrics.csv"
+    if not path.exists():
+        return None
+    with path.open(newline="") as f:
+        return sum(int(float(r["env_steps"])) for r in csv.DictReader(f) if r.get("env_steps"))
+
+
 def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], episodes: int) -> dict:
     """Train (or resume) one cell, then evaluate it; its result (also written to result.json)."""
     from ..evaluation import evaluate_policy
@@ -134,7 +144,10 @@ def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], epi
     folder = cell.folder(root)
     done = folder / RESULT
     if done.exists():
-        return json.loads(done.read_text())
+        finished = json.loads(done.read_text())
+        if finished.get("env_steps") is None:  # a cell finished before results recorded it
+            finished["env_steps"] = env_steps(folder)
+        return finished
     info = registry.get(cell.method)
     checkpoint = folder / info.trainer_class().checkpoint_name
     folder.parent.mkdir(parents=True, exist_ok=True)
@@ -156,7 +169,7 @@ def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], epi
     result = {"method": cell.method, "legs": cell.legs, "seed": cell.seed, "budget": budget,
               "overrides": overrides, "command": " ".join(["fspgen", *cmd[3:]]).replace(" --resume", ""),
               "wall_s": policy.meta.get("wall_seconds"), "iterations": policy.meta.get("iterations"),
-              "s_per_iteration": s_it, "s_per_iteration_note": s_it_note, "ns_per_step_c": c_ns_per_step(policy),
+              "s_per_iteration": s_it, "s_per_iteration_note": s_it_note, "env_steps": env_steps(folder), "ns_per_step_c": c_ns_per_step(policy),
               "train_and_eval_s": round(time.perf_counter() - t0, 1), **ev}
     tmp = done.with_suffix(".tmp")
     tmp.write_text(json.dumps(result, indent=2) + "\n")

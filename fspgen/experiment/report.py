@@ -10,7 +10,7 @@ import numpy as np
 
 from .. import paper
 
-COLUMNS = ["method", "legs", "seed", "budget", "wall_s", "iterations", "s_per_iteration", "distance_mean",
+COLUMNS = ["method", "legs", "seed", "budget", "wall_s", "iterations", "env_steps", "s_per_iteration", "distance_mean",
            "distance_std", "falls", "episodes", "ns_per_step_c", "command"]
 
 
@@ -78,12 +78,13 @@ def tables(results: list[dict], command: str) -> str:
                   "linearly to 1000 (the physics is linear in the batch); the linear baselines' is one ARS step.", ""]
     lines += _table("Table III: nanoseconds per control step (C export, host gcc -O2)", results,
                     _mean_of("ns_per_step_c", 1), paper.TABLE_III)
-    lines += ["### Budgets", "", "| method | legs | seed | budget | wall (min) | iterations | evaluation | command |",
-              "|---|---:|---:|---|---:|---:|---:|---|"]
+    lines += ["### Budgets", "", "| method | legs | seed | budget | wall (min) | iterations | env steps | evaluation "
+              "| command |", "|---|---:|---:|---|---:|---:|---:|---:|---|"]
     for r in sorted(results, key=lambda r: (r["method"], r["legs"], r["seed"])):
         wall = "—" if r.get("wall_s") is None else f"{r['wall_s'] / 60:.1f}"
+        steps = "—" if r.get("env_steps") is None else f"{r['env_steps']:,}"
         lines.append(f"| {r['method']} | {r['legs']} | {r['seed']} | {r['budget']} | {wall} | {r.get('iterations')} | "
-                     f"{r['episodes']} episodes | `{r['command']}` |")
+                     f"{steps} | {r['episodes']} episodes | `{r['command']}` |")
     lines += ["", "Paper budgets: 1000 iterations × batch 1000 (DSP: 1000 per dimension), on the authors' "
               "hardware; ours are stated per cell above."]
     return "\n".join(lines) + "\n"

@@ -32,7 +32,7 @@ def _run_on_ray(cells, out: Path, budget: str, extra: dict, episodes: int, addre
 def finished_cells(out: Path, ran: list[dict]) -> list[dict]:
     """This grid's results and every other finished cell already in ``out`` (an earlier invocation's): the
     folder's tables cover all it holds, so grids run one after another into one folder add up."""
-    from .grid import RESULT
+    from .grid import RESULT, env_steps
 
     mine = {(r["method"], r["legs"], r["seed"]) for r in ran}
     others = []
@@ -40,6 +40,8 @@ def finished_cells(out: Path, ran: list[dict]) -> list[dict]:
         try:
             r = json.loads(path.read_text())
             key = (r["method"], r["legs"], r["seed"])
+            if r.get("env_steps") is None:  # a cell finished before results recorded it
+                r["env_steps"] = env_steps(path.parent)
         except (OSError, ValueError, KeyError, TypeError):
             continue  # not a cell of this runner's
         if key not in mine:
