@@ -22,34 +22,14 @@ def _colors(plt, methods: list[str]) -> dict:
                                                                              if m not in paper.NAMES])}
 
 
-def learning_curve(folder: Path) -> tuple[list[float], list[float]]:
-    """(wall minutes, best held-out distance so far) from a cell's metrics.csv; every trainer writes both
-    columns. Rows before the first validation (an empty or NaN best) are left out."""
-    import csv
-    import math
-
-    path = folder / "metrics.csv"
-    if not path.exists():
-        return [], []
-    xs, ys = [], []
-    with path.open(newline="") as f:
-        for row in csv.DictReader(f):
-            try:
-                x, y = float(row["wall_seconds"]) / 60, float(row["best_validation_distance"])
-            except (KeyError, TypeError, ValueError):
-                continue
-            if math.isfinite(x) and math.isfinite(y):
-                xs.append(x)
-                ys.append(y)
-    return xs, ys
-
-
 def draw_curves(results: list[dict], root: Path, out: Path) -> Path:
     """One panel per leg count, one line per cell (a seed), the paper's Table I value as a dotted line."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
+
+    from .grid import learning_curve
 
     methods = sorted({r["method"] for r in results})
     colors = _colors(plt, methods)

@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import csv
+import io
 import json
+import math
 import signal
 import subprocess
 import sys
@@ -13,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import FspgenError
+from ..reading import decode_utf8, read_bounded
 from ..spec import check_legs
 from ..train import registry
 
@@ -111,13 +114,31 @@ def _run_child(cmd: list[str], log: Path) -> int:
                 signal.signal(signal.SIGTERM, previous)
 
 
-def seconds_per_iteration(folder: Path, batch_field: str | None, config: dict[str, Any]) -> tuple[float | None, str]:
-    """Mean seconds of the search rows (scaled to a batch of 1000 where the method has a batch)."""
+MAX_METRICS_BYTES = 64 << 20
+"""A metrics.csv row is ~300 bytes: 64 MiB is ~200k iterations or chunks, far past any budget."""
+
+
+def metrics_rows(folder: Path) -> list[dict[str, str]]:
+    """The rows of a cell's metrics.csv (none if it has none yet); read with a size bound like any input."""
     path = folder / "metrics.csv"
     if not path.exists():
-        return None, ""
-    rows = [r for r in csv.DictReader(path.open()) if r.get("phase", "search") in ("search", "")]
-    secs = [float(r["seconds"]) for r in rows if r.get("seconds")]
+        return []
+    text = decode_utf8(read_bounded(path, MAX_METRICS_BYTES, "metrics.csv"), str(path))
+    return list(csv.DictReader(io.StringIO(text, newline="")))
+
+
+def _number(row: dict[str, str], key: str) -> float | None:
+    try:
+        value = float(row.get(key) or "nan")
+    except ValueError:
+        return None
+    return value if math.isfinite(value) else None
+
+
+def seconds_per_iteration(folder: Path, batch_field: str | None, config: dict[str, Any]) -> tuple[float | None, str]:
+    """Mean seconds of the search rows (scaled to a batch of 1000 where the method has a batch)."""
+    rows = [r for r in metrics_rows(folder) if r.get("phase", "search") in ("search", "")]
+    secs = [v for v in (_number(r, "seconds") for r in rows) if v is not None]
     if not secs:
         return None, ""
     mean = sum(secs) / len(secs)
@@ -129,11 +150,16 @@ def seconds_per_iteration(folder: Path, batch_field: str | None, config: dict[st
 def env_steps(folder: Path) -> int | None:
     """Environment steps the run took (every trainer's metrics.csv has an ``env_steps`` column per row):
     the one budget all methods share, whatever they call an iteration."""
-    path = folder / "metrics.csv"
-    if not path.exists():
-        return None
-    with path.open(newline="") as f:
-        return sum(int(float(r["env_steps"])) for r in csv.DictReader(f) if r.get("env_steps"))
+    rows = metrics_rows(folder)
+    return int(sum(_number(r, "env_steps") or 0 for r in rows)) if rows else None
+
+
+def learning_curve(folder: Path) -> tuple[list[float], list[float]]:
+    """(wall minutes, best held-out distance so far) per row of a cell's metrics.csv; every trainer writes
+    both columns. Rows before the first validation (an empty best) are left out."""
+    points = [(_number(r, "wall_seconds"), _number(r, "best_validation_distance")) for r in metrics_rows(folder)]
+    points = [(x / 60, y) for x, y in points if x is not None and y is not None]
+    return [x for x, _ in points], [y for _, y in points]
 
 
 def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], episodes: int) -> dict:
