@@ -162,6 +162,20 @@ def learning_curve(folder: Path) -> tuple[list[float], list[float]]:
     return [x for x, _ in points], [y for _, y in points]
 
 
+MAX_RESULT_BYTES = 1 << 20
+
+
+def load_result(path: Path) -> dict:
+    """A finished cell's result.json (size-bounded), with its env steps filled in from metrics.csv where the
+    cell finished before results recorded them."""
+    result = json.loads(decode_utf8(read_bounded(path, MAX_RESULT_BYTES, RESULT), str(path)))
+    if not isinstance(result, dict):
+        raise ValueError(f"{path}: not a result object")
+    if result.get("env_steps") is None:
+        result["env_steps"] = env_steps(path.parent)
+    return result
+
+
 def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], episodes: int) -> dict:
     """Train (or resume) one cell, then evaluate it; its result (also written to result.json)."""
     from ..evaluation import evaluate_policy
@@ -170,10 +184,7 @@ def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], epi
     folder = cell.folder(root)
     done = folder / RESULT
     if done.exists():
-        finished = json.loads(done.read_text())
-        if finished.get("env_steps") is None:  # a cell finished before results recorded it
-            finished["env_steps"] = env_steps(folder)
-        return finished
+        return load_result(done)
     info = registry.get(cell.method)
     checkpoint = folder / info.trainer_class().checkpoint_name
     folder.parent.mkdir(parents=True, exist_ok=True)

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-import json
 import shlex
 import sys
 from pathlib import Path
 
 from ..errors import FspgenError
-from .grid import EVAL_EPISODES, grid, parse_overrides, run_cell
+from .grid import EVAL_EPISODES, RESULT, grid, load_result, parse_overrides, run_cell
 
 
 def _run_on_ray(cells, out: Path, budget: str, extra: dict, episodes: int, address: str | None) -> None:
@@ -21,7 +20,7 @@ def _run_on_ray(cells, out: Path, budget: str, extra: dict, episodes: int, addre
     started = connect(address)
     try:
         task = ray.remote(num_cpus=1)(run_cell)
-        todo = [c for c in cells if not (c.folder(out) / "result.json").exists()]
+        todo = [c for c in cells if not (c.folder(out) / RESULT).exists()]
         print(f"scheduling {len(todo)} cells on Ray ({int(ray.cluster_resources().get('CPU', 1))} CPUs)", flush=True)
         ray.get([task.remote(c, out, budget, {"workers": "1"} | extra, episodes) for c in todo])
     finally:
@@ -32,17 +31,13 @@ def _run_on_ray(cells, out: Path, budget: str, extra: dict, episodes: int, addre
 def finished_cells(out: Path, ran: list[dict]) -> list[dict]:
     """This grid's results and every other finished cell already in ``out`` (an earlier invocation's): the
     folder's tables cover all it holds, so grids run one after another into one folder add up."""
-    from .grid import RESULT, env_steps
-
     mine = {(r["method"], r["legs"], r["seed"]) for r in ran}
     others = []
     for path in sorted(out.glob(f"*/legs*/seed*/{RESULT}")):
         try:
-            r = json.loads(path.read_text())
+            r = load_result(path)
             key = (r["method"], r["legs"], r["seed"])
-            if r.get("env_steps") is None:  # a cell finished before results recorded it
-                r["env_steps"] = env_steps(path.parent)
-        except (OSError, ValueError, KeyError, TypeError):
+        except (FspgenError, OSError, ValueError, KeyError, TypeError):
             continue  # not a cell of this runner's
         if key not in mine:
             others.append(r)
@@ -67,7 +62,7 @@ def experiment(methods: str, legs: str, seeds: str, budget: str, out: Path, over
         _run_on_ray(cells, out.resolve(), budget, extra, episodes, address)
     results = []
     for k, cell in enumerate(cells, 1):
-        done = (cell.folder(out) / "result.json").exists()
+        done = (cell.folder(out) / RESULT).exists()
         print(f"[{k}/{len(cells)}] {cell.method} {cell.legs} legs seed {cell.seed}: "
               f"{'finished before, skipped' if done else 'training'}", flush=True)
         try:
