@@ -9,6 +9,9 @@ APT_PACKAGES := gcc make cmake gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-sy
 DEMO_DIR ?= runs/demo
 DEMO_LEGS ?= 4
 DEMO_MINUTES ?= 3
+# pytest-xdist workers; loadscope keeps a module's tests (and its module fixtures) on one worker.
+# One torch thread each: two workers with two intra-op threads apiece thrash two cores (TD3 tests 7x slower).
+TEST_JOBS ?= 2
 
 .PHONY: setup apt test demo bench clean
 
@@ -31,7 +34,7 @@ $(VENV)/.installed: pyproject.toml
 	touch $@
 
 test: apt setup
-	$(PY) -m pytest
+	OMP_NUM_THREADS=1 $(PY) -m pytest -n $(TEST_JOBS) --dist loadscope
 
 demo: apt setup
 	rm -rf $(DEMO_DIR)

@@ -80,7 +80,8 @@ def test_cache_never_changes_a_result():
 
 
 def test_bad_training_arguments(tmp_path, cli):
-    for args, reason in ((["--legs", "5"], "legs"), (["--epsilon", "0"], "epsilon"), (["--phases", "gallop"], "phases")):
+    for args, reason in ((["--legs", "5"], "legs"), (["--epsilon", "0"], "epsilon"), (["--phases", "gallop"], "phases"),
+                         (["--fall-cost", "nan"], "fall-cost")):
         r = cli("train", *TINY, *args, "-o", str(tmp_path / "x"))
         assert r.returncode == 2 and reason in r.stderr and "Traceback" not in r.stderr
 
@@ -88,7 +89,7 @@ def test_bad_training_arguments(tmp_path, cli):
 def test_best_policy_is_chosen_on_held_out_episodes(tmp_path):
     """Screened on 2 held-out seeds, confirmed on 2 more: the best's numbers are those of all 4."""
     args = config_from_argv([*TINY, "--iterations", "3", "--validate-episodes", "2", "--confirm-episodes", "2",
-                             "--fit", "none", "-o", str(tmp_path)])
+                             "--fit", "none", "--fall-cost", "120", "-o", str(tmp_path)])
     trainer = FSPTrainer(args)
     rows = [trainer.step() for _ in range(3)]
     assert sum(r["validated"] for r in rows) >= 1 and rows[-1]["confirmed"] >= 1
@@ -105,8 +106,11 @@ def test_best_policy_is_chosen_on_held_out_episodes(tmp_path):
     for key, r in screened.items():
         if key in confirmed:
             r = pooled(r, 2, confirmed[key], 2)
-        assert selection_score([r], args.objective)[0] <= best["validation_score"] + 1e-9
+        assert selection_score([r], args.objective, 120.0)[0] <= best["validation_score"] + 1e-9
+    d, f = best["validation_distance"], best["validation_falls"]
+    assert best["validation_score"] == pytest.approx(d - (d + 120.0) * f)  # the run's own fall cost picked it
     saved = Policy.load(tmp_path / "policy.json")
+    assert saved.meta["validation_falls"] == f
     assert saved.meta["validation_return"] == best["validation_return"] and saved.meta["validation_episodes"] == 2
 
 

@@ -12,14 +12,30 @@ if TYPE_CHECKING:
     from .evaluator import Result
 
 OBJECTIVES = ("walk", "return", "progress", "distance", "return30", "upright")
+FIT_OBJECTIVES = OBJECTIVES + ("steady",)
+"""What the polish may maximise besides: ``steady`` reads the inputs' moments, which only ARS rollouts carry."""
 SOFT_FALL_REWARD = -30.0
 """``return30``: the env's return with a fall costing 30 instead of 100 (ARS on linear laws learns to walk
 with it where the full penalty makes standing still the optimum and no penalty rewards lunging)."""
 CONFIRM_EPISODES = 24
 CONFIRM_HELP = ("more held-out episodes that a candidate beating the best on the --validate-episodes must also "
                 "pass; it is judged on all of them (0: none; see train/selection.py)")
+PITCH_COST_M = 20.0
+"""``steady``: metres of the ``walk`` score per rad² of the hull's mean squared pitch (input s1).
+
+A fall is a rare event (2-leg polish iterates fall in ~10 % of episodes, mid-episode, with early pitch
+statistics no different from upright episodes): one rollout per candidate tells ARS little about it.
+The hull's pitch is a dense signal every rollout carries: the 2-leg gaits pitch 0.55 rad RMS and fall
+when it passes ~1.3 rad, so a gait that pitches less has more margin."""
+PITCH_INPUT = 1
+"""The Dim-X input of the hull's pitch (``s1``)."""
 FALL_COST_M = 50.0
-"""Selection under ``walk``: a held-out episode that falls counts as -50 m instead of its distance."""
+"""Selection under ``walk``: a held-out episode that falls counts as -50 m instead of its distance (the
+default of the DSP, linear and NN trainers, and the ``upright`` objective)."""
+SELECTION_FALL_COST_M = 200.0
+"""FSP's held-out selection (``--fall-cost``): with 50 m, a 40 m gait falling in 2 of 32 held-out episodes
+beats an upright 34 m one, and such picks fell in 12-13 of 100 evaluation episodes (2 legs); at 200 m one
+fall in 32 costs a 40 m gait 7.5 m."""
 
 
 def objective(results: "list[Result]", kind: str) -> np.ndarray:
@@ -30,6 +46,8 @@ def objective(results: "list[Result]", kind: str) -> np.ndarray:
         return np.array([r.distance for r in results])
     if kind == "upright":  # the held-out selection's score (a fall costs 50 m), as a training objective
         return selection_score(results, "walk")
+    if kind == "steady":
+        return objective(results, "walk") - PITCH_COST_M * np.array([mean_square(r, PITCH_INPUT) for r in results])
     if kind == "progress":
         return np.array([r.ret - FALL_REWARD * r.falls for r in results])
     if kind == "return30":
@@ -37,7 +55,16 @@ def objective(results: "list[Result]", kind: str) -> np.ndarray:
     return np.array([r.ret for r in results])
 
 
-def selection_score(results: "list[Result]", kind: str) -> np.ndarray:
+def mean_square(result: "Result", index: int) -> float:
+    """Mean of input ``index`` squared over the rows a policy read (the Result must carry moments)."""
+    m = result.moments
+    if not m:
+        raise ValueError("the steady objective needs the inputs' moments (a Dim-X polish)")
+    n = (len(m) - 1) // 2
+    return m[1 + n + index] / max(m[0], 1.0)
+
+
+def selection_score(results: "list[Result]", kind: str, fall_cost: float = FALL_COST_M) -> np.ndarray:
     """Held-out score that picks policy.json: the objective, with falls made costly under ``walk``.
 
     The search may trade a fall for distance (it needs the gradient from walkers that fall), the
@@ -47,4 +74,4 @@ def selection_score(results: "list[Result]", kind: str) -> np.ndarray:
     """
     if kind != "walk":
         return objective(results, kind)
-    return np.array([r.distance - (r.distance + FALL_COST_M) * r.falls for r in results])
+    return np.array([r.distance - (r.distance + fall_cost) * r.falls for r in results])

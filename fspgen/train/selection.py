@@ -17,7 +17,7 @@ import numpy as np
 
 from ..spec import MAX_EPISODE_STEPS
 from .evaluator import Backend, EnvSpec, JointEvaluator, Result
-from .objectives import selection_score
+from .objectives import FALL_COST_M, selection_score
 
 SCREEN_STREAM, CONFIRM_STREAM = 1, 4
 """SeedSequence streams ``[seed, stream]`` of the screen and confirmation terrains (training uses 0, ARS 2)."""
@@ -40,8 +40,9 @@ def pooled(a: Result, n_a: int, b: Result, n_b: int) -> Result:
 class HeldOut:
     """Screen on ``episodes`` held-out seeds, confirm would-be winners on ``confirm`` more."""
 
-    def __init__(self, spec: EnvSpec, seed: int, episodes: int, confirm: int, stall_steps: int, kind: str) -> None:
-        self.kind = kind
+    def __init__(self, spec: EnvSpec, seed: int, episodes: int, confirm: int, stall_steps: int, kind: str,
+                 fall_cost: float = FALL_COST_M) -> None:
+        self.kind, self.fall_cost = kind, fall_cost
         self.episodes, self.confirm = episodes, confirm
         self.screen = JointEvaluator(spec, held_out_seeds(seed, SCREEN_STREAM, episodes), max_steps=MAX_EPISODE_STEPS,
                                      stall_steps=stall_steps)
@@ -69,14 +70,14 @@ class HeldOut:
         """Selection scores and Results of ``policies``; every one that screens above ``bar`` (the best's
         score) is confirmed, and its score and Result are those of all its held-out episodes."""
         results = self.screen.results(policies, phases)
-        scores = selection_score(results, self.kind)
+        scores = selection_score(results, self.kind, self.fall_cost)
         above = [i for i, s in enumerate(scores) if s > bar]
         if self.confirm and above:
             more = self.confirmer.results([policies[i] for i in above], [phases[i] for i in above])
             self.confirmed += len(above)
             for i, extra in zip(above, more):
                 results[i] = pooled(results[i], self.episodes, extra, self.confirm)
-            scores = selection_score(results, self.kind)
+            scores = selection_score(results, self.kind, self.fall_cost)
         return scores, results
 
     def judge_one(self, policy, phases, bar: float) -> tuple[float, Result]:

@@ -10,7 +10,7 @@ from ...errors import FspgenError
 from ...spec import DEFAULT_PERIOD, TORQUE_COSTS
 from ...symbolic.tokens import parse_input
 from ..config import TrainConfig, at_least, option
-from ..objectives import CONFIRM_EPISODES, CONFIRM_HELP, OBJECTIVES
+from ..objectives import CONFIRM_EPISODES, CONFIRM_HELP, SELECTION_FALL_COST_M, FIT_OBJECTIVES, OBJECTIVES
 
 
 @dataclass
@@ -33,6 +33,9 @@ class FSPConfig(TrainConfig):
     validate_episodes: int = option(8, "held-out full episodes that pick the best policy (0: pick by training "
                                     "return)", fixed=True)
     confirm_episodes: int = option(CONFIRM_EPISODES, CONFIRM_HELP, fixed=True)
+    fall_cost: float = option(SELECTION_FALL_COST_M, "held-out selection under --objective walk: a falling episode counts "
+                              "as minus this many metres (the policy a user gets should not fall)", fixed=True,
+                              metavar="METRES")
     validate_top: int = option(2, "batch leaders validated per iteration", fixed=True)
     epsilon: float = option(0.1, "risk-seeking quantile")
     entropy_weight: float = option(0.01, "beta")
@@ -64,9 +67,10 @@ class FSPConfig(TrainConfig):
     fit_keep: int = option(4, "ARS directions kept per step (top b)", fixed=True)
     fit_step_size: float = option(0.05, "ARS alpha, relative to each parameter's scale", fixed=True)
     fit_noise: float = option(0.05, "ARS nu, relative to each parameter's scale", fixed=True)
-    fit_objective: str = option("", "what the ARS fits (and the polish) maximise ('': --objective; upright: "
-                                "distance, an episode that falls counting -50 m, the held-out selection's score)",
-                                choices=("",) + OBJECTIVES, fixed=True)
+    fit_objective: str = option("steady", "what the ARS fits (and the polish) maximise: steady (walk, less 20 m "
+                                "per rad² of the hull's mean squared pitch: a dense signal of the falls one rollout "
+                                "rarely shows), '' (--objective), upright (distance, an episode that falls counting "
+                                "-50 m) or any --objective", choices=("",) + FIT_OBJECTIVES, fixed=True)
     fit_episodes: int = option(1, "full episodes per ARS candidate", fixed=True)
     polish_fraction: float = option(0.5, "share of --time-budget spent fitting the best structure alone "
                                     "after the search")
@@ -89,6 +93,8 @@ class FSPConfig(TrainConfig):
         at_least(self, 0, "validate_episodes", "confirm_episodes", "fit_top", "polish_steps", "stall_steps", "pq_size")
         if self.fit_keep > self.fit_directions:
             raise FspgenError(f"--fit-keep {self.fit_keep} exceeds --fit-directions {self.fit_directions}")
+        if not (self.fall_cost >= 0 and math.isfinite(self.fall_cost)):
+            raise FspgenError(f"--fall-cost must be a non-negative number, got {self.fall_cost}")
         if not (self.pq_weight >= 0 and math.isfinite(self.pq_weight)):
             raise FspgenError(f"--pq-weight must be a non-negative number, got {self.pq_weight}")
         for name in ("fit_step_size", "fit_noise"):

@@ -114,7 +114,7 @@ class FSPTrainer(Trainer):
         spec = EnvSpec(cfg.legs, cfg.period, cfg.torque_cost)
         self.evaluator = JointEvaluator(spec, seeds, max_steps=cfg.episode_steps, stall_steps=cfg.stall_steps)
         self.held_out = HeldOut(spec, cfg.seed, cfg.validate_episodes, cfg.confirm_episodes, cfg.stall_steps,
-                                cfg.objective)
+                                cfg.objective, cfg.fall_cost)
         self.spec = spec
         self.iteration = 0
         self.best: dict | None = None
@@ -220,14 +220,15 @@ class FSPTrainer(Trainer):
         def score(policies: list[list[list[str]]], step: int) -> np.ndarray:
             seq = np.random.SeedSequence([a.seed, 2, fit_id, step])
             seeds = tuple(int(x) for x in seq.generate_state(a.fit_episodes) % (2 ** 31))
+            kind = a.fit_objective or a.objective
             ev = JointEvaluator(self.spec, seeds, max_steps=MAX_EPISODE_STEPS, stall_steps=a.stall_steps,
-                                backend=self.evaluator.backend, moments=moments is not None)
+                                backend=self.evaluator.backend, moments=moments is not None or kind == "steady")
             results = ev.results(policies, [phases] * len(policies))
             if moments is not None:  # the step's candidates were all built with the moments from before it
                 for r in results:
                     moments.add(r.moments)
             self.fit_env_steps += ev.env_steps
-            return objective(results, a.fit_objective or a.objective)
+            return objective(results, kind)
 
         return score
 
@@ -401,7 +402,7 @@ class FSPTrainer(Trainer):
                      "phases": phases, "iteration": self.iteration, "pattern": name}
         if val is not None:
             self.best |= {"validation_score": float(val_score), "validation_return": float(val.ret),
-                          "validation_distance": float(val.distance)}
+                          "validation_distance": float(val.distance), "validation_falls": float(val.falls)}
         self.save_policy()
 
     # -- persistence ------------------------------------------------------------------------------
@@ -411,7 +412,7 @@ class FSPTrainer(Trainer):
                 "train_return": best["return"], "train_distance": best["distance"],
                 "train_episode_steps": a.episode_steps, "phase_pattern": best["pattern"],
                 "validation_return": best.get("validation_return"),
-                "validation_distance": best.get("validation_distance"),
+                "validation_distance": best.get("validation_distance"), "validation_falls": best.get("validation_falls"),
                 "validation_episodes": a.validate_episodes, "objective": a.objective,
                 "fitted": "fit" in best, "phase": self.phase, "wall_seconds": round(self.wall, 1),
                 "time_to_walk_seconds": self.walked_at,
