@@ -10,7 +10,7 @@ from ...errors import FspgenError
 from ...spec import DEFAULT_PERIOD, TORQUE_COSTS
 from ...symbolic.tokens import parse_input
 from ..config import TrainConfig, at_least, option
-from ..objectives import CONFIRM_HELP, SELECTION_FALL_COST_M, FIT_OBJECTIVES, OBJECTIVES
+from ..objectives import CONFIRM_EPISODES, CONFIRM_HELP, SELECTION_FALL_COST_M, FIT_OBJECTIVES, OBJECTIVES
 
 
 @dataclass
@@ -32,10 +32,7 @@ class FSPConfig(TrainConfig):
                             "ends the episode), or distance", choices=OBJECTIVES, fixed=True)
     validate_episodes: int = option(8, "held-out full episodes that pick the best policy (0: pick by training "
                                     "return)", fixed=True)
-    confirm_episodes: int = option(56, CONFIRM_HELP, fixed=True)
-    # 56 (the baselines: 24): with 8 + 24 held-out episodes a 2-leg polish picked an iterate with 0 falls in 32
-    # that fell in 12 of 100 evaluation episodes; of 20 confirmed iterates that fall in 10 % of episodes, one passes
-    # 32 episodes unfallen with probability 0.50 (1 - (1 - 0.9^32)^20), 64 episodes with 0.02.
+    confirm_episodes: int = option(CONFIRM_EPISODES, CONFIRM_HELP, fixed=True)
     fall_cost: float = option(SELECTION_FALL_COST_M, "held-out selection under --objective walk: a falling episode counts "
                               "as minus this many metres (the policy a user gets should not fall)", fixed=True,
                               metavar="METRES")
