@@ -15,7 +15,7 @@ from fspgen.policy import Policy
 from fspgen.symbolic import Program
 
 TINY = ["--legs", "2", "--iterations", "1", "--batch-size", "4", "--episode-steps", "20", "--episodes", "1",
-        "--workers", "1", "--max-len", "8", "--validate-episodes", "1", "--fit", "none"]
+        "--workers", "1", "--max-len", "8", "--validate-episodes", "1", "--confirm-episodes", "2", "--fit", "none"]
 
 
 def _one_line_error(r, *words):

@@ -8,7 +8,7 @@ from fspgen.train import config_from_argv, registry
 from fspgen.train.linear.trainer import balanced_sum, linear_law
 
 LINEAR = ["--legs", "4", "--ars-directions", "2", "--ars-keep", "1", "--validate-every", "1",
-          "--validate-episodes", "1", "--workers", "1", "--stall-steps", "30"]
+          "--validate-episodes", "1", "--confirm-episodes", "2", "--workers", "1", "--stall-steps", "30"]
 
 
 def test_registry_builds_the_flags_and_refuses_foreign_ones(cli):

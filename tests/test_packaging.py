@@ -56,7 +56,7 @@ def test_installed_wheel_trains_exports_verifies_and_builds(installed):
     assert where.startswith(str(site)), where
     fsp = [python, "-m", "fspgen"]
     _run([*fsp, "train", "--legs", "2", "--iterations", "1", "--batch-size", "4", "--episode-steps", "30",
-          "--episodes", "1", "--workers", "1", "--max-len", "8", "--validate-episodes", "1", "--fit", "none",
+          "--episodes", "1", "--workers", "1", "--max-len", "8", "--validate-episodes", "1", "--confirm-episodes", "2", "--fit", "none",
           "-o", "run"], cwd=work)
     _run([*fsp, "export", "--lang", "c", "run/policy.json", "-o", "out"], cwd=work)
     _run([*fsp, "export", "--lang", "python", "run/policy.json", "-o", "out"], cwd=work)

@@ -15,7 +15,7 @@ from fspgen.gaits import HIP, KNEE
 from fspgen.policy import Policy
 
 BASE = ["--legs", "2", "--iterations", "2", "--batch-size", "8", "--episode-steps", "60", "--episodes", "1",
-        "--workers", "1", "--checkpoint-every", "1", "--max-len", "12", "--validate-episodes", "1",
+        "--workers", "1", "--checkpoint-every", "1", "--max-len", "12", "--validate-episodes", "1", "--confirm-episodes", "2",
         "--fit-top", "1", "--fit-steps", "1", "--fit-directions", "2", "--fit-keep", "1", "--stall-steps", "30"]
 TINY = BASE + ["--polish-fraction", "0"]  # search only: the iteration count alone ends the run
 
