@@ -9,7 +9,7 @@ import pytest
 from fspgen.train import config_from_argv
 from fspgen.train.evaluator import EnvSpec, InlineBackend, JointEvaluator, ProcessBackend, Result, Task, run_task
 from fspgen.train.fsp.trainer import FSPTrainer
-from fspgen.train.objectives import selection_score
+from fspgen.train.objectives import FALL_COST_M, selection_score
 from fspgen.train.selection import pooled
 from fspgen.gaits import HIP, KNEE
 from fspgen.policy import Policy
@@ -106,11 +106,14 @@ def test_best_policy_is_chosen_on_held_out_episodes(tmp_path):
     for key, r in screened.items():
         if key in confirmed:
             r = pooled(r, 2, confirmed[key], 2)
-        assert selection_score([r], args.objective, 120.0)[0] <= best["validation_score"] + 1e-9
+        assert selection_score([r], args.objective)[0] <= best["validation_score"] + 1e-9
     d, f = best["validation_distance"], best["validation_falls"]
-    assert best["validation_score"] == pytest.approx(d - (d + 120.0) * f)  # the run's own fall cost picked it
+    assert best["validation_score"] == pytest.approx(d - (d + FALL_COST_M) * f)  # the search's fall cost picked it
     saved = Policy.load(tmp_path / "policy.json")
     assert saved.meta["validation_falls"] == f
+    trainer.start_polish()  # from now on a fall costs --fall-cost, and the best is re-scored with it
+    assert trainer.held_out.fall_cost == 120.0
+    assert trainer.best["validation_score"] == pytest.approx(d - (d + 120.0) * f)
     assert saved.meta["validation_return"] == best["validation_return"] and saved.meta["validation_episodes"] == 2
 
 

@@ -36,7 +36,8 @@ FALL_COST_M = 50.0
 """Selection under ``walk``: a held-out episode that falls counts as -50 m instead of its distance (the
 default of the DSP, linear and NN trainers, and the ``upright`` objective)."""
 SELECTION_FALL_COST_M = 200.0
-"""FSP's held-out selection (``--fall-cost``): with 50 m, a 40 m gait falling in 2 of 32 held-out episodes
+"""FSP's held-out selection in the polish (``--fall-cost``; the search keeps 50 m, where every early walker
+falls and 200 m would crown a standing policy): with 50 m, a 40 m gait falling in 2 of 32 held-out episodes
 beats an upright 34 m one, and such picks fell in 12-13 of 100 evaluation episodes (2 legs); at 200 m one
 fall in 32 costs a 40 m gait 7.5 m."""
 

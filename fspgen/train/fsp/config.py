@@ -33,8 +33,9 @@ class FSPConfig(TrainConfig):
     validate_episodes: int = option(8, "held-out full episodes that pick the best policy (0: pick by training "
                                     "return)", fixed=True)
     confirm_episodes: int = option(CONFIRM_EPISODES, CONFIRM_HELP, fixed=True)
-    fall_cost: float = option(SELECTION_FALL_COST_M, "held-out selection under --objective walk: a falling episode counts "
-                              "as minus this many metres (the policy a user gets should not fall)", fixed=True,
+    fall_cost: float = option(SELECTION_FALL_COST_M, "the polish's held-out selection under --objective walk: a "
+                              "falling episode counts as minus this many metres (the search's: 50), so the policy a "
+                              "user gets does not fall", fixed=True,
                               metavar="METRES")
     validate_top: int = option(2, "batch leaders validated per iteration", fixed=True)
     epsilon: float = option(0.1, "risk-seeking quantile")

@@ -59,7 +59,7 @@ from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
 from ..evaluator import EnvSpec, JointEvaluator, Result, cache_from_json, cache_to_json, make_backend
 from ..fitting import ARSConfig, ARSFitter, Feedback, RunningMoments, parametrize, with_feedback
 from ..generator import GeneratorConfig, PolicyGenerator
-from ..objectives import objective
+from ..objectives import FALL_COST_M, objective, selection_score
 from ..selection import HeldOut
 from ..priors import input_prior
 from ..queue import PriorityQueue
@@ -114,7 +114,7 @@ class FSPTrainer(Trainer):
         spec = EnvSpec(cfg.legs, cfg.period, cfg.torque_cost)
         self.evaluator = JointEvaluator(spec, seeds, max_steps=cfg.episode_steps, stall_steps=cfg.stall_steps)
         self.held_out = HeldOut(spec, cfg.seed, cfg.validate_episodes, cfg.confirm_episodes, cfg.stall_steps,
-                                cfg.objective, cfg.fall_cost)
+                                cfg.objective)  # the search's fall cost; the polish's from start_polish on
         self.spec = spec
         self.iteration = 0
         self.best: dict | None = None
@@ -299,6 +299,7 @@ class FSPTrainer(Trainer):
         The search validates structures as sampled, and the one that walked best before fitting need
         not fit best: a 4-leg run's polish took its 8.3 m structure to 14.4 m at the first validation."""
         self.phase = "polish"
+        self._polish_fall_cost()
         best = self.best
         if best is None:
             return
@@ -319,6 +320,23 @@ class FSPTrainer(Trainer):
             self._attach_feedback(run)
             self.polish_runs.append(run)
         self.polish_steps = 0
+
+    def _polish_fall_cost(self) -> None:
+        """From the polish on, a falling held-out episode costs ``--fall-cost`` (the search's: 50 m); the best
+        is re-scored with it, so any iterate that falls less and walks nearly as far replaces it.
+
+        In the search every early walker falls: at 200 m a standing policy would out-score them all and be
+        the structure the polish starts from (a 3-minute 4-leg run polished a 2 m shuffle)."""
+        self.held_out.fall_cost = self.config.fall_cost
+        best = self.best
+        if best is None or "validation_score" not in best or self.config.objective != "walk":
+            return
+        d = best["validation_distance"]
+        falls = best.get("validation_falls", (d - best["validation_score"]) / (d + FALL_COST_M) if d + FALL_COST_M > 0
+                         else 0.0)  # checkpoints before validation_falls: from the search's score
+        best["validation_falls"] = falls
+        best["validation_score"] = float(selection_score([Result(best["validation_return"], d, 0, falls)], "walk",
+                                                         self.config.fall_cost)[0])
 
     def _attach_feedback(self, run: dict) -> None:
         """Search the run's feedback terms on inputs normalised by the polish's running moments."""
@@ -492,6 +510,8 @@ class FSPTrainer(Trainer):
                 {"fitter": ARSFitter.from_state(state["polisher"]), "id": state["polish_id"],
                  "phases": self.best["phases"], "pattern": self.best["pattern"], "score": -np.inf}]
         self.polish_steps = state["polish_steps"]
+        if self.phase == "polish":  # the best was re-scored when the polish began
+            self.held_out.fall_cost = self.config.fall_cost
         if "polish_moments" in state:
             self.polish_moments = RunningMoments.from_state(state["polish_moments"])
         self.rows_written = int(state["rows_written"])
