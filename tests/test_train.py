@@ -89,7 +89,7 @@ def test_bad_training_arguments(tmp_path, cli):
 def test_best_policy_is_chosen_on_held_out_episodes(tmp_path):
     """Screened on 2 held-out seeds, confirmed on 2 more: the best's numbers are those of all 4."""
     args = config_from_argv([*TINY, "--iterations", "3", "--validate-episodes", "2", "--confirm-episodes", "2",
-                             "--fit", "none", "--fall-cost", "120", "-o", str(tmp_path)])
+                             "--fit", "none", "--fall-cost", "120", "--polish-confirm-episodes", "3", "-o", str(tmp_path)])
     trainer = FSPTrainer(args)
     rows = [trainer.step() for _ in range(3)]
     assert sum(r["validated"] for r in rows) >= 1 and rows[-1]["confirmed"] >= 1
@@ -112,7 +112,8 @@ def test_best_policy_is_chosen_on_held_out_episodes(tmp_path):
     saved = Policy.load(tmp_path / "policy.json")
     assert saved.meta["validation_falls"] == f
     trainer.start_polish()  # from now on a fall costs --fall-cost, and the best is re-scored with it
-    assert trainer.held_out.fall_cost == 120.0
+    assert trainer.held_out.fall_cost == 120.0 and len(trainer.held_out.confirmer.seeds) == 3
+    assert trainer.held_out.confirmer.seeds[:2] == confirm.seeds  # the search's confirmation seeds come first
     assert trainer.best["validation_score"] == pytest.approx(d - (d + 120.0) * f)
     assert saved.meta["validation_return"] == best["validation_return"] and saved.meta["validation_episodes"] == 2
 

@@ -17,10 +17,12 @@ FIT_OBJECTIVES = OBJECTIVES + ("steady",)
 SOFT_FALL_REWARD = -30.0
 """``return30``: the env's return with a fall costing 30 instead of 100 (ARS on linear laws learns to walk
 with it where the full penalty makes standing still the optimum and no penalty rewards lunging)."""
-CONFIRM_EPISODES = 56
-"""Since session 10 (24 before): with 8 + 24 held-out episodes a 2-leg FSP polish picked an iterate with 0 falls
-in 32 that fell in 12 of 100 evaluation episodes; of 20 confirmed iterates that fall in 10 % of episodes, one
-passes 32 episodes unfallen with probability 0.50 (1 - (1 - 0.9^32)^20), 64 episodes with 0.02."""
+CONFIRM_EPISODES = 24
+POLISH_CONFIRM_EPISODES = 56
+"""FSP's polish confirms on 56 (session 10): with 8 + 24 held-out episodes a 2-leg polish picked an iterate with
+0 falls in 32 that fell in 12 of 100 evaluation episodes; of 20 confirmed iterates that fall in 10 % of episodes,
+one passes 32 episodes unfallen with probability 0.50 (1 - (1 - 0.9^32)^20), 64 episodes with 0.02. The search
+keeps 24: its candidates differ by far more than a fall rate, and 56 there tripled a short run's iterations."""
 CONFIRM_HELP = ("more held-out episodes that a candidate beating the best on the --validate-episodes must also "
                 "pass; it is judged on all of them (0: none; see train/selection.py)")
 PITCH_COST_M = 20.0

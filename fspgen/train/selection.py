@@ -44,11 +44,24 @@ class HeldOut:
                  fall_cost: float = FALL_COST_M) -> None:
         self.kind, self.fall_cost = kind, fall_cost
         self.episodes, self.confirm = episodes, confirm
+        self.seed, self.stall_steps = seed, stall_steps
         self.screen = JointEvaluator(spec, held_out_seeds(seed, SCREEN_STREAM, episodes), max_steps=MAX_EPISODE_STEPS,
                                      stall_steps=stall_steps)
-        self.confirmer = JointEvaluator(spec, held_out_seeds(seed, CONFIRM_STREAM, confirm),
-                                        max_steps=MAX_EPISODE_STEPS, stall_steps=stall_steps)
+        self.confirmer = self._confirmer(confirm)
         self.confirmed = 0
+        self.retired_steps = 0  # env steps of a confirmer that reconfigure replaced
+
+    def _confirmer(self, n: int) -> JointEvaluator:
+        return JointEvaluator(self.screen.env, held_out_seeds(self.seed, CONFIRM_STREAM, n), max_steps=MAX_EPISODE_STEPS,
+                              stall_steps=self.stall_steps, backend=self.screen.backend)
+
+    def reconfigure(self, confirm: int, fall_cost: float) -> None:
+        """A stricter judgement from now on (FSP's polish): ``confirm`` confirmation episodes, of which the
+        first are the old ones (seed streams are prefix-stable), and a fall costing ``fall_cost``."""
+        self.fall_cost = fall_cost
+        if confirm != self.confirm:
+            self.retired_steps += self.confirmer.env_steps
+            self.confirm, self.confirmer = confirm, self._confirmer(confirm)
 
     @property
     def evaluators(self) -> tuple[JointEvaluator, JointEvaluator]:
@@ -64,7 +77,7 @@ class HeldOut:
 
     @property
     def env_steps(self) -> int:
-        return self.screen.env_steps + self.confirmer.env_steps
+        return self.screen.env_steps + self.confirmer.env_steps + self.retired_steps
 
     def judge(self, policies: Sequence, phases: Sequence, bar: float) -> tuple[np.ndarray, list[Result]]:
         """Selection scores and Results of ``policies``; every one that screens above ``bar`` (the best's

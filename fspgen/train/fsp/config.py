@@ -10,7 +10,7 @@ from ...errors import FspgenError
 from ...spec import DEFAULT_PERIOD, TORQUE_COSTS
 from ...symbolic.tokens import parse_input
 from ..config import TrainConfig, at_least, option
-from ..objectives import CONFIRM_EPISODES, CONFIRM_HELP, SELECTION_FALL_COST_M, FIT_OBJECTIVES, OBJECTIVES
+from ..objectives import CONFIRM_EPISODES, CONFIRM_HELP, POLISH_CONFIRM_EPISODES, SELECTION_FALL_COST_M, FIT_OBJECTIVES, OBJECTIVES
 
 
 @dataclass
@@ -33,6 +33,9 @@ class FSPConfig(TrainConfig):
     validate_episodes: int = option(8, "held-out full episodes that pick the best policy (0: pick by training "
                                     "return)", fixed=True)
     confirm_episodes: int = option(CONFIRM_EPISODES, CONFIRM_HELP, fixed=True)
+    polish_confirm_episodes: int = option(POLISH_CONFIRM_EPISODES, "--confirm-episodes of the polish, whose "
+                                          "iterates differ by a few falls in 100 (see train/objectives.py)",
+                                          fixed=True)
     fall_cost: float = option(SELECTION_FALL_COST_M, "the polish's held-out selection under --objective walk: a "
                               "falling episode counts as minus this many metres (the search's: 50), so the policy a "
                               "user gets does not fall", fixed=True,
@@ -91,7 +94,7 @@ class FSPConfig(TrainConfig):
         at_least(self, 1, "iterations", "batch_size", "episodes", "episode_steps", "hidden", "min_len", "max_len",
                  "period", "validate_top", "fit_steps", "fit_directions", "fit_keep", "fit_episodes",
                  "validate_every", "polish_structures")
-        at_least(self, 0, "validate_episodes", "confirm_episodes", "fit_top", "polish_steps", "stall_steps", "pq_size")
+        at_least(self, 0, "validate_episodes", "confirm_episodes", "polish_confirm_episodes", "fit_top", "polish_steps", "stall_steps", "pq_size")
         if self.fit_keep > self.fit_directions:
             raise FspgenError(f"--fit-keep {self.fit_keep} exceeds --fit-directions {self.fit_directions}")
         if not (self.fall_cost >= 0 and math.isfinite(self.fall_cost)):

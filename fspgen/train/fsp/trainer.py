@@ -299,7 +299,7 @@ class FSPTrainer(Trainer):
         The search validates structures as sampled, and the one that walked best before fitting need
         not fit best: a 4-leg run's polish took its 8.3 m structure to 14.4 m at the first validation."""
         self.phase = "polish"
-        self._polish_fall_cost()
+        self._polish_judgement()
         best = self.best
         if best is None:
             return
@@ -321,13 +321,14 @@ class FSPTrainer(Trainer):
             self.polish_runs.append(run)
         self.polish_steps = 0
 
-    def _polish_fall_cost(self) -> None:
-        """From the polish on, a falling held-out episode costs ``--fall-cost`` (the search's: 50 m); the best
-        is re-scored with it, so any iterate that falls less and walks nearly as far replaces it.
+    def _polish_judgement(self) -> None:
+        """From the polish on, a falling held-out episode costs ``--fall-cost`` (the search's: 50 m) and a
+        would-be best is confirmed on ``--polish-confirm-episodes``; the best is re-scored with the new cost, so
+        any iterate that falls less and walks nearly as far replaces it.
 
         In the search every early walker falls: at 200 m a standing policy would out-score them all and be
         the structure the polish starts from (a 3-minute 4-leg run polished a 2 m shuffle)."""
-        self.held_out.fall_cost = self.config.fall_cost
+        self.held_out.reconfigure(self.config.polish_confirm_episodes, self.config.fall_cost)
         best = self.best
         if best is None or "validation_score" not in best or self.config.objective != "walk":
             return
@@ -493,6 +494,8 @@ class FSPTrainer(Trainer):
         torch.set_rng_state(state["torch_rng"])
         self.torch_gen.set_state(state["sample_rng"])
         self.evaluator.cache = cache_from_json(state["cache"])
+        if state["phase"] == "polish":  # the polish's judgement (the best was re-scored when the polish began)
+            self.held_out.reconfigure(self.config.polish_confirm_episodes, self.config.fall_cost)
         self.held_out.screen.cache = cache_from_json(state["validation_cache"])
         self.held_out.confirmer.cache = cache_from_json(state.get("confirm_cache", "[]"))
         self.held_out.confirmed = int(state.get("confirmed", 0))
@@ -510,8 +513,6 @@ class FSPTrainer(Trainer):
                 {"fitter": ARSFitter.from_state(state["polisher"]), "id": state["polish_id"],
                  "phases": self.best["phases"], "pattern": self.best["pattern"], "score": -np.inf}]
         self.polish_steps = state["polish_steps"]
-        if self.phase == "polish":  # the best was re-scored when the polish began
-            self.held_out.fall_cost = self.config.fall_cost
         if "polish_moments" in state:
             self.polish_moments = RunningMoments.from_state(state["polish_moments"])
         self.rows_written = int(state["rows_written"])
