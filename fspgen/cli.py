@@ -52,7 +52,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     from .policy import load_policy
 
     policy = load_policy(args.policy)
-    result = evaluate_policy(policy, episodes=args.episodes, seed=args.seed, progress=not args.json)
+    result = evaluate_policy(policy, episodes=args.episodes, seed=args.seed, progress=not args.json,
+                             fresh_world=True if args.fresh_world else None)
     if args.json:
         print(json.dumps(result))
     else:
@@ -146,6 +147,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("policy")
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--seed", type=int, default=1000, help="first episode seed")
+    p.add_argument("--fresh-world", action="store_true",
+                   help="a new Box2D world every episode, as in training (default: the env's; at 2 legs one world "
+                        "for all episodes, as BipedalWalker-v3)")
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_eval)
 

@@ -32,3 +32,22 @@ def test_env_render_show_eval_verify_bench(tmp_path, cli):
 def test_env_with_impossible_legs(cli):
     r = cli("env", "--legs", "7")
     assert r.returncode == 2 and r.stderr.count("\n") == 1 and "legs must be" in r.stderr
+
+
+def test_eval_in_fresh_worlds_depends_on_the_seed_alone(tmp_path, cli):
+    """--fresh-world: every episode in a new Box2D world (as training sees it), so an episode's outcome does not
+    depend on the ones before it; by default 2 legs reuse one world, as BipedalWalker-v3 does."""
+    import json
+
+    p = tmp_path / "gait2.json"
+    hand_gait(2).save(p)
+
+    def run(*args: str) -> dict:
+        return json.loads(cli("eval", str(p), "--json", *args).stdout)
+
+    two = run("--episodes", "2", "--seed", "1000", "--fresh-world")
+    second = run("--episodes", "1", "--seed", "1001", "--fresh-world")
+    assert two["fresh_world"] is True and run("--episodes", "1")["fresh_world"] is False
+    # the mean of seeds 1000 and 1001 needs seed 1001's outcome unchanged after seed 1000 ran in the same env
+    first = run("--episodes", "1", "--seed", "1000", "--fresh-world")
+    assert two["distance_mean"] == (first["distance_mean"] + second["distance_mean"]) / 2
