@@ -216,9 +216,9 @@ def test_a_stop_swallowed_by_a_finaliser_still_stops_the_run():
 
 
 def test_steady_objective_charges_the_hull_pitch():
-    """``steady`` = ``walk`` less PITCH_COST_M × the mean squared hull pitch over the rows the policy read."""
+    """``steady`` = ``walk`` × (1 - PITCH_WEIGHT × the mean squared hull pitch over the rows the policy read)."""
     from fspgen.rollout import rollout
-    from fspgen.train.objectives import PITCH_COST_M, PITCH_INPUT, mean_square, objective
+    from fspgen.train.objectives import PITCH_INPUT, PITCH_WEIGHT, mean_square, objective
 
     ev = JointEvaluator(EnvSpec(legs=2), (3,), max_steps=80, stall_steps=0, moments=True)
     [res] = ev.results([[HIP, KNEE]], [[0.0, np.pi]])
@@ -226,6 +226,6 @@ def test_steady_objective_charges_the_hull_pitch():
     ep = rollout(policy.make_env(), policy.act, seed=3, steps=80, record=True)
     pitch2 = float(np.mean([o[1] ** 2 for o in ep.observations]))  # obs[1]: the hull's angle, every leg's s1
     assert pitch2 > 0 and mean_square(res, PITCH_INPUT) == pytest.approx(pitch2, rel=1e-6)
-    assert objective([res], "steady")[0] == pytest.approx(objective([res], "walk")[0] - PITCH_COST_M * pitch2)
+    assert objective([res], "steady")[0] == pytest.approx(objective([res], "walk")[0] * (1 - PITCH_WEIGHT * pitch2))
     with pytest.raises(ValueError, match="moments"):
         objective([Result(0.0, 1.0, 10)], "steady")

@@ -25,13 +25,15 @@ one passes 32 episodes unfallen with probability 0.50 (1 - (1 - 0.9^32)^20), 64 
 keeps 24: its candidates differ by far more than a fall rate, and 56 there tripled a short run's iterations."""
 CONFIRM_HELP = ("more held-out episodes that a candidate beating the best on the --validate-episodes must also "
                 "pass; it is judged on all of them (0: none; see train/selection.py)")
-PITCH_COST_M = 20.0
-"""``steady``: metres of the ``walk`` score per rad² of the hull's mean squared pitch (input s1).
+PITCH_WEIGHT = 0.5
+"""``steady``: the ``walk`` score times ``1 - 0.5 * (the hull's mean squared pitch in rad²)`` (input s1).
 
 A fall is a rare event (2-leg polish iterates fall in ~10 % of episodes, mid-episode, with early pitch
 statistics no different from upright episodes): one rollout per candidate tells ARS little about it.
 The hull's pitch is a dense signal every rollout carries: the 2-leg gaits pitch 0.55 rad RMS and fall
-when it passes ~1.3 rad, so a gait that pitches less has more margin."""
+when it passes ~1.3 rad, so a gait that pitches less has more margin. Relative, not in metres: an absolute
+20 m per rad² (the same charge at 40 m) kept a 4-leg polish that started from a 3 m shuffle from climbing
+(`make demo`: 3.6 m against 21.2 m with ``walk``)."""
 PITCH_INPUT = 1
 """The Dim-X input of the hull's pitch (``s1``)."""
 FALL_COST_M = 50.0
@@ -53,7 +55,8 @@ def objective(results: "list[Result]", kind: str) -> np.ndarray:
     if kind == "upright":  # the held-out selection's score (a fall costs 50 m), as a training objective
         return selection_score(results, "walk")
     if kind == "steady":
-        return objective(results, "walk") - PITCH_COST_M * np.array([mean_square(r, PITCH_INPUT) for r in results])
+        pitch = np.array([mean_square(r, PITCH_INPUT) for r in results])
+        return objective(results, "walk") * np.maximum(0.0, 1.0 - PITCH_WEIGHT * pitch)
     if kind == "progress":
         return np.array([r.ret - FALL_REWARD * r.falls for r in results])
     if kind == "return30":

@@ -71,8 +71,8 @@ class FSPConfig(TrainConfig):
     fit_keep: int = option(4, "ARS directions kept per step (top b)", fixed=True)
     fit_step_size: float = option(0.05, "ARS alpha, relative to each parameter's scale", fixed=True)
     fit_noise: float = option(0.05, "ARS nu, relative to each parameter's scale", fixed=True)
-    fit_objective: str = option("steady", "what the ARS fits (and the polish) maximise: steady (walk, less 20 m "
-                                "per rad² of the hull's mean squared pitch: a dense signal of the falls one rollout "
+    fit_objective: str = option("steady", "what the ARS fits (and the polish) maximise: steady (walk times 1 - 0.5 "
+                                "x the hull's mean squared pitch in rad²: a dense signal of the falls one rollout "
                                 "rarely shows), '' (--objective), upright (distance, an episode that falls counting "
                                 "-50 m) or any --objective", choices=("",) + FIT_OBJECTIVES, fixed=True)
     fit_episodes: int = option(1, "full episodes per ARS candidate", fixed=True)
