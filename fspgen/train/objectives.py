@@ -68,7 +68,7 @@ def mean_square(result: "Result", index: int) -> float:
     """Mean of input ``index`` squared over the rows a policy read (the Result must carry moments)."""
     m = result.moments
     if not m:
-        raise ValueError("the steady objective needs the inputs' moments (a Dim-X polish)")
+        raise ValueError("the steady objective needs the inputs' moments (the ARS scorer collects them)")
     n = (len(m) - 1) // 2
     return m[1 + n + index] / max(m[0], 1.0)
 
