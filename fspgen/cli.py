@@ -124,8 +124,9 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return run_training(args)
 
 
-MATH_HELP = ("C: libm (default), or fast: table-driven sin/cos/exp/log within 1e-6 of libm, several times "
-             "fewer cycles on an AVR (see README)")
+MATH_HELP = ("C: libm (default); fast: table-driven sin/cos/exp/log within 1e-6 of libm, several times "
+             "fewer cycles on an AVR; simd: branch-free polynomials within 1e-6 that gcc -O3 -fno-trapping-math "
+             "vectorises across legs on hosts with AVX2/AVX-512/NEON (see README)")
 
 
 def build_parser() -> argparse.ArgumentParser:

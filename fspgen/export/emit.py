@@ -74,14 +74,20 @@ def context(policy: Policy, target: ExportTarget, prefix: str, source: str, low:
         local_lines.append(f"const uint32_t leg_phase = {prefix.upper()}_ROM_BYTE(&{prefix.upper()}_PHASE_INDEX[leg]);")
     for k, sym in enumerate(looked_up):
         local_lines.append(target.decl(sym.name, target.phase_load(prefix, k)))
+    leg_columns: list[dict[str, str]] = []   # per-leg reads of the observation, for --math simd's columns
+    column_reads: dict[str, str] = {}
     for i in low.inputs:
         names[sp.Symbol(f"s{i}", real=True)] = f"s{i}"
         per_leg = policy.dimx and i in spec.LEG_LOCAL_INPUTS
         if hoisted and i == spec.CLOCK:
             phase_lines.append(target.decl("s0", target.leg_clock(prefix, "phase")[1]))
             continue
-        line = target.decl(f"s{i}", target.input_expr(policy, i, prefix, leg_clock))
+        read = target.input_expr(policy, i, prefix, leg_clock)
+        line = target.decl(f"s{i}", read)
         (local_lines if per_leg else shared_lines).append(line)
+        if per_leg and i != spec.CLOCK:
+            leg_columns.append({"name": f"col_s{i}", "read": read})
+            column_reads[line] = target.decl(f"s{i}", f"col_s{i}[leg]")
     for bucket, lines in ((low.shared, shared_lines), (low.phase, phase_lines), (low.local, local_lines)):
         for sym, expr in bucket:
             names[sym] = sym.name
@@ -107,6 +113,7 @@ def context(policy: Policy, target: ExportTarget, prefix: str, source: str, low:
         "notes": [f"a{', a'.join(map(str, low.timed_out))}: simplification ran past its budget; "
                   "exported exactly as trained"] if low.timed_out else [],
         "helpers": _helpers(target, prefix), "shared_lines": shared_lines, "local_lines": local_lines,
+        "leg_columns": leg_columns, "column_local_lines": [column_reads.get(line, line) for line in local_lines],
         "outputs": [printer(e) for e in low.outputs], **target.extra_context(policy, prefix),
     }
 
@@ -115,6 +122,15 @@ def math_context(target: ExportTarget, math: str, ctx: dict) -> dict:
     """Template variables of the math library choice (``--math``); the fast tables only for what the code calls."""
     if math not in target.maths:
         raise FspgenError(f"--math {math}: the {target.name} export offers {', '.join(target.maths)}")
+    if math == "simd":
+        from . import simdmath
+
+        flag = f"{ctx['prefix']}_far"
+        lines = {key: [simdmath.flagged(line, flag) for line in ctx[key]]
+                 for key in ("shared_lines", "phase_lines", "column_local_lines", "outputs")}
+        return {"math": math, **simdmath.context(), "simd_flag": flag,
+                "simd_fallback": any(a != b for key in lines for a, b in zip(lines[key], ctx[key])),
+                **{f"simd_{key}": value for key, value in lines.items()}}
     if math != "fast":
         return {"math": math}
     from . import fastmath

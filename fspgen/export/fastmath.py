@@ -30,7 +30,8 @@ import re
 import struct
 
 FUNCTIONS = ("sin", "cos", "exp", "log")
-MATHS = ("libm", "fast")
+MATHS = ("libm", "fast", "simd")
+"""Every --math choice: the platform's libm, these tables, and the polynomials of ``simdmath``."""
 MAX_ERROR = {"sin": ("absolute", 1e-6), "cos": ("absolute", 1e-6), "exp": ("relative", 1e-6),
              "log": ("absolute", 1e-6)}
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from ..export import targets
 from ..export.lowering import lower
+from ..export.targets.c import SIMD_LABEL
 from ..export.targets.python import time_rows
 from ..policy import Policy
 from .recording import machine, record
@@ -67,6 +68,10 @@ def bench(policy: Policy, repeats: int = 7, as_json: bool = False) -> str:
                 timings[key + "_fast"] = target.time_per_step(policy, obs, repeats, Path(tmp) / f"{name}-fast", low,
                                                               math="fast")
                 labels[key + "_fast"] = target.bench_label.replace(")", ", --math fast)")
+            if low is not None and "simd" in target.maths:
+                timings[key + "_simd"] = target.time_per_step(policy, obs, repeats, Path(tmp) / f"{name}-simd", low,
+                                                              math="simd")
+                labels[key + "_simd"] = SIMD_LABEL
         c = targets.get("c")
         timings["c_floor"] = c.floor_per_step(policy, obs, repeats, Path(tmp) / "floor")
         labels["c_floor"] = "C floor (loads+stores)"
@@ -80,5 +85,5 @@ def bench(policy: Policy, repeats: int = 7, as_json: bool = False) -> str:
         return json.dumps(result)
     return "\n".join([f"machine: {result['machine']}",
                       f"{policy.legs} legs, {len(obs)} recorded steps, median of {repeats} passes",
-                      f"{'backend':30s} {'ns/step':>12s}",
-                      *(f"{labels[k]:30s} {v:12.1f}" for k, v in timings.items())])
+                      f"{'backend':40s} {'ns/step':>12s}",
+                      *(f"{labels[k]:40s} {v:12.1f}" for k, v in timings.items())])

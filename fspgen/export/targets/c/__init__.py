@@ -32,6 +32,13 @@ FINISH_PASS_MIN_ACT = 16
 the host, clock table included); below it, inline (a 4-float pass stalls on store forwarding: 2 legs 11 vs 21 ns)."""
 
 
+SIMD_FLAGS = ["-O3", "-fno-trapping-math", "-march=native"]
+"""How ``fspgen bench`` compiles a --math simd export: the vectoriser (-O3), selects of values whose computation
+could raise a floating-point exception (-fno-trapping-math; nothing here reads the exception flags) and this
+machine's vector unit."""
+SIMD_LABEL = "C (gcc -O3 -march=native, --math simd)"
+
+
 class CTarget(ExportTarget):
     name = "c"
     description = "C99 float32 (gcc, arm-none-eabi-gcc, avr-gcc)"
@@ -40,7 +47,7 @@ class CTarget(ExportTarget):
     template_dir = Path(__file__).parent / "templates"
     bench_label = "C (gcc -O2)"
     bench_key = "c_host_O2"
-    maths = ("libm", "fast")
+    maths = ("libm", "fast", "simd")
     layouts = {"cmake": Layout((("CMakeLists.txt.j2", "CMakeLists.txt"),
                                 ("cmake/arm-none-eabi.cmake.j2", "cmake/arm-none-eabi.cmake"))),
                "arduino": Layout((("arduino/library.properties.j2", "library.properties"),
@@ -115,7 +122,7 @@ class CTarget(ExportTarget):
         from ... import export
 
         export(policy, self.name, workdir, "fsp_policy", lowered=lowered, math=math)
-        return self._time(workdir, obs, repeats)
+        return self._time(workdir, obs, repeats, SIMD_FLAGS if math == "simd" else ["-O2"])
 
     def floor_per_step(self, policy, obs: np.ndarray, repeats: int, workdir: Path) -> float:
         """ns per step of the same interface and loop with every expression replaced by a load and a
@@ -132,8 +139,8 @@ class CTarget(ExportTarget):
         (workdir / "fsp_policy.c").write_text(env.get_template("floor.c.j2").render(**ctx))
         return self._time(workdir, obs, repeats)
 
-    def _time(self, workdir: Path, obs: np.ndarray, repeats: int) -> float:
-        """Median ns per step of ``workdir/fsp_policy.c`` over ``obs``, by the C driver (gcc -O2)."""
+    def _time(self, workdir: Path, obs: np.ndarray, repeats: int, optimise: list[str] | None = None) -> float:
+        """Median ns per step of ``workdir/fsp_policy.c`` over ``obs``, by the C driver (gcc -O2 unless told)."""
         from ...emit import template_environment
 
         require("gcc", "gcc")
@@ -142,7 +149,7 @@ class CTarget(ExportTarget):
             prefix=prefix, PREFIX=prefix.upper())
         (workdir / "bench_main.c").write_text(driver)
         exe = workdir / "bench"
-        run(["gcc", *STRICT_FLAGS, "-O2", "-I", str(workdir), str(workdir / "bench_main.c"),
+        run(["gcc", *STRICT_FLAGS, *(optimise or ["-O2"]), "-I", str(workdir), str(workdir / "bench_main.c"),
              str(workdir / f"{prefix}.c"), "-o", str(exe), "-lm"], "gcc bench driver")
         data = workdir / "obs.f32"
         obs.astype(np.float32).tofile(data)
