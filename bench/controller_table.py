@@ -2,7 +2,7 @@
 
 1. ns per control step (the paper's Table III measure) for the exported C (host gcc -O2),
    the exported Python module and the in-package evaluator, via ``fspgen bench``'s code.
-   The C row is beside its ``--math fast`` twin, the floor (the same loop with loads and stores
+   The C row is beside its ``--math fast`` twin, its ``--math simd`` twin (gcc -O3 -march=native), the floor (the same loop with loads and stores
    only) and the paper's Table III (FSP w/ Dim-X).
 2. On target (``fspgen mcu``'s code), with libm and with ``--math fast``: controller flash/RAM on every
    target, Cortex-M instructions per step (QEMU -icount), AVR cycles per step and the control rate at
@@ -37,8 +37,8 @@ def main() -> None:
     ap.add_argument("--rounds", type=int, default=3, help="host timings: best of this many runs")
     args = ap.parse_args()
     print(f"machine: {machine()}")
-    print(f"{'policy':>8s} {'C -O2 ns':>10s} {'C fast ns':>10s} {'floor ns':>9s} {'paper ns':>9s} {'C/paper':>8s} "
-          f"{'Python ns':>11s} {'in-pkg ns':>11s} {'Py/C':>7s}")
+    print(f"{'policy':>8s} {'C -O2 ns':>10s} {'C fast ns':>10s} {'C simd ns':>10s} {'floor ns':>9s} {'paper ns':>9s} "
+          f"{'C/paper':>8s} {'simd/paper':>10s} {'Python ns':>11s} {'in-pkg ns':>11s} {'Py/C':>7s}")
     zoo = {p.legs: p for p in zoo_policies(ROOT).values()}
     rows = [(f"gait {legs}", hand_gait(legs)) for legs in args.legs] + \
         [(f"zoo {legs}", zoo[legs]) for legs in args.legs if legs in zoo]
@@ -48,8 +48,9 @@ def main() -> None:
         runs = [json.loads(bench(policy, repeats=5, as_json=True))["ns_per_step"] for _ in range(args.rounds)]
         r = {key: min(run[key] for run in runs) for key in runs[0]}
         paper = TABLE_III["fsp-dimx"][legs]
-        print(f"{label:>8s} {r['c_host_O2']:10.1f} {r['c_host_O2_fast']:10.1f} {r['c_floor']:9.1f} {paper:9.1f} "
-              f"{r['c_host_O2'] / paper:8.2f} {r['python_export']:11.0f} {r['in_package']:11.0f} "
+        print(f"{label:>8s} {r['c_host_O2']:10.1f} {r['c_host_O2_fast']:10.1f} {r['c_host_O2_simd']:10.1f} "
+              f"{r['c_floor']:9.1f} {paper:9.1f} {r['c_host_O2'] / paper:8.2f} {r['c_host_O2_simd'] / paper:10.2f} "
+              f"{r['python_export']:11.0f} {r['in_package']:11.0f} "
               f"{r['python_export'] / r['c_host_O2']:7.0f}")
     if args.skip_mcu:
         return

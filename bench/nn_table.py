@@ -3,7 +3,8 @@ Python exports, and the symbolic controller's C export, at 2…128 legs, in one 
 
 The networks are rl-zoo's [400, 300] actors (random weights: the timing does not depend on the
 values), on the global observation (`nn`) and shared by every leg (`nn-dimx`); the symbolic row is
-the hand-written Dim-X gait. Flash is the network's float32 weights. The stdlib Python export of a
+the hand-written Dim-X gait, and the last columns the trained zoo policy of ``exports/`` (C at gcc -O2 with
+libm, and ``--math simd`` at -O3 -march=native) against the global actor in torch. Flash is the network's float32 weights. The stdlib Python export of a
 network is pure-Python loops (~0.1 µs a multiply-add), so it is timed on the first ``--python-steps``
 recorded steps only.
 
@@ -26,6 +27,9 @@ from fspgen.gaits import hand_gait
 from fspgen.harness.bench import torch_actor_ns
 from fspgen.harness.recording import machine, record
 from fspgen.nn_policy import NNPolicy
+from fspgen.shipped import zoo_policies
+
+ROOT = Path(__file__).resolve().parents[1]
 
 
 def actor(legs: int, dimx: bool, widths=(400, 300)) -> NNPolicy:
@@ -45,9 +49,11 @@ def main() -> None:
     args = ap.parse_args()
     c, py = targets.get("c"), targets.get("python")
     print(f"machine: {machine()}")
+    zoo = {p.legs: p for p in zoo_policies(ROOT).values()}
     print("| legs | symbolic C (ns) | nn: torch | nn: C | nn: Python | nn flash | nn-dimx: torch | nn-dimx: C "
-          "| nn-dimx: Python | nn-dimx flash | torch nn / symbolic C | torch nn-dimx / symbolic C |")
-    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+          "| nn-dimx: Python | nn-dimx flash | torch nn / symbolic C | torch nn-dimx / symbolic C "
+          "| zoo C -O2 | zoo C simd | torch nn / zoo C -O2 | torch nn / zoo C simd |")
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for legs in args.legs:
         gait = hand_gait(legs)
         obs, _ = record(gait, seeds=1, steps=300)
@@ -55,13 +61,23 @@ def main() -> None:
             sym = c.time_per_step(gait, obs, args.repeats, Path(tmp) / "s", lower(gait))
             row = [f"{sym:.1f}"]
             ratios = []
+            nn_torch = 0.0
             for dimx in (False, True):
                 net = actor(legs, dimx)
                 torch_ns = torch_actor_ns(net, obs, args.repeats)
+                nn_torch = nn_torch or torch_ns
                 c_ns = c.time_per_step(net, obs, max(1, args.repeats // 2), Path(tmp) / f"n{dimx}", None)
                 py_ns = py.time_per_step(net, obs[:args.python_steps], 1, Path(tmp) / f"p{dimx}", None)
                 row += [f"{torch_ns:,.0f}", f"{c_ns:,.0f}", f"{py_ns:,.0f}", f"{4 * net.parameters / 1024:,.0f} KB"]
                 ratios.append(f"{torch_ns / sym:,.0f}×")
+            if legs in zoo:  # the trained controller of exports/, on its own recorded steps
+                zoo_obs, _ = record(zoo[legs], seeds=1, steps=300)
+                low = lower(zoo[legs])
+                libm = c.time_per_step(zoo[legs], zoo_obs, args.repeats, Path(tmp) / "z", low)
+                simd = c.time_per_step(zoo[legs], zoo_obs, args.repeats, Path(tmp) / "zs", low, math="simd")
+                ratios += [f"{libm:,.1f}", f"{simd:,.1f}", f"{nn_torch / libm:,.0f}×", f"{nn_torch / simd:,.0f}×"]
+            else:
+                ratios += ["-"] * 4
         print(f"| {legs} | " + " | ".join(row + ratios) + " |", flush=True)
 
 

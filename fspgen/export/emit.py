@@ -69,13 +69,20 @@ def context(policy: Policy, target: ExportTarget, prefix: str, source: str, low:
     shared_lines, phase_lines, local_lines = [], [], []
     if policy.dimx and spec.CLOCK in low.inputs:
         shared_lines.extend(clock_shared)
+    # --math simd reads every per-leg input (observation fields, per-phase values) from a column filled by a
+    # loop of its own before the leg loop: column_reads maps a leg-loop line to its column form ("" drops it)
+    leg_columns: list[dict[str, str]] = []
+    column_reads: dict[str, str] = {}
     distinct, looked_up = phase_table(low) if hoisted else ([], [])
     if looked_up:
-        local_lines.append(f"const uint32_t leg_phase = {prefix.upper()}_ROM_BYTE(&{prefix.upper()}_PHASE_INDEX[leg]);")
+        phase_index = f"{prefix.upper()}_ROM_BYTE(&{prefix.upper()}_PHASE_INDEX[leg])"
+        local_lines.append(f"const uint32_t leg_phase = {phase_index};")
+        column_reads[local_lines[-1]] = ""
     for k, sym in enumerate(looked_up):
         local_lines.append(target.decl(sym.name, target.phase_load(prefix, k)))
-    leg_columns: list[dict[str, str]] = []   # per-leg reads of the observation, for --math simd's columns
-    column_reads: dict[str, str] = {}
+        leg_columns.append({"name": f"col_{sym.name}",
+                            "read": target.phase_load(prefix, k).replace("[leg_phase]", f"[{phase_index}]")})
+        column_reads[local_lines[-1]] = target.decl(sym.name, f"col_{sym.name}[leg]")
     for i in low.inputs:
         names[sp.Symbol(f"s{i}", real=True)] = f"s{i}"
         per_leg = policy.dimx and i in spec.LEG_LOCAL_INPUTS
@@ -113,7 +120,8 @@ def context(policy: Policy, target: ExportTarget, prefix: str, source: str, low:
         "notes": [f"a{', a'.join(map(str, low.timed_out))}: simplification ran past its budget; "
                   "exported exactly as trained"] if low.timed_out else [],
         "helpers": _helpers(target, prefix), "shared_lines": shared_lines, "local_lines": local_lines,
-        "leg_columns": leg_columns, "column_local_lines": [column_reads.get(line, line) for line in local_lines],
+        "leg_columns": leg_columns, "column_local_lines": [column_reads.get(line, line) for line in local_lines
+                                                      if column_reads.get(line, line)],
         "outputs": [printer(e) for e in low.outputs], **target.extra_context(policy, prefix),
     }
 
@@ -125,8 +133,12 @@ def math_context(target: ExportTarget, math: str, ctx: dict) -> dict:
     if math == "simd":
         from . import simdmath
 
+        # the leg loop raises a per-leg flag, kept in a column and OR-ed after the loop: a flag carried from
+        # leg to leg is a reduction, which gcc 12 does not vectorise beside some selects
         flag = f"{ctx['prefix']}_far"
-        lines = {key: [simdmath.flagged(line, flag) for line in ctx[key]]
+        leg_flag = "leg_far" if ctx["dimx"] else flag
+        lines = {key: [simdmath.flagged(line, leg_flag if key in ("column_local_lines", "outputs") else flag)
+                       for line in ctx[key]]
                  for key in ("shared_lines", "phase_lines", "column_local_lines", "outputs")}
         return {"math": math, **simdmath.context(), "simd_flag": flag,
                 "simd_fallback": any(a != b for key in lines for a, b in zip(lines[key], ctx[key])),

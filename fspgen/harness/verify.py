@@ -77,7 +77,7 @@ def closed_loop(policy: Policy, controller, seed: int = 0, steps: int = MAX_EPIS
         first = min(ref.steps, exp.steps)
     return {"ref_distance": ref.distance, "export_distance": exp.distance, "ref_return": ref.ret,
             "export_return": exp.ret, "ref_steps": ref.steps, "export_steps": exp.steps,
-            "max_abs_error_along_trajectory": along, "ref_envelope": [lo, hi],
+            "max_abs_error_along_trajectory": along, "ref_envelope": [lo, hi], "envelope_slack": slack,
             "in_envelope": bool(lo - slack <= exp.distance <= hi + slack),
             "first_divergence_step": first, "pass": along <= OPEN_LOOP_TOLERANCE}
 
@@ -182,7 +182,8 @@ def _table(report: dict) -> str:
                 inside = "inside" if r["in_envelope"] else "OUTSIDE"
                 detail = (f"max |Δa| along its own trajectory {r['max_abs_error_along_trajectory']:.2e}; "
                           f"distance ref {r['ref_distance']:.2f} m, export {r['export_distance']:.2f} m "
-                          f"({inside} the reference's 1e-6-noise envelope {lo:.2f}..{hi:.2f} m), "
+                          f"({inside} the reference's 1e-6-noise envelope {lo:.2f}..{hi:.2f} m "
+                          f"± {r['envelope_slack']:.2f} m), "
                           f"return {r['ref_return']:.1f} / {r['export_return']:.1f}, "
                           f"first divergence (>1e-4) at step {r['first_divergence_step'] or 'none'}")
             lines.append(f"{name:16s} {check:12s} {'PASS' if r['pass'] else 'FAIL':6s}  {detail}")
