@@ -113,11 +113,17 @@ def test_a_step_past_the_polynomial_range_falls_back_to_libm(tmp_path):
             assert np.max(np.abs(step(obs, t) - ALL_FOUR.act(obs.astype(np.float64), t))) <= 1e-4
 
 
-def test_simd_export_matches_the_policy(tmp_path, cli):
+def test_simd_export_matches_the_policy_on_the_host_and_a_cortex_m0(tmp_path, cli):
     path = tmp_path / "policy.json"
     ALL_FOUR.save(path)
     r = cli("verify", str(path), "--lang", "c", "--math", "simd", "--seeds", "1")
     assert r.returncode == 0 and "c+simd" in r.stdout, r.stdout + r.stderr
+    r = cli("mcu", str(path), "--target", "cortex-m0", "--math", "simd", "--vectors", "8", "--run",
+            "-o", str(tmp_path / "m0"))
+    assert r.returncode == 0 and "PASS" in r.stdout, r.stdout + r.stderr
+    r = cli("mcu", str(path), "--target", "atmega328p", "--math", "simd", "-o", str(tmp_path / "avr"))
+    assert r.returncode == 2 and "--math simd is for hosts with a vector unit" in r.stderr
+    assert len(r.stderr.strip().splitlines()) == 1
 
 
 def test_the_simd_leg_loop_vectorises(tmp_path):

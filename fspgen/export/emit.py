@@ -126,6 +126,17 @@ def context(policy: Policy, target: ExportTarget, prefix: str, source: str, low:
     }
 
 
+def simd_stack_bytes(policy: Policy, target: ExportTarget, lowered: Lowered) -> int:
+    """Bytes of the per-leg arrays the --math simd step keeps on the stack (``templates/simd_step.c.j2``): a column
+    per per-leg input and per-phase value, one array per joint, the range flags; none for a global policy."""
+    if not policy.dimx:
+        return 0
+    low = target.prepare(lowered)
+    looked_up = phase_table(low)[1] if low.phase else []
+    fields = [i for i in low.inputs if i in spec.LEG_LOCAL_INPUTS and i != spec.CLOCK]
+    return 4 * policy.legs * (len(fields) + len(looked_up) + spec.JOINTS_PER_LEG + 1)
+
+
 def math_context(target: ExportTarget, math: str, ctx: dict) -> dict:
     """Template variables of the math library choice (``--math``); the fast tables only for what the code calls."""
     if math not in target.maths:

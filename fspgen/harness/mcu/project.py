@@ -12,7 +12,8 @@ from ... import __version__
 from ...errors import FspgenError
 from ...export import render
 from ...export.lowering import Lowered, lower
-from ...export.emit import comment_text, table_rows, template_environment
+from ...export import targets as export_targets
+from ...export.emit import comment_text, simd_stack_bytes, table_rows, template_environment
 from ...policy import Policy
 from ...symbolic.syntax import C99
 from ...writing import write_files
@@ -33,6 +34,19 @@ def check_fits(policy: Policy, tgt: Target) -> None:
     if tgt.ram_bytes - STACK_RESERVE < need:
         raise FspgenError(f"{policy.legs} legs need {need} B of RAM for the observation and action buffers; "
                           f"the {tgt.name} has {tgt.ram_bytes} B ({STACK_RESERVE} B kept for the stack)")
+
+
+def check_simd_fits(policy: Policy, tgt: Target, columns: int) -> None:
+    """Refuse --math simd where it cannot help or its stack cannot fit: an AVR has no vector unit (its
+    selects cost more than --math fast's tables save), and the simd step keeps ``columns`` bytes of per-leg
+    arrays on the stack."""
+    if tgt.family == "avr":
+        raise FspgenError(f"--math simd is for hosts with a vector unit; on the {tgt.name} use --math fast "
+                          "(table-driven: a third of simd's cycles on an AVR, and no per-leg columns in its RAM)")
+    need = _io_bytes(policy) + columns
+    if tgt.ram_bytes - STACK_RESERVE < need:
+        raise FspgenError(f"--math simd at {policy.legs} legs needs up to {need} B of RAM (buffers and the step's "
+                          f"per-leg columns); the {tgt.name} has {tgt.ram_bytes} B ({STACK_RESERVE} B kept for the stack)")
 
 
 def make_vectors(policy: Policy, tgt: Target, count: int = 32, obs: np.ndarray | None = None,
@@ -81,6 +95,8 @@ def project(policy: Policy, target_name: str, out_dir: Path, source: str = "poli
     else:
         low = lowered or lower(policy)
         digest = low.digest
+        if math == "simd":
+            check_simd_fits(policy, tgt, simd_stack_bytes(policy, export_targets.get("c"), low))
     files: dict[str, str | bytes] = dict(render(policy, "c", PREFIX, source, lowered=low, math=math))
     t, o, a = make_vectors(policy, tgt, count, obs, ts, recording)
     env = template_environment(MCU_DIR)
