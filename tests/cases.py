@@ -27,3 +27,68 @@ def probe_observations(policy: Policy, n: int = 300) -> np.ndarray:
     specials = [0.0, DIV_EPS, -DIV_EPS, DIV_EPS * 1.0001, LOG_EPS, EXP_MAX / 5, EXP_MAX / 5 + 0.01, 10.0, -10.0]
     X[: n // 2] = rng.choice(specials, size=(n // 2, policy.obs_dim))
     return X.astype(np.float32).astype(np.float64)
+
+
+MATH_DRIVER = r"""
+#include <stdio.h>
+#include <stdlib.h>
+#include "fsp_policy.c"   /* one translation unit: the static f32_* functions are visible */
+
+int main(int argc, char **argv)
+{
+    long n, k;
+    if (argc != 4) return 2;
+    n = atol(argv[3]);
+    {
+    float *x = malloc((size_t)n * sizeof(float)), *y = malloc(COLUMNSu * (size_t)n * sizeof(float));
+    FILE *in = fopen(argv[1], "rb"), *out = fopen(argv[2], "wb");
+    if (!x || !y || !in || !out || fread(x, sizeof(float), (size_t)n, in) != (size_t)n) return 1;
+    for (k = 0; k < n; ++k) {
+BODY
+    }
+    fwrite(y, sizeof(float), COLUMNSu * (size_t)n, out);
+    }
+    return 0;
+}
+"""
+
+
+def run_math_driver(folder, outputs: list[str], x: np.ndarray, prelude: str = "") -> np.ndarray:
+    """Compile a C main that #includes the export's fsp_policy.c from ``folder`` and writes, for every input
+    ``x[k]``, the C expressions ``outputs`` (after the statements ``prelude``), with gcc and the strict flags;
+    run it over ``x``; its outputs, one row per input. How the --math fast and --math simd tests read the
+    generated functions on dense grids."""
+    import subprocess
+
+    from fspgen.harness.toolchain import STRICT_FLAGS
+
+    columns = len(outputs)
+    body = "\n".join([f"        {prelude}"] * bool(prelude) +
+                     [f"        y[{columns} * k + {j}] = {out};" for j, out in enumerate(outputs)])
+    driver = MATH_DRIVER.replace("COLUMNS", str(columns)).replace("BODY", body)
+    (folder / "driver.c").write_text(driver)
+    exe = folder / "driver"
+    subprocess.run(["gcc", *[f for f in STRICT_FLAGS if f != "-Wpedantic"], "-O2", "-I", str(folder),
+                    str(folder / "driver.c"), "-o", str(exe), "-lm"], check=True)
+    x = x.astype(np.float32)
+    x.tofile(folder / "x.f32")
+    subprocess.run([str(exe), str(folder / "x.f32"), str(folder / "y.f32"), str(len(x))], check=True)
+    return np.fromfile(folder / "y.f32", dtype=np.float32).reshape(-1, columns)
+
+
+def excess_error(got: np.ndarray, exact: np.ndarray, kind: str) -> np.ndarray:
+    """Error beyond float32's rounding of the exact result (½ ulp), absolute or relative: the measure the
+    stated bounds of the fast math functions use."""
+    half_ulp = np.spacing(np.abs(exact).astype(np.float32)).astype(np.float64) / 2
+    err = np.abs(got.astype(np.float64) - exact) - half_ulp
+    return err / np.abs(exact) if kind == "relative" else err
+
+
+def check_math_export(cli, tmp_path, policy: Policy, math: str, target: str) -> None:
+    """``policy``'s export with ``--math math`` passes fspgen verify on the host and its test vectors on ``target``."""
+    path = tmp_path / "policy.json"
+    policy.save(path)
+    r = cli("verify", str(path), "--lang", "c", "--math", math, "--seeds", "1")
+    assert r.returncode == 0 and f"c+{math}" in r.stdout, r.stdout + r.stderr
+    r = cli("mcu", str(path), "--target", target, "--math", math, "--vectors", "8", "--run", "-o", str(tmp_path / target))
+    assert r.returncode == 0 and "PASS" in r.stdout, r.stdout + r.stderr

@@ -12,36 +12,10 @@ from fspgen.export.simdmath import MAX_ERROR, TRIG_LIMIT
 from fspgen.harness.toolchain import STRICT_FLAGS, HostController, build_shared
 from fspgen.policy import Policy
 
+from cases import check_math_export, excess_error, run_math_driver
+
 ALL_FOUR = Policy(legs=4, expressions=[["add", "sin", "s5", "cos", "s7"], ["add", "exp", "s6", "log", "s8"]],
                   dimx=True, phases=[0.0, 3.141592653589793, 0.0, 3.141592653589793])
-
-DRIVER = r"""
-#include <stdio.h>
-#include <stdlib.h>
-#include "fsp_policy.c"   /* one translation unit: the static f32_* functions are visible */
-
-int main(int argc, char **argv)
-{
-    long n, k;
-    if (argc != 4) return 2;
-    n = atol(argv[3]);
-    {
-    float *x = malloc((size_t)n * sizeof(float)), *y = malloc(5u * (size_t)n * sizeof(float));
-    FILE *in = fopen(argv[1], "rb"), *out = fopen(argv[2], "wb");
-    if (!x || !y || !in || !out || fread(x, sizeof(float), (size_t)n, in) != (size_t)n) return 1;
-    for (k = 0; k < n; ++k) {
-        uint32_t far = 0u;
-        y[5 * k] = f32_simd_sin(&far, x[k]);
-        y[5 * k + 1] = f32_simd_cos(&far, x[k]);
-        y[5 * k + 2] = f32_exp(x[k]);
-        y[5 * k + 3] = f32_log(x[k]);
-        y[5 * k + 4] = (float)far;
-    }
-    fwrite(y, sizeof(float), 5u * (size_t)n, out);
-    }
-    return 0;
-}
-"""
 
 
 @pytest.fixture(scope="module")
@@ -49,10 +23,6 @@ def simd_functions(tmp_path_factory):
     """(inputs, outputs[:, sin cos exp log far]) of the compiled polynomial functions over dense grids."""
     d = tmp_path_factory.mktemp("simdmath")
     export(ALL_FOUR, "c", d, math="simd")
-    (d / "driver.c").write_text(DRIVER)
-    exe = d / "driver"
-    subprocess.run(["gcc", *[f for f in STRICT_FLAGS if f != "-Wpedantic"], "-O2", "-I", str(d), str(d / "driver.c"),
-                    "-o", str(exe), "-lm"], check=True)
     rng = np.random.default_rng(0)
     x = np.concatenate([
         np.linspace(-7.0, 7.0, 1_500_001),                          # sin, cos near the origin
@@ -61,16 +31,8 @@ def simd_functions(tmp_path_factory):
         2.0 ** np.linspace(-149.0, 127.9, 1_000_001),               # log, subnormals to near the largest float
         [0.0, -0.0, -1.0, np.inf, -np.inf, np.nan, TRIG_LIMIT, -TRIG_LIMIT, 1e4, 3e38]]
     ).astype(np.float32)
-    x.tofile(d / "x.f32")
-    subprocess.run([str(exe), str(d / "x.f32"), str(d / "y.f32"), str(len(x))], check=True)
-    return x, np.fromfile(d / "y.f32", dtype=np.float32).reshape(-1, 5)
-
-
-def _excess(got: np.ndarray, exact: np.ndarray, kind: str) -> np.ndarray:
-    """Error beyond float32's rounding of the exact result (½ ulp), absolute or relative."""
-    half_ulp = np.spacing(np.abs(exact).astype(np.float32)).astype(np.float64) / 2
-    err = np.abs(got.astype(np.float64) - exact) - half_ulp
-    return err / np.abs(exact) if kind == "relative" else err
+    return x, run_math_driver(d, ["f32_simd_sin(&far, x[k])", "f32_simd_cos(&far, x[k])", "f32_exp(x[k])", "f32_log(x[k])",
+                                   "(float)far"], x, prelude="uint32_t far = 0u;")
 
 
 @pytest.mark.parametrize("name,column", [("sin", 0), ("cos", 1), ("exp", 2), ("log", 3)])
@@ -83,7 +45,7 @@ def test_simd_functions_meet_their_bounds(simd_functions, name, column):
     with np.errstate(over="ignore"):
         exact = getattr(np, name)(xd[keep])
     kind, bound = MAX_ERROR[name]
-    assert np.max(_excess(y[keep, column], exact, kind)) <= bound
+    assert np.max(excess_error(y[keep, column], exact, kind)) <= bound
 
 
 def test_simd_edges(simd_functions):
@@ -114,14 +76,8 @@ def test_a_step_past_the_polynomial_range_falls_back_to_libm(tmp_path):
 
 
 def test_simd_export_matches_the_policy_on_the_host_and_a_cortex_m0(tmp_path, cli):
-    path = tmp_path / "policy.json"
-    ALL_FOUR.save(path)
-    r = cli("verify", str(path), "--lang", "c", "--math", "simd", "--seeds", "1")
-    assert r.returncode == 0 and "c+simd" in r.stdout, r.stdout + r.stderr
-    r = cli("mcu", str(path), "--target", "cortex-m0", "--math", "simd", "--vectors", "8", "--run",
-            "-o", str(tmp_path / "m0"))
-    assert r.returncode == 0 and "PASS" in r.stdout, r.stdout + r.stderr
-    r = cli("mcu", str(path), "--target", "atmega328p", "--math", "simd", "-o", str(tmp_path / "avr"))
+    check_math_export(cli, tmp_path, ALL_FOUR, "simd", "cortex-m0")
+    r = cli("mcu", str(tmp_path / "policy.json"), "--target", "atmega328p", "--math", "simd", "-o", str(tmp_path / "avr"))
     assert r.returncode == 2 and "--math simd is for hosts with a vector unit" in r.stderr
     assert len(r.stderr.strip().splitlines()) == 1
 
