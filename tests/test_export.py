@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from fspgen.export import export, render
+from fspgen.export.fastmath import MATHS
 from fspgen.gaits import hand_gait
 from fspgen.policy import Policy
 from fspgen.harness.toolchain import STRICT_FLAGS, HostController, build_shared
@@ -18,10 +19,13 @@ from cases import FEEDBACK, GLOBAL, PROTECTED, probe_observations
 
 ROOT = Path(__file__).resolve().parents[1]
 
+@pytest.mark.parametrize("math", MATHS)
 @pytest.mark.parametrize("policy", [PROTECTED, GLOBAL, hand_gait(8), FEEDBACK],
                          ids=["protected", "global", "gait8", "feedback"])
-def test_host_c_and_python_match_reference(tmp_path, policy):
-    export(policy, "c", tmp_path)
+def test_host_c_and_python_match_reference(tmp_path, policy, math):
+    """Observations that sit on and beside every protected operator's threshold, at clocks near 0, 2^31 and
+    2^32 - 1: the C export with each math library and the Python export give the reference's actions."""
+    export(policy, "c", tmp_path, math=math)
     ctrl = HostController(build_shared(tmp_path / "fsp_policy.c", tmp_path / "lib.so"), "fsp_policy", policy.act_dim)
     py = build_controller(policy, "python", tmp_path / "py")
     X = probe_observations(policy)
@@ -78,9 +82,10 @@ def test_generated_files_are_deterministic_and_documented():
     ("arm-none-eabi-gcc", ["-mcpu=cortex-m4", "-mthumb", "-mfloat-abi=hard", "-mfpu=fpv4-sp-d16"]),
     ("avr-gcc", ["-mmcu=atmega328p"]),
 ])
+@pytest.mark.parametrize("math", MATHS)
 @pytest.mark.parametrize("policy", [PROTECTED, GLOBAL], ids=["dimx", "global"])
-def test_compiles_warning_free_with_strict_flags(tmp_path, cc, flags, policy):
-    export(policy, "c", tmp_path)
+def test_compiles_warning_free_with_strict_flags(tmp_path, cc, flags, policy, math):
+    export(policy, "c", tmp_path, math=math)
     r = subprocess.run([cc, *STRICT_FLAGS, "-O2", *flags, "-c", str(tmp_path / "fsp_policy.c"), "-o",
                         str(tmp_path / "p.o")], capture_output=True, text=True)
     assert r.returncode == 0 and r.stderr == "", r.stderr
