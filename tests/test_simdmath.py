@@ -2,6 +2,7 @@
 step whose sin argument is past the polynomial's range falls back to libm, a simd export matches the
 policy, and its per-leg loop is one gcc vectorises."""
 
+import platform
 import subprocess
 
 import numpy as np
@@ -82,6 +83,7 @@ def test_simd_export_matches_the_policy_on_the_host_and_a_cortex_m0(tmp_path, cl
     assert len(r.stderr.strip().splitlines()) == 1
 
 
+@pytest.mark.skipif(platform.machine() != "x86_64", reason="checks gcc's x86-64 AVX2 code generation")
 def test_the_simd_leg_loop_vectorises(tmp_path):
     """The shape the template promises: with -O3 -fno-trapping-math and AVX2, gcc reports the per-leg loop
     (the one that calls the polynomials) as vectorised (from 16 legs; at 4 there is one vector's worth)."""
