@@ -53,7 +53,8 @@ BODY
 """
 
 
-def run_math_driver(folder, outputs: list[str], x: np.ndarray, prelude: str = "") -> np.ndarray:
+def run_math_driver(folder, outputs: list[str], x: np.ndarray, prelude: str = "",
+                    optimise: tuple[str, ...] = ("-O2",)) -> np.ndarray:
     """Compile a C main that #includes the export's fsp_policy.c from ``folder`` and writes, for every input
     ``x[k]``, the C expressions ``outputs`` (after the statements ``prelude``), with gcc and the strict flags;
     run it over ``x``; its outputs, one row per input. How the --math fast and --math simd tests read the
@@ -68,7 +69,7 @@ def run_math_driver(folder, outputs: list[str], x: np.ndarray, prelude: str = ""
     driver = MATH_DRIVER.replace("COLUMNS", str(columns)).replace("BODY", body)
     (folder / "driver.c").write_text(driver)
     exe = folder / "driver"
-    subprocess.run(["gcc", *[f for f in STRICT_FLAGS if f != "-Wpedantic"], "-O2", "-I", str(folder),
+    subprocess.run(["gcc", *[f for f in STRICT_FLAGS if f != "-Wpedantic"], *optimise, "-I", str(folder),
                     str(folder / "driver.c"), "-o", str(exe), "-lm"], check=True)
     x = x.astype(np.float32)
     x.tofile(folder / "x.f32")

@@ -10,6 +10,7 @@ import pytest
 
 from fspgen.export import export
 from fspgen.export.simdmath import MAX_ERROR, TRIG_LIMIT
+from fspgen.export.targets.c import SIMD_FLAGS
 from fspgen.harness.toolchain import STRICT_FLAGS, HostController, build_shared
 from fspgen.policy import Policy
 
@@ -19,9 +20,10 @@ ALL_FOUR = Policy(legs=4, expressions=[["add", "sin", "s5", "cos", "s7"], ["add"
                   dimx=True, phases=[0.0, 3.141592653589793, 0.0, 3.141592653589793])
 
 
-@pytest.fixture(scope="module")
-def simd_functions(tmp_path_factory):
-    """(inputs, outputs[:, sin cos exp log far]) of the compiled polynomial functions over dense grids."""
+@pytest.fixture(scope="module", params=[("-O2",), tuple(SIMD_FLAGS)], ids=["O2", "bench-flags"])
+def simd_functions(tmp_path_factory, request):
+    """(inputs, outputs[:, sin cos exp log far]) of the compiled polynomial functions over dense grids, built
+    as ISO C at -O2 and with the flags ``fspgen bench`` uses (vectorised, fused multiply-adds)."""
     d = tmp_path_factory.mktemp("simdmath")
     export(ALL_FOUR, "c", d, math="simd")
     rng = np.random.default_rng(0)
@@ -33,7 +35,8 @@ def simd_functions(tmp_path_factory):
         [0.0, -0.0, -1.0, np.inf, -np.inf, np.nan, TRIG_LIMIT, -TRIG_LIMIT, 1e4, 3e38]]
     ).astype(np.float32)
     return x, run_math_driver(d, ["f32_simd_sin(&far, x[k])", "f32_simd_cos(&far, x[k])", "f32_exp(x[k])", "f32_log(x[k])",
-                                   "(float)far"], x, prelude="uint32_t far = 0u;")
+                                   "(float)far"], x, prelude="uint32_t far = 0u;",
+                                   optimise=request.param)
 
 
 @pytest.mark.parametrize("name,column", [("sin", 0), ("cos", 1), ("exp", 2), ("log", 3)])

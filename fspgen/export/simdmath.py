@@ -6,10 +6,12 @@ unit (a table read per lane is a gather, its libm fallbacks are branches), and g
 & co. are calls the compiler cannot vectorise without ``-ffast-math`` (which would also drop the
 NaN test of the action contract). Here every function is straight-line float and 32-bit integer
 arithmetic with selects, inlined into the per-leg loop, so ``gcc -O3 -fno-trapping-math`` with a
-SIMD ``-march`` (AVX2, AVX-512, NEON) runs 4–16 legs per instruction. The coefficients are the
-Taylor series, truncated where the next term is below 1e-7 on the reduced range (no fit to
-reproduce); the range reductions are Cody–Waite with constants split here so that every product
-in them is exact.
+SIMD ``-march`` (AVX2, AVX-512, NEON) runs 4–16 legs per instruction. sin, cos and exp use their
+Taylor series, truncated where the next term is below 1e-7 on the reduced range; log uses a
+least-squares polynomial on Chebyshev nodes, computed here, so that it needs no division (a
+vector division is the slowest instruction in the loop: the atanh series with one cost 40 % of a
+128-leg step). The range reductions are Cody–Waite with constants split here so that every
+product in them is exact.
 
 Bounds (``MAX_ERROR``), beyond float32's own rounding of the result (½ ulp, as for ``fast``),
 checked on dense grids by ``tests/test_simdmath.py``:
@@ -28,6 +30,8 @@ from __future__ import annotations
 import math
 import re
 import struct
+
+import numpy as np
 
 MAX_ERROR = {"sin": ("absolute", 1e-6), "cos": ("absolute", 1e-6), "exp": ("relative", 1e-6),
              "log": ("absolute", 1e-6)}
@@ -74,6 +78,27 @@ def _terms(coefficient, reach: float) -> list[float]:
     return out
 
 
+LOG_FIT_DEGREE = 6   # max |error| 5.3e-8 over the mantissa range before float32 evaluation
+LOG_FIT_NODES = 400
+
+
+def _log_tail(f: np.ndarray) -> np.ndarray:
+    """(log(1 + f) - f + f^2/2) / f^3, the part of log1p the polynomial fits; by its series near 0, where the
+    difference would cancel."""
+    direct = (np.log1p(f) - f + f * f / 2) / np.where(f == 0, 1.0, f) ** 3
+    series = sum((-1) ** (n + 1) * f ** (n - 3) / n for n in range(3, 20))
+    return np.where(np.abs(f) < 0.05, series, direct)
+
+
+def log_fit() -> list[float]:
+    """Coefficients of Q with log(1 + f) = f - f^2/2 + f^3 Q(f) for f = m - 1, m in [sqrt(1/2), sqrt(2)): least
+    squares on Chebyshev nodes of that interval (deterministic: the same file for the same fspgen)."""
+    a, b = math.sqrt(0.5) - 1, math.sqrt(2.0) - 1
+    k = np.arange(LOG_FIT_NODES)
+    nodes = (a + b) / 2 + (b - a) / 2 * np.cos(np.pi * (k + 0.5) / LOG_FIT_NODES)
+    return [float(c) for c in np.polynomial.polynomial.polyfit(nodes, _log_tail(nodes), LOG_FIT_DEGREE)]
+
+
 def horner(coefficients: list[float], var: str) -> str:
     """C text of sum c_k var^k by Horner's rule."""
     text = literal(coefficients[-1])
@@ -89,14 +114,11 @@ def context() -> dict:
     sin_z = _terms(lambda n: (-1) ** (n + 1) / math.factorial(2 * n + 3), quarter ** 2)
     cos_z = _terms(lambda n: (-1) ** (n + 1) / math.factorial(2 * n + 2), quarter ** 2)
     exp_r = _terms(lambda n: 1.0 / math.factorial(n), math.log(2) / 2)
-    # log m = 2 atanh(s) = 2 s (1 + z * L(z)), s = (m - 1) / (m + 1) in [-0.172, 0.172], z = s^2
-    s_max = (math.sqrt(2) - 1) / (math.sqrt(2) + 1)
-    log_z = _terms(lambda n: 1.0 / (2 * n + 3), s_max ** 2)
     pi_half = split(math.pi / 2, PI_HALF_PART_BITS, 4)
     ln2 = split(math.log(2), LN2_HI_BITS, 2)
     return {
         "simd_sin_poly": horner(sin_z, "z"), "simd_cos_poly": horner(cos_z, "z"),
-        "simd_exp_poly": horner(exp_r, "r"), "simd_log_poly": horner(log_z, "z"),
+        "simd_exp_poly": horner(exp_r, "r"), "simd_log_poly": horner(log_fit(), "f"),
         "simd_pi_half": [literal(p) for p in pi_half], "simd_two_over_pi": literal(2 / math.pi),
         "simd_ln2": [literal(p) for p in ln2], "simd_log2e": literal(1 / math.log(2)),
         "simd_trig_limit": literal(TRIG_LIMIT),

@@ -32,10 +32,11 @@ FINISH_PASS_MIN_ACT = 16
 the host, clock table included); below it, inline (a 4-float pass stalls on store forwarding: 2 legs 11 vs 21 ns)."""
 
 
-SIMD_FLAGS = ["-O3", "-fno-trapping-math", "-march=native"]
+SIMD_FLAGS = ["-O3", "-fno-trapping-math", "-ffp-contract=fast", "-march=native"]
 """How ``fspgen bench`` compiles a --math simd export: the vectoriser (-O3), selects of values whose computation
-could raise a floating-point exception (-fno-trapping-math; nothing here reads the exception flags) and this
-machine's vector unit."""
+could raise a floating-point exception (-fno-trapping-math; nothing here reads the exception flags), fused
+multiply-adds in the polynomials (-ffp-contract=fast, off by default under -std=c99: 128 legs ~1,180 -> ~950 ns;
+``tests/test_simdmath.py`` holds the bounds with and without) and this machine's vector unit."""
 SIMD_LABEL = "C (gcc -O3 -march=native, --math simd)"
 
 
