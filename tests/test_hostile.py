@@ -173,4 +173,6 @@ def test_simplification_budget_keeps_show_fast(tmp_path, cli):
     path = _policy_file(tmp_path, json.dumps(doc), "nest.json")
     t0 = time.perf_counter()
     r = cli("show", str(path))
-    assert r.returncode == 0 and "budget" in r.stdout and time.perf_counter() - t0 < 20
+    # the budget is what is tested (the note says it ran out); the bound only catches a simplification that
+    # ignores it (minutes), with room for a loaded machine (39 s here beside two training runs)
+    assert r.returncode == 0 and "budget" in r.stdout and time.perf_counter() - t0 < 120

@@ -115,7 +115,7 @@ def test_best_policy_is_chosen_on_held_out_episodes(tmp_path):
     assert trainer.held_out.fall_cost == 120.0 and len(trainer.held_out.confirmer.seeds) == 3
     assert trainer.held_out.confirmer.seeds[:2] == confirm.seeds  # the search's confirmation seeds come first
     assert trainer.best["validation_score"] == pytest.approx(d - (d + 120.0) * f)
-    assert saved.meta["validation_return"] == best["validation_return"] and saved.meta["validation_episodes"] == 2
+    assert saved.meta["validation_return"] == best["validation_return"] and saved.meta["validation_episodes"] == 4
 
 
 def test_fitted_policy_is_what_was_scored(tmp_path):

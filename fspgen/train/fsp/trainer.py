@@ -420,8 +420,10 @@ class FSPTrainer(Trainer):
         self.best = {"score": float(score), "return": float(ret), "distance": float(dist), "expressions": tokens,
                      "phases": phases, "iteration": self.iteration, "pattern": name}
         if val is not None:
+            # every best was confirmed (it beat the bar), so it was judged on the screen and the confirmation
             self.best |= {"validation_score": float(val_score), "validation_return": float(val.ret),
-                          "validation_distance": float(val.distance), "validation_falls": float(val.falls)}
+                          "validation_distance": float(val.distance), "validation_falls": float(val.falls),
+                          "validation_episodes": self.held_out.episodes + self.held_out.confirm}
         self.save_policy()
 
     # -- persistence ------------------------------------------------------------------------------
@@ -432,7 +434,7 @@ class FSPTrainer(Trainer):
                 "train_episode_steps": a.episode_steps, "phase_pattern": best["pattern"],
                 "validation_return": best.get("validation_return"),
                 "validation_distance": best.get("validation_distance"), "validation_falls": best.get("validation_falls"),
-                "validation_episodes": a.validate_episodes, "objective": a.objective,
+                "validation_episodes": best.get("validation_episodes", a.validate_episodes), "objective": a.objective,
                 "fitted": "fit" in best, "phase": self.phase, "wall_seconds": round(self.wall, 1),
                 "time_to_walk_seconds": self.walked_at,
                 "fspgen_version": __version__,
@@ -554,7 +556,8 @@ class FSPTrainer(Trainer):
         best, c = self.best, self.config
         if best is None:
             raise FspgenError("no policy was evaluated; raise --time-budget or --iterations")
-        held = (f"held-out {c.validate_episodes}×{MAX_EPISODE_STEPS} steps: distance {best['validation_distance']:.2f} m, "
+        held = (f"held-out {best.get('validation_episodes', c.validate_episodes)}×{MAX_EPISODE_STEPS} steps: distance "
+                f"{best['validation_distance']:.2f} m, falls {best.get('validation_falls', 0.0):.0%}, "
                 f"return {best['validation_return']:.1f}" if "validation_return" in best else
                 f"training episodes: distance {best['distance']:.2f} m")
         return [f"{self.iteration} search iterations, {self.polish_steps} polish steps",

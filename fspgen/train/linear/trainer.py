@@ -132,7 +132,9 @@ class LinearTrainer(Trainer):
             validated = 1
             if self.best is None or score > self.best["validation_score"]:
                 self.best = {"expressions": policy, "validation_score": score, "validation_return": held.ret,
-                             "validation_distance": held.distance, "iteration": self.iteration}
+                             "validation_distance": held.distance, "validation_falls": float(held.falls),
+                             "validation_episodes": self.held_out.episodes + self.held_out.confirm,
+                             "iteration": self.iteration}
                 self.save_policy()
         best = self.best
         return {"iteration": self.iteration, "ars_mean": stats["mean"], "ars_best": stats["best"],
@@ -149,7 +151,8 @@ class LinearTrainer(Trainer):
         if b is None:
             raise FspgenError("no policy was evaluated; raise --time-budget or --ars-steps")
         return [f"{self.iteration} ARS steps",
-                f"best: held-out {self.config.validate_episodes}×{MAX_EPISODE_STEPS} steps: distance "
+                f"best: held-out {b.get('validation_episodes', self.config.validate_episodes)}×{MAX_EPISODE_STEPS} "
+                f"steps: distance "
                 f"{b['validation_distance']:.2f} m, return {b['validation_return']:.1f} -> {self.dir / 'policy.json'}"]
 
     # -- persistence ------------------------------------------------------------------------------
@@ -157,7 +160,8 @@ class LinearTrainer(Trainer):
         c, b = self.config, self.best
         meta = {"method": c.method, "seed": c.seed, "iterations": self.iteration, "best_iteration": b["iteration"],
                 "validation_return": b["validation_return"], "validation_distance": b["validation_distance"],
-                "validation_episodes": c.validate_episodes, "objective": c.ars_objective,
+                "validation_falls": b.get("validation_falls"),
+                "validation_episodes": b.get("validation_episodes", c.validate_episodes), "objective": c.ars_objective,
                 "wall_seconds": round(self.wall, 1), "time_to_walk_seconds": self.walked_at,
                 "fspgen_version": __version__,
                 "args": c.settings()}
