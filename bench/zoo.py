@@ -33,6 +33,17 @@ AVR_MAX_LEGS = 32  # the ATmega328P's 2 KB RAM holds the buffers up to 32 legs; 
 CHIP_NAMES = {"atmega328p": "ATmega328P", "atmega2560": "ATmega2560"}
 
 
+def cpu_name() -> str:
+    """This machine's CPU model as /proc/cpuinfo names it (the zoo is shipped where it was trained)."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return "unknown CPU"
+
+
 def avr_target(legs: int) -> str:
     return "atmega328p" if legs <= AVR_MAX_LEGS else "atmega2560"
 
@@ -45,7 +56,7 @@ def verify(policy_path: Path, legs: int) -> dict:
     return json.loads(r.stdout)
 
 
-def readme(legs: int, cell: dict, report: dict, policy: Policy) -> str:
+def readme(legs: int, cell: dict, report: dict, policy: Policy, machine: str) -> str:
     checks = report["checks"]
     chip = avr_target(legs)
     avr = checks.get(f"mcu:{chip}", {}).get("on_target")
@@ -62,7 +73,7 @@ def readme(legs: int, cell: dict, report: dict, policy: Policy) -> str:
 
     return f"""# FSP w/ Dim-X, {legs} legs
 
-Trained on this project's 2-core development machine (AMD EPYC) by:
+Trained on this project's 2-core development machine ({machine}) by:
 
     {command}
 
@@ -90,6 +101,8 @@ def main() -> None:
     ap.add_argument("--runs", nargs="+", default=["runs/quality"],
                     help="folders of legs<N>/seed<S>/ cells (bench/train_quality.py, or DIR/fsp-dimx of fspgen experiment)")
     ap.add_argument("--legs", type=int, nargs="+")
+    ap.add_argument("--machine", default=cpu_name(),
+                    help="the CPU the cells were trained on, for the README (default: this machine's)")
     args = ap.parse_args()
     cells: dict[int, list[dict]] = {}
     for path in sorted(p for runs in args.runs for p in Path(runs).glob("legs*/seed*/result.json")):
@@ -134,7 +147,7 @@ def main() -> None:
         if ev.returncode != 0:
             raise SystemExit(f"eval failed for {legs} legs: {ev.stderr.strip()}")
         cell = cell | json.loads(ev.stdout)
-        (folder / "README.md").write_text(readme(legs, cell, report, policy))
+        (folder / "README.md").write_text(readme(legs, cell, report, policy, args.machine))
         print(f"{legs} legs: seed {cell['seed']}, {cell['distance_mean']:.2f} m, falls {cell['falls']}, "
               f"verify {'PASS' if report['pass'] else 'FAIL'} -> {folder.relative_to(ROOT)}")
 
