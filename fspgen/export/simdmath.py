@@ -8,9 +8,9 @@ NaN test of the action contract). Here every function is straight-line float and
 arithmetic with selects, inlined into the per-leg loop, so ``gcc -O3 -fno-trapping-math`` with a
 SIMD ``-march`` (AVX2, AVX-512, NEON) runs 4–16 legs per instruction. sin, cos and exp use their
 Taylor series, truncated where the next term is below 1e-7 on the reduced range; log uses a
-least-squares polynomial on Chebyshev nodes, computed here, so that it needs no division (a
-vector division is the slowest instruction in the loop: the atanh series with one cost 40 % of a
-128-leg step). The range reductions are Cody–Waite with constants split here so that every
+least-squares polynomial on Chebyshev nodes, computed here, so that it needs no division (the
+slowest vector instruction; against the atanh series with one, no difference showed above the
+host's noise at 128 legs, but soft-float cores pay ~10x a multiply for it). The range reductions are Cody–Waite with constants split here so that every
 product in them is exact.
 
 Bounds (``MAX_ERROR``), beyond float32's own rounding of the result (½ ulp, as for ``fast``),
