@@ -131,10 +131,8 @@ def simd_stack_bytes(policy: Policy, target: ExportTarget, lowered: Lowered) -> 
     per per-leg input and per-phase value, one array per joint, the range flags; none for a global policy."""
     if not policy.dimx:
         return 0
-    low = target.prepare(lowered)
-    looked_up = phase_table(low)[1] if low.phase else []
-    fields = [i for i in low.inputs if i in spec.LEG_LOCAL_INPUTS and i != spec.CLOCK]
-    return 4 * policy.legs * (len(fields) + len(looked_up) + spec.JOINTS_PER_LEG + 1)
+    columns = context(policy, target, "fsp_policy", "", target.prepare(lowered))["leg_columns"]
+    return 4 * policy.legs * (len(columns) + spec.JOINTS_PER_LEG + 1)
 
 
 def math_context(target: ExportTarget, math: str, ctx: dict) -> dict:
