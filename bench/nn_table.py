@@ -61,11 +61,11 @@ def main() -> None:
             sym = c.time_per_step(gait, obs, args.repeats, Path(tmp) / "s", lower(gait))
             row = [f"{sym:.1f}"]
             ratios = []
-            nn_torch = 0.0
             for dimx in (False, True):
                 net = actor(legs, dimx)
                 torch_ns = torch_actor_ns(net, obs, args.repeats)
-                nn_torch = nn_torch or torch_ns
+                if not dimx:
+                    nn_torch = torch_ns  # the global actor: what the zoo columns are compared with
                 c_ns = c.time_per_step(net, obs, max(1, args.repeats // 2), Path(tmp) / f"n{dimx}", None)
                 py_ns = py.time_per_step(net, obs[:args.python_steps], 1, Path(tmp) / f"p{dimx}", None)
                 row += [f"{torch_ns:,.0f}", f"{c_ns:,.0f}", f"{py_ns:,.0f}", f"{4 * net.parameters / 1024:,.0f} KB"]

@@ -66,6 +66,10 @@ class ExportTarget(ABC):
     layouts: dict[str, "Layout"] = {}
     """--layout name -> what that layout adds (``plain``, the controller files alone, is always offered)."""
 
+    def math_label(self, math: str) -> str:
+        """The ``fspgen bench`` row name of this target's export with ``--math math`` (a choice beside libm)."""
+        return self.bench_label.replace(")", f", --math {math})")
+
     def layout(self, name: str) -> Layout:
         """The ``--layout`` called ``name``, or a one-line error naming the ones offered."""
         offered = {"plain": PLAIN, **self.layouts}

@@ -16,7 +16,6 @@ import numpy as np
 
 from ..export import targets
 from ..export.lowering import lower
-from ..export.targets.c import SIMD_LABEL
 from ..export.targets.python import time_rows
 from ..policy import Policy
 from .recording import machine, record
@@ -64,14 +63,10 @@ def bench(policy: Policy, repeats: int = 7, as_json: bool = False) -> str:
             key = target.bench_key
             timings[key] = target.time_per_step(policy, obs, repeats, Path(tmp) / name, low)
             labels[key] = target.bench_label
-            if low is not None and "fast" in target.maths:
-                timings[key + "_fast"] = target.time_per_step(policy, obs, repeats, Path(tmp) / f"{name}-fast", low,
-                                                              math="fast")
-                labels[key + "_fast"] = target.bench_label.replace(")", ", --math fast)")
-            if low is not None and "simd" in target.maths:
-                timings[key + "_simd"] = target.time_per_step(policy, obs, repeats, Path(tmp) / f"{name}-simd", low,
-                                                              math="simd")
-                labels[key + "_simd"] = SIMD_LABEL
+            for math in target.maths[1:] if low is not None else ():  # the choices beside libm
+                timings[f"{key}_{math}"] = target.time_per_step(policy, obs, repeats, Path(tmp) / f"{name}-{math}",
+                                                                low, math=math)
+                labels[f"{key}_{math}"] = target.math_label(math)
         c = targets.get("c")
         timings["c_floor"] = c.floor_per_step(policy, obs, repeats, Path(tmp) / "floor")
         labels["c_floor"] = "C floor (loads+stores)"

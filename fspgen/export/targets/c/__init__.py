@@ -9,6 +9,7 @@ shared library with the strict flags and calling it through ctypes; timed by a C
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
@@ -37,7 +38,6 @@ SIMD_FLAGS = ["-O3", "-fno-trapping-math", "-ffp-contract=fast", "-march=native"
 could raise a floating-point exception (-fno-trapping-math; nothing here reads the exception flags), fused
 multiply-adds in the polynomials (-ffp-contract=fast, off by default under -std=c99: 128 legs ~1,180 -> ~950 ns;
 ``tests/test_simdmath.py`` holds the bounds with and without) and this machine's vector unit."""
-SIMD_LABEL = "C (gcc -O3 -march=native, --math simd)"
 
 
 class CTarget(ExportTarget):
@@ -53,6 +53,9 @@ class CTarget(ExportTarget):
                                 ("cmake/arm-none-eabi.cmake.j2", "cmake/arm-none-eabi.cmake"))),
                "arduino": Layout((("arduino/library.properties.j2", "library.properties"),
                                   ("arduino/Walk.ino.j2", "examples/Walk/Walk.ino")), source_dir="src")}
+
+    def math_label(self, math: str) -> str:
+        return "C (gcc -O3 -march=native, --math simd)" if math == "simd" else super().math_label(math)
 
     def decl(self, name: str, value: str) -> str:
         return f"const float {name} = {value};"
@@ -123,7 +126,7 @@ class CTarget(ExportTarget):
         from ... import export
 
         export(policy, self.name, workdir, "fsp_policy", lowered=lowered, math=math)
-        return self._time(workdir, obs, repeats, SIMD_FLAGS if math == "simd" else ["-O2"])
+        return self._time(workdir, obs, repeats, SIMD_FLAGS if math == "simd" else ("-O2",))
 
     def floor_per_step(self, policy, obs: np.ndarray, repeats: int, workdir: Path) -> float:
         """ns per step of the same interface and loop with every expression replaced by a load and a
@@ -140,7 +143,7 @@ class CTarget(ExportTarget):
         (workdir / "fsp_policy.c").write_text(env.get_template("floor.c.j2").render(**ctx))
         return self._time(workdir, obs, repeats)
 
-    def _time(self, workdir: Path, obs: np.ndarray, repeats: int, optimise: list[str] | None = None) -> float:
+    def _time(self, workdir: Path, obs: np.ndarray, repeats: int, optimise: Sequence[str] = ("-O2",)) -> float:
         """Median ns per step of ``workdir/fsp_policy.c`` over ``obs``, by the C driver (gcc -O2 unless told)."""
         from ...emit import template_environment
 
@@ -150,7 +153,7 @@ class CTarget(ExportTarget):
             prefix=prefix, PREFIX=prefix.upper())
         (workdir / "bench_main.c").write_text(driver)
         exe = workdir / "bench"
-        run(["gcc", *STRICT_FLAGS, *(optimise or ["-O2"]), "-I", str(workdir), str(workdir / "bench_main.c"),
+        run(["gcc", *STRICT_FLAGS, *optimise, "-I", str(workdir), str(workdir / "bench_main.c"),
              str(workdir / f"{prefix}.c"), "-o", str(exe), "-lm"], "gcc bench driver")
         data = workdir / "obs.f32"
         obs.astype(np.float32).tofile(data)
