@@ -10,7 +10,8 @@ from fspgen.train import config_from_argv
 from fspgen.train.evaluator import EnvSpec, InlineBackend, JointEvaluator, ProcessBackend, Result, Task, run_task
 from fspgen.train.fsp.trainer import FSPTrainer
 from fspgen.train.objectives import FALL_COST_M, selection_score
-from fspgen.train.selection import pooled
+from fspgen.train.selection import AUDIT_STREAM, CONFIRM_STREAM, SCREEN_STREAM, Finalist, HeldOut, \
+    held_out_seeds, keep_finalist, pooled
 from fspgen.gaits import HIP, KNEE
 from fspgen.policy import Policy
 
@@ -147,7 +148,8 @@ def test_time_budget_polish_and_time_to_walk(tmp_path, cli):
     rows = list(csv.DictReader((out / "metrics.csv").open()))
     phases = [x["phase"] for x in rows]
     assert "search" in phases and "polish" in phases and phases.index("polish") > phases.index("search")
-    assert phases == sorted(phases, key=lambda p: p == "polish")  # polish only after the search
+    order = ["search", "polish", "audit"]
+    assert phases == sorted(phases, key=order.index) and phases.count("audit") <= 1  # polish after the search
     walls = [float(x["wall_seconds"]) for x in rows]
     assert walls == sorted(walls) and walls[-2] < 0.25 * 60 <= walls[-1] + 30
     assert "time budget of 0.25 min spent" in r.stdout
@@ -162,6 +164,70 @@ def test_time_budget_polish_and_time_to_walk(tmp_path, cli):
         assert expr[:3] == ["add"] * 3 and expr[-6::3] == ["mul", "mul"] and expr[-4::3] == ["s1", "s2"]
     assert len(polish["feedback"]["biases"]) == 2 and polish["feedback"]["inputs"] == [1, 2]
     assert state["polish_moments"]["count"] > 0  # the feedback is searched on normalised inputs
+
+
+AUDITED = [*BASE, "--seed", "1", "--time-budget", "600", "--polish-fraction", "0.5", "--polish-steps", "3",
+           "--validate-every", "1", "--polish-confirm-episodes", "2", "--audit-episodes", "3"]
+
+
+def test_polish_ends_with_an_audit_on_fresh_terrains(tmp_path, cli):
+    """The polish's best confirmed candidates run on terrains no choice has seen; the pick is the best over
+    all its held-out episodes (screen, confirmation, audit), and policy.json says so, reproducibly."""
+    out = tmp_path / "run"
+    r = cli("train", *AUDITED, "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    assert "audit of" in r.stdout and "fresh episodes" in r.stdout
+    rows = list(csv.DictReader((out / "metrics.csv").open()))
+    assert [x["phase"] for x in rows][-1] == "audit"
+    policy = Policy.load(out / "policy.json")
+    audit = policy.meta["audit"]
+    assert audit["episodes"] == 3 and 1 <= audit["finalists"] <= 4 == len(audit["scores_before"]) + 4 - audit["finalists"]
+    k = audit["chosen"]
+    assert audit["scores_after"][k] == max(audit["scores_after"])
+    screen, confirm, fresh = (held_out_seeds(1, stream, n) for stream, n in
+                              ((SCREEN_STREAM, 1), (CONFIRM_STREAM, 2), (AUDIT_STREAM, 3)))
+    assert not set(fresh) & (set(screen) | set(confirm))
+    again = JointEvaluator(EnvSpec(2, policy.period, policy.torque_cost), screen + confirm + fresh, max_steps=1000,
+                           stall_steps=30)
+    [res] = again.results([policy.expressions], [list(policy.phases)])
+    assert policy.meta["validation_episodes"] == 6
+    assert (res.distance, res.falls) == pytest.approx((policy.meta["validation_distance"],
+                                                       policy.meta["validation_falls"]), rel=1e-9, abs=1e-12)
+    assert selection_score([res], "walk", 200.0)[0] == pytest.approx(audit["scores_after"][k], abs=1e-3)
+    r = cli("train", *AUDITED, "--resume", "-o", str(out))  # an audited run is over: nothing is re-judged
+    assert r.returncode == 0 and "audited" in r.stdout
+    assert len(list(csv.DictReader((out / "metrics.csv").open()))) == len(rows)
+
+
+def test_the_audit_unseats_a_lucky_record():
+    """A finalist whose record came from luck (here: a policy that does nothing, credited with 60 m) loses
+    to the 2-leg zoo gait on the audit's fresh terrains, though its record scored higher."""
+    from pathlib import Path
+
+    gait = Policy.load(Path(__file__).parent.parent / "exports" / "fsp-dimx-legs2" / "policy.json")
+    held = HeldOut(EnvSpec(2, gait.period, gait.torque_cost), seed=0, episodes=1, confirm=0, stall_steps=0,
+                   kind="walk", fall_cost=200.0)
+    walker = JointEvaluator(held.screen.env, (123,), max_steps=1000, stall_steps=0).results(
+        [gait.expressions], [list(gait.phases)])[0]
+    lucky = Finalist([["0.0"], ["0.0"]], list(gait.phases), 60.0, Result(0.0, 60.0, 0, 0.0), 1, {})
+    honest = Finalist(gait.expressions, list(gait.phases), float(selection_score([walker], "walk", 200.0)[0]),
+                      walker, 1, {})
+    assert lucky.score > honest.score
+    (s_lucky, r_lucky, n), (s_honest, _, _) = held.audit([lucky, honest], 4)
+    assert n == 5 and r_lucky.distance < 20.0  # pooled with 4 fresh episodes in which it does not walk
+    assert s_honest > s_lucky
+
+
+def test_finalists_keep_the_best_few_distinct():
+    def f(name, score):
+        return Finalist([[name]], None, score, Result(0.0, score, 0), 8)
+
+    key = lambda x: x.expressions[0][0]  # noqa: E731
+    kept: list = []
+    for entry in [f("a", 1.0), f("b", 3.0), f("a", 2.0), f("c", 0.5), f("b", 2.5), f("d", 4.0)]:
+        kept = keep_finalist(kept, entry, 3, key)
+    assert [(key(x), x.score) for x in kept] == [("d", 4.0), ("b", 3.0), ("a", 2.0)]
+    assert Finalist.from_state(json.loads(json.dumps(kept[0].state()))) == kept[0]
 
 
 def test_target_distance_stops_the_run(tmp_path, cli):

@@ -7,11 +7,18 @@ episodes passes 8 seeds without a fall 43 % of the time (0.9⁸). So a candidate
 the best on the first ``episodes`` seeds is *confirmed* on ``confirm`` more, and is judged by all
 of them together; the best policy's score is always such a confirmed score. The screen stays cheap
 (most candidates stop there); the confirmation costs full episodes only for would-be winners.
+
+Confirmation shrinks the curse without ending it: FSP's polish confirms dozens of near-identical ARS
+iterates on the same 64 terrains, and the luckiest wins (a 2-leg pick fell in 1 of its 64 held-out
+episodes and in 16 of 100 evaluation ones; session 11). So the polish ends with an *audit*
+(``audit``): its few best confirmed candidates (``Finalists``) run on fresh terrains no choice has
+seen, and the best over all of its held-out episodes is the policy the user gets.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -19,8 +26,9 @@ from ..spec import MAX_EPISODE_STEPS
 from .evaluator import Backend, EnvSpec, JointEvaluator, Result
 from .objectives import FALL_COST_M, selection_score
 
-SCREEN_STREAM, CONFIRM_STREAM = 1, 4
-"""SeedSequence streams ``[seed, stream]`` of the screen and confirmation terrains (training uses 0, ARS 2)."""
+SCREEN_STREAM, CONFIRM_STREAM, AUDIT_STREAM = 1, 4, 5
+"""SeedSequence streams ``[seed, stream]`` of the screen, confirmation and audit terrains (training uses 0, ARS 2
+and 3)."""
 
 
 def held_out_seeds(seed: int, stream: int, n: int) -> tuple[int, ...]:
@@ -49,7 +57,7 @@ class HeldOut:
                                      stall_steps=stall_steps)
         self.confirmer = self._confirmer(confirm)
         self.confirmed = 0
-        self.retired_steps = 0  # env steps of a confirmer that reconfigure replaced
+        self.retired_steps = 0  # env steps of a confirmer that reconfigure replaced, and of audits
 
     def _confirmer(self, n: int) -> JointEvaluator:
         return JointEvaluator(self.screen.env, held_out_seeds(self.seed, CONFIRM_STREAM, n), max_steps=MAX_EPISODE_STEPS,
@@ -79,21 +87,63 @@ class HeldOut:
     def env_steps(self) -> int:
         return self.screen.env_steps + self.confirmer.env_steps + self.retired_steps
 
-    def judge(self, policies: Sequence, phases: Sequence, bar: float) -> tuple[np.ndarray, list[Result]]:
-        """Selection scores and Results of ``policies``; every one that screens above ``bar`` (the best's
-        score) is confirmed, and its score and Result are those of all its held-out episodes."""
+    def judge(self, policies: Sequence, phases: Sequence, bar: float) -> tuple[np.ndarray, list[Result], list[bool]]:
+        """Selection scores and Results of ``policies``, and which were confirmed: every one that screens
+        above ``bar`` (the best's score), whose score and Result are then those of all its held-out episodes."""
         results = self.screen.results(policies, phases)
         scores = selection_score(results, self.kind, self.fall_cost)
-        above = [i for i, s in enumerate(scores) if s > bar]
-        if self.confirm and above:
+        above = [i for i, s in enumerate(scores) if s > bar] if self.confirm else []
+        if above:
             more = self.confirmer.results([policies[i] for i in above], [phases[i] for i in above])
             self.confirmed += len(above)
             for i, extra in zip(above, more):
                 results[i] = pooled(results[i], self.episodes, extra, self.confirm)
             scores = selection_score(results, self.kind, self.fall_cost)
-        return scores, results
+        return scores, results, [i in above for i in range(len(policies))]
 
-    def judge_one(self, policy, phases, bar: float) -> tuple[float, Result]:
-        """``judge`` of a single policy: its selection score and Result."""
-        scores, results = self.judge([policy], [phases], bar)
-        return float(scores[0]), results[0]
+    def judge_one(self, policy, phases, bar: float) -> tuple[float, Result, bool]:
+        """``judge`` of a single policy: its selection score, Result, and whether it was confirmed."""
+        scores, results, confirmed = self.judge([policy], [phases], bar)
+        return float(scores[0]), results[0], confirmed[0]
+
+    def audit(self, finalists: "Sequence[Finalist]", episodes: int) -> list[tuple[float, Result, int]]:
+        """Per finalist: its score and Result over its held-out episodes and ``episodes`` fresh ones (the
+        audit stream, the same for every finalist), and how many episodes that is."""
+        ev = JointEvaluator(self.screen.env, held_out_seeds(self.seed, AUDIT_STREAM, episodes),
+                            max_steps=MAX_EPISODE_STEPS, stall_steps=self.stall_steps, backend=self.screen.backend)
+        fresh = ev.results([f.expressions for f in finalists], [f.phases for f in finalists])
+        self.retired_steps += ev.env_steps
+        out = []
+        for f, extra in zip(finalists, fresh):
+            result = pooled(f.result, f.episodes, extra, episodes)
+            out.append((float(selection_score([result], self.kind, self.fall_cost)[0]), result, f.episodes + episodes))
+        return out
+
+
+@dataclass
+class Finalist:
+    """A confirmed candidate the audit may pick: its policy, what it scored on ``episodes`` held-out
+    episodes, and what its trainer needs to make it the best (``info``, JSON-safe)."""
+
+    expressions: list
+    phases: list | None
+    score: float
+    result: Result
+    episodes: int
+    info: dict = field(default_factory=dict)
+
+    def state(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_state(cls, state: dict) -> "Finalist":
+        r = state["result"]
+        return cls(**{**state, "result": Result(**{**r, "moments": tuple(r.get("moments", ()))})})
+
+
+def keep_finalist(finalists: list[Finalist], entry: Finalist, k: int, key) -> list[Finalist]:
+    """The ``k`` best of ``finalists`` and ``entry`` by score, one per ``key`` (the better one)."""
+    mine = key(entry)
+    if any(key(f) == mine and f.score >= entry.score for f in finalists):
+        return finalists
+    return sorted([f for f in finalists if key(f) != mine] + [entry], key=lambda f: -f.score)[:k]

@@ -10,7 +10,7 @@ from ...errors import FspgenError
 from ...spec import DEFAULT_PERIOD, TORQUE_COSTS
 from ...symbolic.tokens import parse_input
 from ..config import TrainConfig, at_least, option
-from ..objectives import CONFIRM_EPISODES, CONFIRM_HELP, POLISH_CONFIRM_EPISODES, SELECTION_FALL_COST_M, FIT_OBJECTIVES, OBJECTIVES
+from ..objectives import AUDIT_EPISODES, AUDIT_FINALISTS, CONFIRM_EPISODES, CONFIRM_HELP, POLISH_CONFIRM_EPISODES, SELECTION_FALL_COST_M, FIT_OBJECTIVES, OBJECTIVES
 
 
 @dataclass
@@ -40,6 +40,11 @@ class FSPConfig(TrainConfig):
                               "falling episode counts as minus this many metres (the search's: 50), so the policy a "
                               "user gets does not fall", fixed=True,
                               metavar="METRES")
+    audit_finalists: int = option(AUDIT_FINALISTS, "the polish ends with an audit: its this many best confirmed "
+                                  "candidates run --audit-episodes fresh episodes each, and the best over all their "
+                                  "held-out episodes is kept (0: none; see train/selection.py)", fixed=True)
+    audit_episodes: int = option(AUDIT_EPISODES, "fresh episodes per finalist in the audit (fewer when the audit "
+                                 "would take more than a tenth of --time-budget)", fixed=True)
     validate_top: int = option(2, "batch leaders validated per iteration", fixed=True)
     epsilon: float = option(0.1, "risk-seeking quantile")
     entropy_weight: float = option(0.01, "beta")
@@ -94,7 +99,8 @@ class FSPConfig(TrainConfig):
         at_least(self, 1, "iterations", "batch_size", "episodes", "episode_steps", "hidden", "min_len", "max_len",
                  "period", "validate_top", "fit_steps", "fit_directions", "fit_keep", "fit_episodes",
                  "validate_every", "polish_structures")
-        at_least(self, 0, "validate_episodes", "confirm_episodes", "polish_confirm_episodes", "fit_top", "polish_steps", "stall_steps", "pq_size")
+        at_least(self, 0, "validate_episodes", "confirm_episodes", "polish_confirm_episodes", "fit_top", "polish_steps", "stall_steps", "pq_size",
+                 "audit_finalists", "audit_episodes")
         if self.fit_keep > self.fit_directions:
             raise FspgenError(f"--fit-keep {self.fit_keep} exceeds --fit-directions {self.fit_directions}")
         if not (self.fall_cost >= 0 and math.isfinite(self.fall_cost)):

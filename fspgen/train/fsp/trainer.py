@@ -30,7 +30,9 @@ during the search, and validated like any other. The generator is trained on the
 learns which shapes fit well (as DSO does with its constant optimiser). With ``--polish-feedback``
 the polish also adds a zero-started linear law over the chosen inputs (``all``: every one) to each
 expression and searches its weights on inputs normalised by their running mean and spread (ARS V2),
-folded into plain numbers in every candidate and in policy.json.
+folded into plain numbers in every candidate and in policy.json. The polish ends with an audit
+(``--audit-finalists``, train/selection.py): its best few confirmed candidates run on fresh terrains,
+and the best over all their held-out episodes is the policy the user gets.
 
 The run directory holds metrics.csv (one row per iteration), policy.json (best
 so far, rewritten whenever it improves), and checkpoint.pt (everything needed to
@@ -59,8 +61,8 @@ from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
 from ..evaluator import EnvSpec, JointEvaluator, Result, cache_from_json, cache_to_json, make_backend
 from ..fitting import ARSConfig, ARSFitter, Feedback, RunningMoments, parametrize, with_feedback
 from ..generator import GeneratorConfig, PolicyGenerator
-from ..objectives import FALL_COST_M, objective, selection_score
-from ..selection import HeldOut
+from ..objectives import AUDIT_SHARE, FALL_COST_M, objective, selection_score
+from ..selection import Finalist, HeldOut, keep_finalist
 from ..priors import input_prior
 from ..queue import PriorityQueue
 from .config import FSPConfig
@@ -128,6 +130,9 @@ class FSPTrainer(Trainer):
         self.finished: str | None = None      # why the run is over, once it is
         self.fit_env_steps = 0
         self.polish_steps = 0
+        self.finalists: list[Finalist] = []   # the polish's best confirmed candidates: the audit's field
+        self.polish_seconds, self.polish_env_steps = 0.0, 0  # what a polish step costs: sizes the audit
+        self.audit: dict | None = None        # the audit's record, once it ran
 
     def searched_expressions(self, n_out: int) -> int:
         """How many expressions the generator samples at once: all of them (DSP: one)."""
@@ -259,7 +264,7 @@ class FSPTrainer(Trainer):
             for _ in range(a.fit_steps):
                 fitter.step(score)
             policy = fitter.policy()
-            val_score, held_out = self.held_out.judge_one(policy, phases[i], self._bar())
+            val_score, held_out, _ = self.held_out.judge_one(policy, phases[i], self._bar())
             S[i] = max(S[i], val_score)
             best_distance = max(best_distance or -np.inf, held_out.distance)
             self._offer(policy, phases[i], names[i], fitter, val_score, held_out)
@@ -303,6 +308,13 @@ class FSPTrainer(Trainer):
         best = self.best
         if best is None:
             return
+        if "validation_score" in best:
+            self._keep_finalist(best["expressions"], best["phases"], best["validation_score"],
+                                Result(best["validation_return"], best["validation_distance"], 0,
+                                       best.get("validation_falls", 0.0)),
+                                best.get("validation_episodes", self.config.validate_episodes + self.config.confirm_episodes),
+                                {"pattern": best["pattern"], "fit": best.get("fit"), "iteration": best["iteration"],
+                                 "score": best["score"], "return": best["return"], "distance": best["distance"]})
         trials = [best] + [c for c in self.contenders
                            if self._key(c["expressions"], c["phases"]) != self._key(best["expressions"], best["phases"])]
         self.polish_runs = []
@@ -364,10 +376,18 @@ class FSPTrainer(Trainer):
         validated, distance = 0, ""
         if self.polish_steps % a.validate_every == 0:
             policy = fitter.policy()
-            val_score, held_out = self.held_out.judge_one(policy, run["phases"], self._bar())
+            val_score, held_out, confirmed = self.held_out.judge_one(policy, run["phases"], self._bar())
             run["score"] = max(run["score"], float(val_score))
             self._offer(policy, run["phases"], run["pattern"], fitter, val_score, held_out)
+            if confirmed:
+                self._keep_finalist(policy, run["phases"], val_score, held_out,
+                                    self.held_out.episodes + self.held_out.confirm,
+                                    {"pattern": run["pattern"], "iteration": self.iteration, "score": float(val_score),
+                                     "return": held_out.ret, "distance": held_out.distance,
+                                     "fit": {"template": fitter.template, "theta": fitter.numbers().tolist()}})
             validated, distance = 1, held_out.distance
+        self.polish_seconds += time.perf_counter() - t0
+        self.polish_env_steps += self.fit_env_steps + self.held_out.env_steps - steps0
         best = self.best
         return {"iteration": self.iteration, "best_return": best["return"], "best_distance": best["distance"],
                 "best_validation_return": best.get("validation_return", ""),
@@ -378,6 +398,75 @@ class FSPTrainer(Trainer):
                 "env_steps": self.fit_env_steps + self.held_out.env_steps - steps0, "cache_hits": 0,
                 "phase_pattern": best["pattern"], "phase": "polish", "fitted": 1,
                 "fit_validation_distance": distance, "confirmed": self.held_out.confirmed}
+
+    # -- the audit ---------------------------------------------------------------------------------
+    def _keep_finalist(self, expressions, phases, score: float, result: Result, episodes: int, info: dict) -> None:
+        if self.config.audit_finalists:
+            entry = Finalist(expressions, phases, float(score), result, int(episodes), info)
+            self.finalists = keep_finalist(self.finalists, entry, self.config.audit_finalists,
+                                           lambda f: self._key(f.expressions, f.phases))
+
+    def audit_episodes(self) -> int:
+        """Fresh episodes per finalist: ``--audit-episodes``, fewer where that many full-length episodes
+        of every finalist would take more than ``AUDIT_SHARE`` of the budget at the polish's measured pace."""
+        c = self.config
+        if not c.audit_finalists or not self.polish_env_steps:
+            return c.audit_episodes if c.audit_finalists else 0
+        per_episode = c.audit_finalists * MAX_EPISODE_STEPS * self.polish_seconds / self.polish_env_steps
+        return min(c.audit_episodes, int(AUDIT_SHARE * c.time_budget * 60 / per_episode))
+
+    def _audit_due(self) -> bool:
+        """Whether the polish is over: its steps are spent, or what is left of the budget is the audit's."""
+        c = self.config
+        if (c.polish_steps and self.polish_steps >= c.polish_steps) or super().out_of_time():
+            return True
+        if not self.polish_env_steps:
+            return False
+        reserve = (len(self.finalists) or 1) * self.audit_episodes() * MAX_EPISODE_STEPS \
+            * self.polish_seconds / self.polish_env_steps
+        return self.wall + reserve >= c.time_budget * 60
+
+    def out_of_time(self) -> bool:
+        """The budget is spent, unless the polish's audit is still to run (it is sized to fit what is left)."""
+        audit_pending = self.phase == "polish" and self.finalists and self.finished is None
+        return super().out_of_time() and not audit_pending
+
+    def audit_step(self) -> dict | None:
+        """Run the finalists on fresh terrains; the best over all their held-out episodes becomes the best.
+        Ends the run (a row, or None when there was nothing to audit)."""
+        t0 = time.perf_counter()
+        steps0 = self.held_out.env_steps
+        n = self.audit_episodes()
+        c = self.config
+        ended = f"polish done ({self.polish_steps} steps)" if c.polish_steps and self.polish_steps >= c.polish_steps \
+            else f"time budget of {c.time_budget:g} min spent"
+        if not self.finalists or n == 0:
+            why = ("no confirmed candidate" if c.audit_finalists else "--audit-finalists 0") if not self.finalists \
+                else "no time left for it"
+            self.finished = f"{ended} (no audit: {why})"
+            return None
+        judged = self.held_out.audit(self.finalists, n)
+        k = int(np.argmax([score for score, _, _ in judged]))
+        f, (score, result, episodes) = self.finalists[k], judged[k]
+        self.audit = {"finalists": len(self.finalists), "episodes": n, "chosen": k,
+                      "scores_before": [round(x.score, 3) for x in self.finalists],
+                      "scores_after": [round(j[0], 3) for j in judged],
+                      "distances_after": [round(j[1].distance, 3) for j in judged],
+                      "falls_after": [round(j[1].falls, 4) for j in judged]}
+        info = f.info
+        self._set_best(f.expressions, f.phases, info["pattern"], info["score"], info["return"], info["distance"],
+                       score, result, episodes=episodes, iteration=info["iteration"], fit=info.get("fit"))
+        self.finished = f"{ended}; audit of {len(self.finalists)} finalists on {n} fresh episodes kept #{k + 1}"
+        best = self.best
+        return {"iteration": self.iteration, "best_return": best["return"], "best_distance": best["distance"],
+                "best_validation_return": best["validation_return"],
+                "best_validation_distance": best["validation_distance"], "validated": len(self.finalists),
+                "best_score": best["score"], "best_validation_score": best["validation_score"],
+                "batch_best_return": "", "batch_mean_return": "", "batch_mean_distance": "", "quantile_return": "",
+                "entropy": "", "loss": "", "seconds": time.perf_counter() - t0,
+                "env_steps": self.held_out.env_steps - steps0, "cache_hits": 0, "phase_pattern": best["pattern"],
+                "phase": "audit", "fitted": "", "fit_validation_distance": result.distance,
+                "confirmed": self.held_out.confirmed}
 
     def _select(self, tokens: list, phases: list, names: list[str], S: np.ndarray, R: np.ndarray,
                 D: np.ndarray) -> int:
@@ -402,7 +491,7 @@ class FSPTrainer(Trainer):
                 chosen.append(i)
         if not chosen:
             return 0
-        VS, held_out = self.held_out.judge([tokens[i] for i in chosen], [phases[i] for i in chosen], self._bar())
+        VS, held_out, _ = self.held_out.judge([tokens[i] for i in chosen], [phases[i] for i in chosen], self._bar())
         self.validated_train_scores.extend(float(S[i]) for i in chosen)
         for k, i in enumerate(chosen):
             self._remember(tokens[i], phases[i], names[i], float(VS[k]))
@@ -416,14 +505,18 @@ class FSPTrainer(Trainer):
         """The held-out score a candidate must beat to become the best."""
         return self.best.get("validation_score", -np.inf) if self.best else -np.inf
 
-    def _set_best(self, tokens, phases, name, score, ret, dist, val_score=None, val: Result | None = None) -> None:
+    def _set_best(self, tokens, phases, name, score, ret, dist, val_score=None, val: Result | None = None,
+                  episodes: int | None = None, iteration: int | None = None, fit: dict | None = None) -> None:
+        """Make this the best policy (and write policy.json). ``episodes``: how many held-out episodes ``val``
+        pools (by default every best was confirmed, as it beat the bar: the screen's and the confirmation's)."""
         self.best = {"score": float(score), "return": float(ret), "distance": float(dist), "expressions": tokens,
-                     "phases": phases, "iteration": self.iteration, "pattern": name}
+                     "phases": phases, "iteration": self.iteration if iteration is None else iteration, "pattern": name}
         if val is not None:
-            # every best was confirmed (it beat the bar), so it was judged on the screen and the confirmation
             self.best |= {"validation_score": float(val_score), "validation_return": float(val.ret),
                           "validation_distance": float(val.distance), "validation_falls": float(val.falls),
-                          "validation_episodes": self.held_out.episodes + self.held_out.confirm}
+                          "validation_episodes": episodes or self.held_out.episodes + self.held_out.confirm}
+        if fit is not None:
+            self.best["fit"] = fit
         self.save_policy()
 
     # -- persistence ------------------------------------------------------------------------------
@@ -435,7 +528,7 @@ class FSPTrainer(Trainer):
                 "validation_return": best.get("validation_return"),
                 "validation_distance": best.get("validation_distance"), "validation_falls": best.get("validation_falls"),
                 "validation_episodes": best.get("validation_episodes", a.validate_episodes), "objective": a.objective,
-                "fitted": "fit" in best, "phase": self.phase, "wall_seconds": round(self.wall, 1),
+                "fitted": "fit" in best, "phase": self.phase, "audit": self.audit, "wall_seconds": round(self.wall, 1),
                 "time_to_walk_seconds": self.walked_at,
                 "fspgen_version": __version__,
                 "args": a.settings()}
@@ -460,6 +553,8 @@ class FSPTrainer(Trainer):
                  "contenders": self.contenders,
                  "polish_runs": [dict(r, fitter=r["fitter"].state()) for r in self.polish_runs],
                  "polish_steps": self.polish_steps, "polish_moments": self.polish_moments.state(),
+                 "finalists": [f.state() for f in self.finalists], "audit": self.audit,
+                 "polish_seconds": self.polish_seconds, "polish_env_steps": self.polish_env_steps,
                  "rows_written": self.rows_written,
                  "queue": self.queue.state(), "extra": self.extra_state()}
         tmp = self.dir / (CHECKPOINT + ".tmp")
@@ -517,6 +612,12 @@ class FSPTrainer(Trainer):
         self.polish_steps = state["polish_steps"]
         if "polish_moments" in state:
             self.polish_moments = RunningMoments.from_state(state["polish_moments"])
+        self.finalists = [Finalist.from_state(f) for f in state.get("finalists", [])]
+        self.audit = state.get("audit")
+        if self.audit is not None:
+            self.finished = "polish done (audited: a longer polish would judge on terrains the audit has seen)"
+        self.polish_seconds = float(state.get("polish_seconds", 0.0))
+        self.polish_env_steps = int(state.get("polish_env_steps", 0))
         self.rows_written = int(state["rows_written"])
         self.queue.restore(state.get("queue", []))
 
@@ -539,7 +640,7 @@ class FSPTrainer(Trainer):
                     self.start_polish()
                 return None
             return self.step()
-        return self.polish_step()
+        return self.audit_step() if self._audit_due() else self.polish_step()
 
     def done(self) -> str | None:
         c, best = self.config, self.best
@@ -547,8 +648,7 @@ class FSPTrainer(Trainer):
             return self.finished
         if c.target_distance is not None and best and best.get("validation_distance", -np.inf) >= c.target_distance:
             return f"held-out distance {best['validation_distance']:.2f} m reached --target-distance {c.target_distance:g}"
-        if self.phase == "polish" and (not self.polish_runs or
-                                       (c.polish_steps and self.polish_steps >= c.polish_steps)):
+        if self.phase == "polish" and not self.polish_runs:
             return "polish done"
         return None
 
@@ -560,5 +660,10 @@ class FSPTrainer(Trainer):
                 f"{best['validation_distance']:.2f} m, falls {best.get('validation_falls', 0.0):.0%}, "
                 f"return {best['validation_return']:.1f}" if "validation_return" in best else
                 f"training episodes: distance {best['distance']:.2f} m")
-        return [f"{self.iteration} search iterations, {self.polish_steps} polish steps",
-                f"best: {held} -> {self.dir / 'policy.json'}"]
+        lines = [f"{self.iteration} search iterations, {self.polish_steps} polish steps"]
+        if self.audit:
+            a = self.audit
+            lines.append(f"audit: {a['finalists']} finalists on {a['episodes']} fresh episodes each; kept #{a['chosen'] + 1} "
+                         f"(held-out scores before {', '.join(f'{x:.1f}' for x in a['scores_before'])}; "
+                         f"after {', '.join(f'{x:.1f}' for x in a['scores_after'])})")
+        return lines + [f"best: {held} -> {self.dir / 'policy.json'}"]

@@ -128,7 +128,7 @@ class LinearTrainer(Trainer):
         if self.iteration % c.validate_every == 0 or self.best is None:
             policy = self.fitter.policy()
             bar = self.best["validation_score"] if self.best else -np.inf
-            score, held = self.held_out.judge_one(policy, self.phases, bar)
+            score, held, _ = self.held_out.judge_one(policy, self.phases, bar)
             validated = 1
             if self.best is None or score > self.best["validation_score"]:
                 self.best = {"expressions": policy, "validation_score": score, "validation_return": held.ret,
