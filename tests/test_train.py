@@ -194,9 +194,17 @@ def test_polish_ends_with_an_audit_on_fresh_terrains(tmp_path, cli):
     assert (res.distance, res.falls) == pytest.approx((policy.meta["validation_distance"],
                                                        policy.meta["validation_falls"]), rel=1e-9, abs=1e-12)
     assert selection_score([res], "walk", 200.0)[0] == pytest.approx(audit["scores_after"][k], abs=1e-3)
-    r = cli("train", *AUDITED, "--resume", "-o", str(out))  # an audited run is over: nothing is re-judged
-    assert r.returncode == 0 and "audited" in r.stdout
+    r = cli("train", *AUDITED, "--resume", "-o", str(out))  # nothing new to judge: no second audit
+    assert r.returncode == 0 and "audited" in r.stdout, r.stdout
     assert len(list(csv.DictReader((out / "metrics.csv").open()))) == len(rows)
+    # a longer polish is audited again, on the stream's next terrains, against the pick (its record kept)
+    r = cli("train", *AUDITED, "--polish-steps", "5", "--resume", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    more = list(csv.DictReader((out / "metrics.csv").open()))
+    assert [x["phase"] for x in more[len(rows):]] == ["polish", "polish", "audit"]
+    second = Policy.load(out / "policy.json").meta
+    assert second["audit"]["first_seed"] == 3 and second["audit"]["episodes"] == 3
+    assert second["validation_episodes"] in (6, 9)  # a new candidate's 3 + 3, or the first pick's 6 + 3
 
 
 def test_the_audit_unseats_a_lucky_record():

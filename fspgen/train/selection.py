@@ -106,10 +106,10 @@ class HeldOut:
         scores, results, confirmed = self.judge([policy], [phases], bar)
         return float(scores[0]), results[0], confirmed[0]
 
-    def audit(self, finalists: "Sequence[Finalist]", episodes: int) -> list[tuple[float, Result, int]]:
+    def audit(self, finalists: "Sequence[Finalist]", episodes: int, offset: int = 0) -> list[tuple[float, Result, int]]:
         """Per finalist: its score and Result over its held-out episodes and ``episodes`` fresh ones (the
-        audit stream, the same for every finalist), and how many episodes that is."""
-        ev = JointEvaluator(self.screen.env, held_out_seeds(self.seed, AUDIT_STREAM, episodes),
+        audit stream from its ``offset``-th seed on, the same for every finalist), and how many episodes that is."""
+        ev = JointEvaluator(self.screen.env, held_out_seeds(self.seed, AUDIT_STREAM, offset + episodes)[offset:],
                             max_steps=MAX_EPISODE_STEPS, stall_steps=self.stall_steps, backend=self.screen.backend)
         fresh = ev.results([f.expressions for f in finalists], [f.phases for f in finalists])
         self.retired_steps += ev.env_steps

@@ -132,7 +132,9 @@ class FSPTrainer(Trainer):
         self.polish_steps = 0
         self.finalists: list[Finalist] = []   # the polish's best confirmed candidates: the audit's field
         self.polish_seconds, self.polish_env_steps = 0.0, 0  # what a polish step costs: sizes the audit
-        self.audit: dict | None = None        # the audit's record, once it ran
+        self.audit: dict | None = None        # the last audit's record, once one ran
+        self.audit_seeds_used = 0             # audit terrains judged on so far: the next audit starts after them
+        self.audited_at_step = -1             # polish_steps when the last audit ran
 
     def searched_expressions(self, n_out: int) -> int:
         """How many expressions the generator samples at once: all of them (DSP: one)."""
@@ -428,7 +430,8 @@ class FSPTrainer(Trainer):
 
     def out_of_time(self) -> bool:
         """The budget is spent, unless the polish's audit is still to run (it is sized to fit what is left)."""
-        audit_pending = self.phase == "polish" and self.finalists and self.finished is None
+        audit_pending = self.phase == "polish" and self.finalists and self.finished is None \
+            and self.polish_steps > self.audited_at_step
         return super().out_of_time() and not audit_pending
 
     def audit_step(self) -> dict | None:
@@ -440,15 +443,18 @@ class FSPTrainer(Trainer):
         c = self.config
         ended = f"polish done ({self.polish_steps} steps)" if c.polish_steps and self.polish_steps >= c.polish_steps \
             else f"time budget of {c.time_budget:g} min spent"
+        if self.polish_steps <= self.audited_at_step:  # a resumed run with nothing new to judge
+            self.finished = f"{ended}, audited"
+            return None
         if not self.finalists or n == 0:
             why = ("no confirmed candidate" if c.audit_finalists else "--audit-finalists 0") if not self.finalists \
                 else "no time left for it"
             self.finished = f"{ended} (no audit: {why})"
             return None
-        judged = self.held_out.audit(self.finalists, n)
+        judged = self.held_out.audit(self.finalists, n, offset=self.audit_seeds_used)
         k = int(np.argmax([score for score, _, _ in judged]))
         f, (score, result, episodes) = self.finalists[k], judged[k]
-        self.audit = {"finalists": len(self.finalists), "episodes": n, "chosen": k,
+        self.audit = {"finalists": len(self.finalists), "episodes": n, "first_seed": self.audit_seeds_used, "chosen": k,
                       "scores_before": [round(x.score, 3) for x in self.finalists],
                       "scores_after": [round(j[0], 3) for j in judged],
                       "distances_after": [round(j[1].distance, 3) for j in judged],
@@ -456,6 +462,11 @@ class FSPTrainer(Trainer):
         info = f.info
         self._set_best(f.expressions, f.phases, info["pattern"], info["score"], info["return"], info["distance"],
                        score, result, episodes=episodes, iteration=info["iteration"], fit=info.get("fit"))
+        # the audit's terrains are seen now: a longer polish (--resume, a larger budget) is audited on the next ones,
+        # against the pick, whose record includes these
+        self.audit_seeds_used += n
+        self.audited_at_step = self.polish_steps
+        self.finalists = [Finalist(f.expressions, f.phases, score, result, episodes, info)]
         self.finished = f"{ended}; audit of {len(self.finalists)} finalists on {n} fresh episodes kept #{k + 1}"
         best = self.best
         return {"iteration": self.iteration, "best_return": best["return"], "best_distance": best["distance"],
@@ -554,6 +565,7 @@ class FSPTrainer(Trainer):
                  "polish_runs": [dict(r, fitter=r["fitter"].state()) for r in self.polish_runs],
                  "polish_steps": self.polish_steps, "polish_moments": self.polish_moments.state(),
                  "finalists": [f.state() for f in self.finalists], "audit": self.audit,
+                 "audit_seeds_used": self.audit_seeds_used, "audited_at_step": self.audited_at_step,
                  "polish_seconds": self.polish_seconds, "polish_env_steps": self.polish_env_steps,
                  "rows_written": self.rows_written,
                  "queue": self.queue.state(), "extra": self.extra_state()}
@@ -614,8 +626,8 @@ class FSPTrainer(Trainer):
             self.polish_moments = RunningMoments.from_state(state["polish_moments"])
         self.finalists = [Finalist.from_state(f) for f in state.get("finalists", [])]
         self.audit = state.get("audit")
-        if self.audit is not None:
-            self.finished = "polish done (audited: a longer polish would judge on terrains the audit has seen)"
+        self.audit_seeds_used = int(state.get("audit_seeds_used", 0))
+        self.audited_at_step = int(state.get("audited_at_step", -1))
         self.polish_seconds = float(state.get("polish_seconds", 0.0))
         self.polish_env_steps = int(state.get("polish_env_steps", 0))
         self.rows_written = int(state["rows_written"])
