@@ -311,12 +311,7 @@ class FSPTrainer(Trainer):
         if best is None:
             return
         if "validation_score" in best:
-            self._keep_finalist(best["expressions"], best["phases"], best["validation_score"],
-                                Result(best["validation_return"], best["validation_distance"], 0,
-                                       best.get("validation_falls", 0.0)),
-                                best.get("validation_episodes", self.config.validate_episodes + self.config.confirm_episodes),
-                                {"pattern": best["pattern"], "fit": best.get("fit"), "iteration": best["iteration"],
-                                 "score": best["score"], "return": best["return"], "distance": best["distance"]})
+            self._keep_finalist(self._best_finalist())
         trials = [best] + [c for c in self.contenders
                            if self._key(c["expressions"], c["phases"]) != self._key(best["expressions"], best["phases"])]
         self.polish_runs = []
@@ -382,11 +377,11 @@ class FSPTrainer(Trainer):
             run["score"] = max(run["score"], float(val_score))
             self._offer(policy, run["phases"], run["pattern"], fitter, val_score, held_out)
             if confirmed:
-                self._keep_finalist(policy, run["phases"], val_score, held_out,
-                                    self.held_out.episodes + self.held_out.confirm,
-                                    {"pattern": run["pattern"], "iteration": self.iteration, "score": float(val_score),
-                                     "return": held_out.ret, "distance": held_out.distance,
-                                     "fit": {"template": fitter.template, "theta": fitter.numbers().tolist()}})
+                self._keep_finalist(Finalist(
+                    policy, run["phases"], float(val_score), held_out, self.held_out.episodes + self.held_out.confirm,
+                    {"pattern": run["pattern"], "iteration": self.iteration, "score": float(val_score),
+                     "return": held_out.ret, "distance": held_out.distance,
+                     "fit": {"template": fitter.template, "theta": fitter.numbers().tolist()}}))
             validated, distance = 1, held_out.distance
         self.polish_seconds += time.perf_counter() - t0
         self.polish_env_steps += self.fit_env_steps + self.held_out.env_steps - steps0
@@ -402,11 +397,19 @@ class FSPTrainer(Trainer):
                 "fit_validation_distance": distance, "confirmed": self.held_out.confirmed}
 
     # -- the audit ---------------------------------------------------------------------------------
-    def _keep_finalist(self, expressions, phases, score: float, result: Result, episodes: int, info: dict) -> None:
+    def _keep_finalist(self, entry: Finalist) -> None:
         if self.config.audit_finalists:
-            entry = Finalist(expressions, phases, float(score), result, int(episodes), info)
             self.finalists = keep_finalist(self.finalists, entry, self.config.audit_finalists,
                                            lambda f: self._key(f.expressions, f.phases))
+
+    def _best_finalist(self) -> Finalist:
+        """The best policy as a finalist, with its held-out record."""
+        b, c = self.best, self.config
+        return Finalist(b["expressions"], b["phases"], float(b["validation_score"]),
+                        Result(b["validation_return"], b["validation_distance"], 0, b.get("validation_falls", 0.0)),
+                        int(b.get("validation_episodes", c.validate_episodes + c.confirm_episodes)),
+                        {"pattern": b["pattern"], "fit": b.get("fit"), "iteration": b["iteration"], "score": b["score"],
+                         "return": b["return"], "distance": b["distance"]})
 
     def audit_episodes(self) -> int:
         """Fresh episodes per finalist: ``--audit-episodes``, fewer where that many full-length episodes
@@ -466,8 +469,8 @@ class FSPTrainer(Trainer):
         # against the pick, whose record includes these
         self.audit_seeds_used += n
         self.audited_at_step = self.polish_steps
-        self.finalists = [Finalist(f.expressions, f.phases, score, result, episodes, info)]
-        self.finished = f"{ended}; audit of {len(self.finalists)} finalists on {n} fresh episodes kept #{k + 1}"
+        self.finalists = [self._best_finalist()]
+        self.finished = f"{ended}; audit of {self.audit['finalists']} finalists on {n} fresh episodes kept #{k + 1}"
         best = self.best
         return {"iteration": self.iteration, "best_return": best["return"], "best_distance": best["distance"],
                 "best_validation_return": best["validation_return"],
@@ -628,6 +631,9 @@ class FSPTrainer(Trainer):
         self.audit = state.get("audit")
         self.audit_seeds_used = int(state.get("audit_seeds_used", 0))
         self.audited_at_step = int(state.get("audited_at_step", -1))
+        if self.audit is not None and "audit_seeds_used" not in state:  # audited before audits could follow audits
+            self.audit_seeds_used, self.audited_at_step = int(self.audit["episodes"]), self.polish_steps
+            self.finalists = [self._best_finalist()]
         self.polish_seconds = float(state.get("polish_seconds", 0.0))
         self.polish_env_steps = int(state.get("polish_env_steps", 0))
         self.rows_written = int(state["rows_written"])
