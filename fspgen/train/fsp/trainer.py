@@ -474,7 +474,7 @@ class FSPTrainer(Trainer):
         best = self.best
         return {"iteration": self.iteration, "best_return": best["return"], "best_distance": best["distance"],
                 "best_validation_return": best["validation_return"],
-                "best_validation_distance": best["validation_distance"], "validated": len(self.finalists),
+                "best_validation_distance": best["validation_distance"], "validated": self.audit["finalists"],
                 "best_score": best["score"], "best_validation_score": best["validation_score"],
                 "batch_best_return": "", "batch_mean_return": "", "batch_mean_distance": "", "quantile_return": "",
                 "entropy": "", "loss": "", "seconds": time.perf_counter() - t0,
