@@ -411,25 +411,30 @@ class FSPTrainer(Trainer):
                         {"pattern": b["pattern"], "fit": b.get("fit"), "iteration": b["iteration"], "score": b["score"],
                          "return": b["return"], "distance": b["distance"]})
 
+    def _episode_seconds(self) -> float | None:
+        """What one full-length episode costs at the polish's measured pace (None before its first step)."""
+        return MAX_EPISODE_STEPS * self.polish_seconds / self.polish_env_steps if self.polish_env_steps else None
+
+    def _polish_steps_spent(self) -> bool:
+        return bool(self.config.polish_steps) and self.polish_steps >= self.config.polish_steps
+
     def audit_episodes(self) -> int:
         """Fresh episodes per finalist: ``--audit-episodes``, fewer where that many full-length episodes
         of every finalist would take more than ``AUDIT_SHARE`` of the budget at the polish's measured pace."""
-        c = self.config
-        if not c.audit_finalists or not self.polish_env_steps:
+        c, episode = self.config, self._episode_seconds()
+        if not c.audit_finalists or episode is None:
             return c.audit_episodes if c.audit_finalists else 0
-        per_episode = c.audit_finalists * MAX_EPISODE_STEPS * self.polish_seconds / self.polish_env_steps
-        return min(c.audit_episodes, int(AUDIT_SHARE * c.time_budget * 60 / per_episode))
+        return min(c.audit_episodes, int(AUDIT_SHARE * c.time_budget * 60 / (c.audit_finalists * episode)))
 
     def _audit_due(self) -> bool:
         """Whether the polish is over: its steps are spent, or what is left of the budget is the audit's."""
-        c = self.config
-        if (c.polish_steps and self.polish_steps >= c.polish_steps) or super().out_of_time():
+        if self._polish_steps_spent() or super().out_of_time():
             return True
-        if not self.polish_env_steps:
+        episode = self._episode_seconds()
+        if episode is None:
             return False
-        reserve = (len(self.finalists) or 1) * self.audit_episodes() * MAX_EPISODE_STEPS \
-            * self.polish_seconds / self.polish_env_steps
-        return self.wall + reserve >= c.time_budget * 60
+        reserve = (len(self.finalists) or 1) * self.audit_episodes() * episode
+        return self.wall + reserve >= self.config.time_budget * 60
 
     def out_of_time(self) -> bool:
         """The budget is spent, unless the polish's audit is still to run (it is sized to fit what is left)."""
@@ -444,7 +449,7 @@ class FSPTrainer(Trainer):
         steps0 = self.held_out.env_steps
         n = self.audit_episodes()
         c = self.config
-        ended = f"polish done ({self.polish_steps} steps)" if c.polish_steps and self.polish_steps >= c.polish_steps \
+        ended = f"polish done ({self.polish_steps} steps)" if self._polish_steps_spent() \
             else f"time budget of {c.time_budget:g} min spent"
         if self.polish_steps <= self.audited_at_step:  # a resumed run with nothing new to judge
             self.finished = f"{ended}, audited"
