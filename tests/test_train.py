@@ -151,7 +151,10 @@ def test_time_budget_polish_and_time_to_walk(tmp_path, cli):
     order = ["search", "polish", "audit"]
     assert phases == sorted(phases, key=order.index) and phases.count("audit") <= 1  # polish after the search
     walls = [float(x["wall_seconds"]) for x in rows]
-    assert walls == sorted(walls) and walls[-2] < 0.25 * 60 <= walls[-1] + 30
+    assert walls == sorted(walls)
+    # the run ends at the budget: no training row starts past it (a pending audit still runs, sized to a tenth of it)
+    trained = [w for x, w in zip(rows, walls) if x["phase"] != "audit"]
+    assert trained[-2] < 0.25 * 60 <= trained[-1] + 30
     assert "time budget of 0.25 min spent" in r.stdout
     assert "time-to-walk" in r.stdout or "never reached 21.4 m" in r.stdout
     meta = Policy.load(out / "policy.json").meta

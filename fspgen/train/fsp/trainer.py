@@ -433,7 +433,8 @@ class FSPTrainer(Trainer):
         episode = self._episode_seconds()
         if episode is None:
             return False
-        reserve = (len(self.finalists) or 1) * self.audit_episodes() * episode
+        # the audit, and the next polish step, which would otherwise be the one to cross the budget
+        reserve = (len(self.finalists) or 1) * self.audit_episodes() * episode + self.polish_seconds / self.polish_steps
         return self.wall + reserve >= self.config.time_budget * 60
 
     def out_of_time(self) -> bool:
