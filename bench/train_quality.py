@@ -1,9 +1,9 @@
 """Does `fspgen train` walk? The issue-12 grid: train with the defaults, evaluate 100 held-out episodes.
 
 Every cell is run by ``fspgen experiment --methods fsp-dimx --legs N --seeds S --budget default``
-(which runs ``fspgen train --method fsp-dimx --legs N --seed S`` with fspgen train's 20-minute budget,
-exactly what a user runs) in ``OUT/fsp-dimx/legs<N>/seed<S>/``, then evaluates 100 episodes on seeds
-1000…1099 (never used in training or selection). A finished cell has ``result.json`` and is not run
+(which runs ``fspgen train --method fsp-dimx --legs N --seed S`` with fspgen train's budget, 30 minutes at
+2 legs and 20 otherwise: exactly what a user runs) in ``OUT/fsp-dimx/legs<N>/seed<S>/``, then evaluates 100
+episodes on seeds 1000…1099 (never used in training or selection). A finished cell has ``result.json`` and is not run
 again; an interrupted one is resumed. The table compares with the paper's Table I and applies
 issue 12's bar (≥ the paper's distance, ≤ 5 falls in 100); ``OUT/tables.md`` has the runner's tables.
 
@@ -99,7 +99,7 @@ def main() -> None:
     ap.add_argument("--legs", type=int, nargs="+", help="leg counts (default: the whole grid)")
     ap.add_argument("--seeds", type=int, nargs="+", help="seeds (default: the grid's for each leg count)")
     ap.add_argument("--time-budget", type=float, help="minutes per run (default: the runner's default budget, "
-                    "fspgen train's 20 minutes)")
+                    "fspgen train's: 30 minutes at 2 legs, 20 otherwise)")
     ap.add_argument("--episodes", type=int, default=100)
     ap.add_argument("--quick", action="store_true", help="2 and 16 legs, seed 0, 5 minutes each, 20 episodes")
     ap.add_argument("--out", default="runs/exp-default")

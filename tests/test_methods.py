@@ -1,6 +1,7 @@
 """The method registry: every method trains through the same run loop, its flags come from its config."""
 
 import csv
+import dataclasses
 import json
 
 from fspgen.policy import Policy
@@ -21,6 +22,23 @@ def test_registry_builds_the_flags_and_refuses_foreign_ones(cli):
     assert r.returncode == 2 and "--batch-size does not apply to --method linear-dimx" in r.stderr
     r = cli("train", "--method", "no-such-method", "-o", "unused")
     assert r.returncode == 2 and "invalid choice" in r.stderr
+
+
+def test_a_leg_count_has_its_own_defaults_and_a_resumed_run_keeps_its_own():
+    """2 legs get FSP's 30-minute budget, a 2/3 polish and 2 episodes per ARS candidate; a flag given wins even
+    where it equals another size's default; other methods keep 20 minutes; --resume takes the checkpoint's value
+    unless a flag is given."""
+    two, four = (config_from_argv(["--legs", n]).resolved() for n in ("2", "4"))
+    assert (two.time_budget, two.polish_fraction, two.fit_episodes) == (30.0, 2 / 3, 2)
+    assert (four.time_budget, four.polish_fraction, four.fit_episodes) == (20.0, 0.5, 1)
+    given = config_from_argv(["--legs", "2", "--time-budget", "20", "--polish-fraction", "0.5"]).resolved()
+    assert (given.time_budget, given.polish_fraction) == (20.0, 0.5)
+    assert config_from_argv(["--method", "linear-dimx", "--legs", "2"]).resolved().time_budget == 20.0
+    saved = dataclasses.asdict(config_from_argv(["--legs", "4", "--time-budget", "45"]).resolved())
+    resumed = config_from_argv(["--legs", "4", "--resume"]).merged_with_saved(saved).resolved()
+    assert (resumed.time_budget, resumed.polish_fraction) == (45.0, 0.5)
+    longer = config_from_argv(["--legs", "4", "--resume", "--time-budget", "60"]).merged_with_saved(saved)
+    assert longer.resolved().time_budget == 60.0
 
 
 def test_linear_law_is_a_shallow_expression():

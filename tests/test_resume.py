@@ -15,8 +15,9 @@ from conftest import spawn
 from test_train import BASE, TINY
 
 RUN = [*TINY, "--iterations", "6", "--seed", "3"]
-# 2 search iterations, 4 polish steps (the feedback law on running moments, validated every 2), the audit
-POLISH = [*BASE, "--seed", "3", "--time-budget", "600", "--polish-fraction", "0.5", "--polish-steps", "4",
+# 2 search iterations, 4 polish steps (the feedback law on running moments, validated every 2), the audit; the
+# 2-leg default --polish-fraction (2/3), which each resume must take from the checkpoint, not re-derive
+POLISH = [*BASE, "--seed", "3", "--time-budget", "600", "--polish-steps", "4",
           "--validate-every", "2", "--confirm-episodes", "0", "--polish-confirm-episodes", "2", "--audit-episodes", "2"]
 TIMING = {"seconds", "wall_seconds"}
 
@@ -78,3 +79,5 @@ def test_a_polish_killed_and_resumed_matches_an_uninterrupted_one(tmp_path, cli)
     are all in the checkpoint: a polish cut twice ends exactly where an uncut one does."""
     rows = _kill_and_resume(tmp_path, cli, POLISH, [(3, signal.SIGKILL), (4, signal.SIGTERM), (6, signal.SIGINT)])
     assert [r["phase"] for r in rows] == ["search"] * 2 + ["polish"] * 4 + ["audit"]
+    args = json.loads((tmp_path / "killed" / "policy.json").read_text())["meta"]["args"]
+    assert args["time_budget"] == 600 and args["polish_fraction"] == 2 / 3

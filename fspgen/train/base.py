@@ -37,6 +37,7 @@ class Trainer(ABC):
     iteration: int
 
     def __init__(self, config: TrainConfig) -> None:
+        config = config.resolved()
         config.check()
         self.config = config
         self.dir = Path(config.output)
@@ -195,6 +196,7 @@ def run(trainer_cls: type[Trainer], config: TrainConfig) -> int:
     else:
         trainer.save_checkpoint()  # from the first moment a run has files, it has a checkpoint to resume
     trainer.start()
+    config = trainer.config  # the leg-dependent defaults filled in
     (out / "config.json").write_text(json.dumps(dataclasses.asdict(config), indent=2))
     walk = walk_distance(config.legs)
     with _StopRequest() as stop_request:

@@ -21,6 +21,9 @@ from typing import Any
 from ..errors import FspgenError
 from ..spec import check_legs
 
+DEFAULT_MINUTES = 20.0
+"""``--time-budget`` where a method does not say otherwise for the leg count."""
+
 
 def option(default: Any, help: str, *, choices: tuple | None = None, flag: str | None = None,  # noqa: A002
            fixed: bool = False, cli: bool = True, metavar: str | None = None) -> Any:
@@ -38,7 +41,8 @@ class TrainConfig:
     output: str = option("runs/train", "run directory", flag="-o")
     resume: bool = option(False, "continue the run in --output from its checkpoint")
     seed: int = option(0, "random seed of the run", fixed=True)
-    time_budget: float = option(20.0, "wall time of the whole run in minutes", metavar="MINUTES")
+    time_budget: float | None = option(None, "wall time of the whole run in minutes (default: the method's for "
+                                       "the leg count; FSP: 30 at 2 legs, else 20)", metavar="MINUTES")
     workers: int = option(0, "evaluator processes, or Ray actors with --backend ray (0: one per core)")
     backend: str = option("pool", "where policies are evaluated: pool (local processes) or ray (a Ray cluster; "
                           'pip install "fspgen[ray]")', choices=("pool", "ray"))
@@ -46,8 +50,23 @@ class TrainConfig:
     checkpoint_every: int = option(1, "iterations between checkpoints; an interrupt inside an iteration "
                                    "resumes from the last one")
 
+    def leg_defaults(self) -> dict[str, Any]:
+        """Values of the fields left at ``None`` ("the method's default for this leg count"): a run's settings
+        may depend on its size, and a flag the user gave, even one equal to another size's default, wins."""
+        return {"time_budget": DEFAULT_MINUTES}
+
+    def resolved(self) -> "TrainConfig":
+        """This config with every field left at ``None`` given its ``leg_defaults`` value. A trainer holds, and a
+        checkpoint stores, the resolved one; ``--resume`` merges the command line before resolving, so a run
+        keeps the budget it started with unless a flag changes it."""
+        unset = {k: v for k, v in self.leg_defaults().items() if getattr(self, k) is None}
+        return dataclasses.replace(self, **unset) if unset else self
+
     def check(self) -> None:
-        """Refuse impossible settings with a FspgenError naming the flag."""
+        """Refuse impossible settings with a FspgenError naming the flag; on a ``resolved`` config."""
+        unset = [k for k in self.leg_defaults() if getattr(self, k) is None]
+        if unset:
+            raise ValueError(f"check() before resolved(): {', '.join(unset)} unset")
         check_legs(self.legs)
         if not (self.time_budget > 0 and math.isfinite(self.time_budget)):
             raise FspgenError(f"--time-budget must be a positive number, got {self.time_budget}")

@@ -6,7 +6,7 @@ from .config import FSPConfig
 _TRAINER = "fspgen.train.fsp.trainer:FSPTrainer"
 BUDGETS = {
     "smoke": {"time_budget": 0.75, "batch_size": 32, "validate_episodes": 2, "confirm_episodes": 4},
-    "default": {"time_budget": 20.0},  # fspgen train's own default: the README's tables are what a user gets
+    "default": {},  # fspgen train's own defaults (per leg count): the README's tables are what a user gets
     "paper": {"time_budget": 100000.0, "iterations": 1000, "batch_size": 1000, "fit": "none"},
 }
 METHODS = {

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from ...dimx import PATTERNS
 from ...errors import FspgenError
 from ...spec import DEFAULT_PERIOD, TORQUE_COSTS
 from ...symbolic.tokens import parse_input
-from ..config import TrainConfig, at_least, option
+from ..config import DEFAULT_MINUTES, TrainConfig, at_least, option
 from ..objectives import AUDIT_EPISODES, AUDIT_FINALISTS, CONFIRM_EPISODES, CONFIRM_HELP, POLISH_CONFIRM_EPISODES, SELECTION_FALL_COST_M, FIT_OBJECTIVES, OBJECTIVES
 
 
@@ -80,9 +81,10 @@ class FSPConfig(TrainConfig):
                                 "x the hull's mean squared pitch in rad²: a dense signal of the falls one rollout "
                                 "rarely shows), '' (--objective), upright (distance, an episode that falls counting "
                                 "-50 m) or any --objective", choices=("",) + FIT_OBJECTIVES, fixed=True)
-    fit_episodes: int = option(1, "full episodes per ARS candidate", fixed=True)
-    polish_fraction: float = option(0.5, "share of --time-budget spent fitting the best structure alone "
-                                    "after the search")
+    fit_episodes: int | None = option(None, "full episodes per ARS candidate (default: 2 at 2 legs, else 1)",
+                                      fixed=True)
+    polish_fraction: float | None = option(None, "share of --time-budget spent fitting the best structure alone "
+                                           "after the search (default: 2/3 at 2 legs, else 1/2)")
     polish_steps: int = option(0, "most ARS steps of the polish (0: until the budget)")
     polish_structures: int = option(1, "the polish first tries this many of the best distinct validated "
                                     "structures, --validate-every ARS steps (one validation) each, and goes on with the one "
@@ -93,6 +95,15 @@ class FSPConfig(TrainConfig):
                                   "zero-started linear law added to every expression, its weights searched on inputs "
                                   "normalised by their running mean and spread (ARS V2), so that ARS can give an "
                                   "open-loop gait feedback ('': none)", fixed=True)
+
+    def leg_defaults(self) -> dict[str, Any]:
+        """2 legs: 30 minutes, 20 of them polish (the search keeps its 10), and 2 episodes per ARS candidate.
+        The 2-leg polish is the slow part: its gaits fall in 3-16 % of episodes after 10 minutes, and 10 more
+        cut that to the bar in 2 of 3 seeds where no other leg count needed them; one episode per candidate
+        rarely shows a fall, two show it twice as often for half the steps (README, A/B rows 32-33)."""
+        if self.legs == 2:
+            return {"time_budget": 30.0, "polish_fraction": 2 / 3, "fit_episodes": 2}
+        return {"time_budget": DEFAULT_MINUTES, "polish_fraction": 0.5, "fit_episodes": 1}
 
     def check(self) -> None:
         super().check()

@@ -95,7 +95,7 @@ class FSPTrainer(Trainer):
 
     def __init__(self, config: FSPConfig) -> None:
         super().__init__(config)
-        cfg = config
+        cfg = self.config  # resolved: the leg-dependent defaults filled in
         self.dimx = config.dimx
         self.phases_mode = _phases_arg(cfg.phases, cfg.legs) if self.dimx else None
         constants = tuple(c.strip() for c in cfg.constants.split(",") if c.strip())

@@ -70,7 +70,7 @@ class LinearTrainer(Trainer):
 
     def __init__(self, config: LinearConfig) -> None:
         super().__init__(config)
-        c = config
+        c = self.config
         self.phases = _phases(c.phases, c.legs) if c.dimx else None
         n_in = LEG_OBS_DIM if c.dimx else obs_dim(c.legs)
         n_out = LEG_ACT_DIM if c.dimx else act_dim(c.legs)

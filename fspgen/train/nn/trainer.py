@@ -150,7 +150,7 @@ class NNTrainer(Trainer):
 
         from ...envs import MultiLegWalker
 
-        c = config
+        c = self.config
         self.phases = _phases(c.phases, c.legs) if c.dimx else None
         env = MultiLegWalker(legs=c.legs, period=c.period, torque_cost=c.torque_cost)
         self.walker = _Walker(env, c.period, with_cos=c.dimx)
