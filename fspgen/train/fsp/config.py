@@ -98,9 +98,10 @@ class FSPConfig(TrainConfig):
 
     def leg_defaults(self) -> dict[str, Any]:
         """2 legs: 30 minutes, 20 of them polish (the search keeps its 10), and 2 episodes per ARS candidate.
-        The 2-leg polish is the slow part: its gaits fall in 3-16 % of episodes after 10 minutes, and 10 more
-        cut that to the bar in 2 of 3 seeds where no other leg count needed them; one episode per candidate
-        rarely shows a fall, two show it twice as often for half the steps (README, A/B rows 32-33)."""
+        The 2-leg polish is the slow part: after 10 minutes its gaits fell in 1-16 % of episodes (2 of 3 seeds
+        with more than 5 falls in 100), 10 more minutes passed 2 of 3, and with a second episode per candidate
+        (a fall is rare, one rollout rarely shows it) all 3 passed (README, A/B rows 31-35; their searches
+        differ)."""
         if self.legs == 2:
             return {"time_budget": 30.0, "polish_fraction": 2 / 3, "fit_episodes": 2}
         return {"time_budget": DEFAULT_MINUTES, "polish_fraction": 0.5, "fit_episodes": 1}
