@@ -10,7 +10,7 @@ from ...dimx import PATTERNS
 from ...errors import FspgenError
 from ...spec import DEFAULT_PERIOD, TORQUE_COSTS
 from ...symbolic.tokens import parse_input
-from ..config import DEFAULT_MINUTES, TrainConfig, at_least, option
+from ..config import TrainConfig, at_least, option
 from ..objectives import AUDIT_EPISODES, AUDIT_FINALISTS, CONFIRM_EPISODES, CONFIRM_HELP, POLISH_CONFIRM_EPISODES, SELECTION_FALL_COST_M, FIT_OBJECTIVES, OBJECTIVES
 
 
@@ -104,7 +104,7 @@ class FSPConfig(TrainConfig):
         differ)."""
         if self.legs == 2:
             return {"time_budget": 30.0, "polish_fraction": 2 / 3, "fit_episodes": 2}
-        return {"time_budget": DEFAULT_MINUTES, "polish_fraction": 0.5, "fit_episodes": 1}
+        return super().leg_defaults() | {"polish_fraction": 0.5, "fit_episodes": 1}
 
     def check(self) -> None:
         super().check()
