@@ -7,12 +7,8 @@ PY     := $(VENV)/bin/python
 PIP    := $(VENV)/bin/pip
 APT_PACKAGES := gcc make cmake gcc-arm-none-eabi libnewlib-arm-none-eabi qemu-system-arm gcc-avr avr-libc binutils-avr simavr arduino-builder arduino-core-avr
 DEMO_DIR ?= runs/demo
-DEMO_LEGS ?= 4
-DEMO_MINUTES ?= 3
-# The demo's 1.5-minute polish with session 8's settings: the stricter default polish (steady objective, a fall
-# costing 200 m, 56 confirmation episodes) needs more than 1.5 minutes to leave the 3 m shuffle the search
-# leaves at 4 legs seed 0 (3.3 m against 21.2 m, session 10); see the README's Results.
-DEMO_POLISH ?= --fit-objective walk --fall-cost 50 --polish-confirm-episodes 24
+# make demo's training is `--budget demo` (fspgen/train/fsp/__init__.py): a work budget, so it finds the same
+# policy on every machine, only later on a slower one.
 # pytest-xdist workers; loadscope keeps a module's tests (and its module fixtures) on one worker.
 # One torch thread each: two workers with two intra-op threads apiece thrash two cores (TD3 tests 7x slower).
 TEST_JOBS ?= 2
@@ -43,7 +39,7 @@ test: apt setup
 demo: apt setup
 	rm -rf $(DEMO_DIR)
 	$(VENV)/bin/fspgen env --legs 8 --render $(DEMO_DIR)/walker8.gif --steps 200
-	$(VENV)/bin/fspgen train --method fsp-dimx --legs $(DEMO_LEGS) --time-budget $(DEMO_MINUTES) $(DEMO_POLISH) -o $(DEMO_DIR)/train
+	$(VENV)/bin/fspgen train --method fsp-dimx --legs 4 --budget demo -o $(DEMO_DIR)/train
 	$(VENV)/bin/fspgen show $(DEMO_DIR)/train/policy.json
 	$(VENV)/bin/fspgen eval $(DEMO_DIR)/train/policy.json --episodes 5
 	$(VENV)/bin/fspgen export --lang c $(DEMO_DIR)/train/policy.json -o $(DEMO_DIR)/export

@@ -27,6 +27,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from fspgen.experiment.grid import timing_of
 from fspgen.paper import TABLE_I_FSP_DIMX
 
 METHOD = "fsp-dimx"
@@ -39,12 +40,10 @@ def fspgen(*args: str) -> subprocess.CompletedProcess:
     return subprocess.run([sys.executable, "-m", "fspgen.cli", *args], capture_output=True, text=True)
 
 
-def run_cell(out: Path, legs: int, seed: int, budget: float | None, episodes: int) -> dict:
+def run_cell(out: Path, legs: int, seed: int, budget: str, episodes: int) -> dict:
     """One cell through ``fspgen experiment`` (it skips a finished cell and resumes an interrupted one)."""
-    args = ["experiment", "--methods", METHOD, "--legs", str(legs), "--seeds", str(seed), "--budget", "default",
+    args = ["experiment", "--methods", METHOD, "--legs", str(legs), "--seeds", str(seed), "--budget", budget,
             "--episodes", str(episodes), "--no-gifs", "-o", str(out)]
-    if budget is not None:
-        args += ["--set", f"time_budget={budget:g}"]
     r = fspgen(*args)
     if r.returncode != 0:
         raise SystemExit(f"fspgen {' '.join(args)} failed: {(r.stderr or r.stdout).strip().splitlines()[-1:]}")
@@ -56,7 +55,7 @@ def cell_result(folder: Path) -> dict:
     result = json.loads((folder / "result.json").read_text())
     meta = json.loads((folder / "policy.json").read_text())["meta"]
     source = (folder / SOURCE).read_text().strip() if (folder / SOURCE).exists() else ""
-    return result | {"time_to_walk_s": meta.get("time_to_walk_seconds"), "source": source}
+    return result | {"time_to_walk_s": timing_of(meta).get("time_to_walk_seconds"), "source": source}
 
 
 def collect(sources: list[Path], out: Path) -> list[str]:
@@ -98,24 +97,24 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--legs", type=int, nargs="+", help="leg counts (default: the whole grid)")
     ap.add_argument("--seeds", type=int, nargs="+", help="seeds (default: the grid's for each leg count)")
-    ap.add_argument("--time-budget", type=float, help="minutes per run (default: the runner's default budget, "
-                    "fspgen train's: 30 minutes at 2 legs, 20 otherwise)")
+    ap.add_argument("--budget", default="default", help="the runner's work budget per cell (default: fspgen "
+                    "train's own defaults)")
     ap.add_argument("--episodes", type=int, default=100)
-    ap.add_argument("--quick", action="store_true", help="2 and 16 legs, seed 0, 5 minutes each, 20 episodes")
+    ap.add_argument("--quick", action="store_true", help="2 and 16 legs, seed 0, the smoke budget, 20 episodes")
     ap.add_argument("--out", default="runs/exp-default")
     ap.add_argument("--collect", nargs="+", type=Path, default=[], metavar="DIR",
                     help="first copy the finished cells of these runner folders into --out (the last named wins)")
     args = ap.parse_args()
     if args.quick:
         args.legs, args.seeds, args.episodes = args.legs or [2, 16], args.seeds or [0], 20
-        args.time_budget = args.time_budget or 5.0
+        args.budget = "smoke"
     out = Path(args.out)
     for line in collect(args.collect, out):
         print(f"collected {line}")
     cells = [(legs, seed) for legs in (args.legs or GRID) for seed in (args.seeds or GRID.get(legs, (0,)))]
     for legs, seed in cells:
         print(f"legs {legs}, seed {seed} ...", flush=True)
-        run_cell(out, legs, seed, args.time_budget, args.episodes)
+        run_cell(out, legs, seed, args.budget, args.episodes)
     results = [cell_result(p.parent) for p in sorted((out / METHOD).glob("legs*/seed*/result.json"))]
     print(table(results))
 

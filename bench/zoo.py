@@ -21,6 +21,7 @@ import sys
 from pathlib import Path
 
 from fspgen.errors import FspgenError
+from fspgen.experiment.grid import timing_of
 from fspgen.paper import TABLE_I_FSP_DIMX
 from fspgen.policy import Policy
 from fspgen.shipped import export_files
@@ -62,7 +63,7 @@ def readme(legs: int, cell: dict, report: dict, policy: Policy, machine: str) ->
     avr = checks.get(f"mcu:{chip}", {}).get("on_target")
     avr_line = (f"{avr['cycles_per_step']:,} cycles per step on the {CHIP_NAMES[chip]} at 16 MHz ({avr['control_rate_hz']:.0f} Hz, libm), controller "
                 f"{avr['controller_flash']} B flash" if avr and "cycles_per_step" in avr else f"did not run on the {chip}")
-    walked = cell.get("time_to_walk_s", policy.meta.get("time_to_walk_seconds"))
+    walked = cell.get("time_to_walk_s", timing_of(policy.meta).get("time_to_walk_seconds"))
     ttw = (f"{walked / 60:.1f} min" if walked is not None
            else f"never (held-out distance stayed below {TABLE_I_FSP_DIMX[legs]} m)")
     from fspgen.show import show

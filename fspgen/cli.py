@@ -202,11 +202,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--methods", default="fsp-dimx,fsp", help="comma-separated --method names")
     p.add_argument("--legs", default="2,4", help="comma-separated leg counts")
     p.add_argument("--seeds", default="0", help="comma-separated seeds")
-    p.add_argument("--budget", choices=("smoke", "default", "paper"), default="smoke",
-                   help="smoke: minutes per cell for a first look; default: the README's tables; paper: 1000 "
+    p.add_argument("--budget", choices=registry.BUDGETS, default="smoke",
+                   help="each cell's work budget (as fspgen train --budget): demo: make demo's; smoke: seconds per "
+                   "cell, a first look; default: fspgen train's defaults (the README's tables); paper: 1000 "
                    "iterations x batch 1000")
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
-                   help="override a training field in every cell (repeatable), e.g. --set time_budget=2")
+                   help="override a training field in every cell (repeatable), e.g. --set iterations=10")
     p.add_argument("--episodes", type=int, default=None, help="evaluation episodes per cell (default: 10 for "
                    "smoke, 100 otherwise)")
     p.add_argument("--no-gifs", action="store_true", help="skip the walker GIFs")

@@ -8,7 +8,7 @@ import sympy as sp
 
 from .policy import Policy
 from .spec import LEG_INPUT_NAMES, action_names
-from .symbolic.sympy_bridge import SIMPLIFY_SECONDS, simplify_program, to_latex
+from .symbolic.sympy_bridge import simplify_program, to_latex
 
 
 def show_nn(policy) -> str:
@@ -31,12 +31,12 @@ def show(policy: Policy, latex: bool = False) -> str:
              f"clock omega = 2*pi/{policy.period}"]
     if policy.dimx:
         lines.append("inputs: " + ", ".join(f"s{i}={n}" for i, n in enumerate(LEG_INPUT_NAMES)))
-    for name, raw, simp, ok, late, n0, n1 in zip(action_names(policy.dimx, policy.legs), result.original,
-                                                  result.simplified, result.accepted, result.timed_out,
-                                                  result.tokens_before, result.tokens_after):
+    for name, raw, simp, ok, partial, n0, n1 in zip(action_names(policy.dimx, policy.legs), result.original,
+                                                     result.simplified, result.accepted, result.by_terms,
+                                                     result.tokens_before, result.tokens_after):
         lines.append(f"{name:>8s} = {sp.sstr(raw)}")
-        tag = "simplified" if ok else (f"kept (simplification ran past its {SIMPLIFY_SECONDS:g} s budget)" if late
-                                       else "kept (no smaller form passed the numeric guard)")
+        tag = ("simplified term by term" if partial else "simplified") if ok \
+            else "kept (no smaller form passed the numeric guard)"
         lines.append(f"{'':>8s} = {sp.sstr(simp)}    [{tag}; {n0} -> {n1} tokens]")
         if latex:
             lines.append(f"{'':>8s}   LaTeX: {to_latex(simp)}")

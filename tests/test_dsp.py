@@ -44,10 +44,11 @@ def test_dsp_with_a_given_anchor_resumes_and_refuses_a_wrong_one(tmp_path, cli):
     assert r.returncode == 0, r.stderr[-2000:]
     doc = json.loads((out / "policy.json").read_text())
     assert len(doc["expressions"]) == 4 and doc["meta"]["dimensions_fixed"] == 4
-    # a run that ends on its time budget still fixes the dimension it was searching
+    # a time budget is a cap: it cuts the run, which says so and how to finish it
     timed = tmp_path / "timed"
     r = cli("train", "--method", "dsp", *args, "--iterations", "1000", "--time-budget", "0.05", "--anchor",
             str(anchor), "-o", str(timed))
-    assert r.returncode == 0 and len(json.loads((timed / "policy.json").read_text())["expressions"]) == 4, r.stdout
+    assert r.returncode == 0 and "cut by the time budget of 0.05 min after 0 of 4 dimensions" in r.stdout, r.stdout
+    assert "resume to finish" in r.stdout and not (timed / "policy.json").exists()
     wrong = cli("train", "--method", "dsp-dimx", *args, "--anchor", str(anchor), "-o", str(tmp_path / "w"))
     assert wrong.returncode == 2 and "needs a 2-leg nn-dimx" in wrong.stderr

@@ -8,8 +8,7 @@ import time
 
 from conftest import spawn
 
-ARGS = ["--budget", "smoke", "--set", "time_budget=0.1", "--set", "validate_episodes=1", "--set", "workers=1",
-        "--episodes", "2"]
+ARGS = ["--budget", "smoke", "--set", "validate_episodes=1", "--set", "workers=1", "--episodes", "2"]
 
 
 def test_experiment_writes_tables_figures_and_skips_finished_cells(tmp_path, cli):
@@ -52,8 +51,8 @@ def test_interrupted_experiment_resumes_without_redoing_cells(tmp_path, cli):
     first = out / "linear-dimx" / "legs2" / "seed0" / "result.json"
     second = out / "linear-dimx" / "legs2" / "seed1"
     stamp = first.stat().st_mtime_ns
-    # cell 1 gets 0.5 min, so the interrupt lands while it trains however fast the machine
-    proc = spawn([sys.executable, "-m", "fspgen", *grid, "--seeds", "0,1", "--set", "time_budget=0.5"],
+    # cell 1 gets 10000 ARS steps, so the interrupt lands while it trains however fast the machine
+    proc = spawn([sys.executable, "-m", "fspgen", *grid, "--seeds", "0,1", "--set", "ars_steps=10000"],
                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 180
     while not (second / "metrics.csv").exists() and time.time() < deadline:
@@ -64,7 +63,7 @@ def test_interrupted_experiment_resumes_without_redoing_cells(tmp_path, cli):
     why = f"stdout: {stdout[-800:]}\nstderr: {stderr[-800:]}\nlog: {log.read_text()[-800:] if log.exists() else '-'}"
     assert proc.returncode == 130, why
     assert "finished before, skipped" in stdout and not (second / "result.json").exists(), why
-    r = cli(*grid, "--seeds", "0,1", "--set", "time_budget=0.05")  # cell 1 resumes and ends at its budget
+    r = cli(*grid, "--seeds", "0,1", "--set", "ars_steps=2")  # cell 1 resumes and ends at its budget
     assert r.returncode == 0, r.stderr[-2000:]
     assert first.stat().st_mtime_ns == stamp and (second / "result.json").exists()
     assert "finished before, skipped" in r.stdout

@@ -167,12 +167,12 @@ def test_ill_conditioned_expressions_are_refused_for_float32(tmp_path, cli, expr
     assert cli("export", "--lang", "python", str(path), "-o", str(tmp_path / "o")).returncode == 0
 
 
-def test_simplification_budget_keeps_show_fast(tmp_path, cli):
+def test_simplification_size_bound_keeps_show_fast(tmp_path, cli):
     doc = hand_gait(2).to_dict()
-    doc["expressions"][0] = ["sin", "exp"] * 10 + ["s5"]
+    doc["expressions"][0] = ["sin", "exp"] * 10 + ["s5"]  # 20 nested calls: sympy's simplify would take minutes
     path = _policy_file(tmp_path, json.dumps(doc), "nest.json")
     t0 = time.perf_counter()
     r = cli("show", str(path))
-    # the budget is what is tested (the note says it ran out); the bound only catches a simplification that
-    # ignores it (minutes), with room for a loaded machine (39 s here beside two training runs)
-    assert r.returncode == 0 and "budget" in r.stdout and time.perf_counter() - t0 < 120
+    # the size bound is what is tested (the whole is past it, so it goes term by term); the time bound only
+    # catches a simplification that ignores it (minutes), with room for a loaded machine
+    assert r.returncode == 0 and "simplified term by term" in r.stdout and time.perf_counter() - t0 < 120

@@ -5,7 +5,7 @@ import dataclasses
 import json
 
 from fspgen.policy import Policy
-from fspgen.train import config_from_argv, registry
+from fspgen.train import config_from_argv, parse_train_argv, registry
 from fspgen.train.linear.trainer import balanced_sum, linear_law
 
 LINEAR = ["--legs", "4", "--ars-directions", "2", "--ars-keep", "1", "--validate-every", "1",
@@ -24,21 +24,32 @@ def test_registry_builds_the_flags_and_refuses_foreign_ones(cli):
     assert r.returncode == 2 and "invalid choice" in r.stderr
 
 
-def test_a_leg_count_has_its_own_defaults_and_a_resumed_run_keeps_its_own():
-    """2 legs get FSP's 30-minute budget, a 2/3 polish and 2 episodes per ARS candidate; a flag given wins even
-    where it equals another size's default; other methods keep 20 minutes; --resume takes the checkpoint's value
-    unless a flag is given."""
-    two, four = (config_from_argv(["--legs", n]).resolved() for n in ("2", "4"))
-    assert (two.time_budget, two.polish_fraction, two.fit_episodes) == (30.0, 2 / 3, 2)
-    assert (four.time_budget, four.polish_fraction, four.fit_episodes) == (20.0, 0.5, 1)
-    given = config_from_argv(["--legs", "2", "--time-budget", "20", "--polish-fraction", "0.5"]).resolved()
-    assert (given.time_budget, given.polish_fraction) == (20.0, 0.5)
-    assert config_from_argv(["--method", "linear-dimx", "--legs", "2"]).resolved().time_budget == 20.0
-    saved = dataclasses.asdict(config_from_argv(["--legs", "4", "--time-budget", "45"]).resolved())
-    resumed = config_from_argv(["--legs", "4", "--resume"]).merged_with_saved(saved).resolved()
-    assert (resumed.time_budget, resumed.polish_fraction) == (45.0, 0.5)
-    longer = config_from_argv(["--legs", "4", "--resume", "--time-budget", "60"]).merged_with_saved(saved)
-    assert longer.resolved().time_budget == 60.0
+def test_a_leg_count_has_its_own_work_budget_and_a_resumed_run_keeps_its_own():
+    """Every default budget is work (iterations, steps, episodes) per leg count, with no time cap; --iterations
+    alone scales the polish with it; a flag given wins even where it equals a default; --resume keeps the
+    checkpoint's values unless a flag is on the command line, whatever its value."""
+    two, four, many = (config_from_argv(["--legs", n]).resolved() for n in ("2", "4", "128"))
+    assert (two.iterations, two.polish_steps, two.audit_episodes, two.fit_episodes) == (91, 160, 64, 2)
+    assert (four.iterations, four.polish_steps, four.audit_episodes, four.fit_episodes) == (65, 110, 64, 1)
+    assert (many.iterations, many.polish_steps, many.audit_episodes) == (3, 9, 9)
+    assert two.time_budget is None and four.time_budget is None
+    assert config_from_argv(["--legs", "6"]).resolved().iterations == 30  # nearer 8 than 4 on a log scale
+    short = config_from_argv(["--legs", "2", "--iterations", "45"]).resolved()
+    assert (short.iterations, short.polish_steps) == (45, round(160 * 45 / 91))
+    given = config_from_argv(["--legs", "2", "--iterations", "45", "--polish-steps", "160"]).resolved()
+    assert given.polish_steps == 160
+    assert config_from_argv(["--method", "linear-dimx", "--legs", "2"]).resolved().ars_steps == 350
+    assert config_from_argv(["--method", "dsp-dimx", "--legs", "2"]).resolved().iterations == 91  # per dimension
+    assert config_from_argv(["--method", "dsp", "--legs", "8"]).resolved().iterations == 4  # 16 dimensions
+    demo = config_from_argv(["--legs", "4", "--budget", "demo", "--polish-steps", "7"]).resolved()
+    assert (demo.iterations, demo.polish_steps, demo.fit_objective) == (21, 7, "walk")  # a flag beats the budget
+    saved = dataclasses.asdict(config_from_argv(["--legs", "4", "--iterations", "40", "--lr", "0.01"]).resolved())
+    config, flags = parse_train_argv(["--legs", "4", "--resume"])
+    resumed = config.merged_with_saved(saved, flags).resolved()
+    assert (resumed.iterations, resumed.polish_steps, resumed.lr) == (40, 68, 0.01)
+    config, flags = parse_train_argv(["--legs", "4", "--resume", "--lr", "0.005", "--time-budget", "60"])
+    back = config.merged_with_saved(saved, flags).resolved()  # --lr back to its default, a cap added
+    assert (back.lr, back.time_budget, back.iterations) == (0.005, 60.0, 40)
 
 
 def test_linear_law_is_a_shallow_expression():

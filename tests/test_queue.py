@@ -46,8 +46,8 @@ def test_polish_tries_several_structures_then_goes_on_with_one(tmp_path, cli):
 
     from test_train import BASE
     out = tmp_path / "run"
-    r = cli("train", *BASE, "--iterations", "3", "--fit-top", "0", "--validate-top", "2", "--time-budget", "30",
-            "--polish-fraction", "0.5", "--polish-steps", "4", "--validate-every", "1", "--polish-structures", "2",
+    r = cli("train", *BASE, "--iterations", "3", "--fit-top", "0", "--validate-top", "2",
+            "--polish-steps", "4", "--validate-every", "1", "--polish-structures", "2",
             "-o", str(out))
     assert r.returncode == 0, r.stderr
     state = torch.load(out / "checkpoint.pt", weights_only=True)

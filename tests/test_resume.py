@@ -1,7 +1,7 @@
 """Kill a run at different moments, resume it each time: the result is the uninterrupted run's.
 
-Timing columns (seconds, wall_seconds) and the wall-time fields of policy.json's meta are the only
-differences allowed: they measure the machine, not the run.
+Timing columns (seconds, wall_seconds) and policy.json's ``meta.timing`` are the only differences
+allowed: they measure the machine, not the run.
 """
 
 import csv
@@ -16,8 +16,8 @@ from test_train import BASE, TINY
 
 RUN = [*TINY, "--iterations", "6", "--seed", "3"]
 # 2 search iterations, 4 polish steps (the feedback law on running moments, validated every 2), the audit; the
-# 2-leg default --polish-fraction (2/3), which each resume must take from the checkpoint, not re-derive
-POLISH = [*BASE, "--seed", "3", "--time-budget", "600", "--polish-steps", "4",
+# 2-leg default --fit-episodes (2), which each resume must take from the checkpoint, not re-derive
+POLISH = [*BASE, "--seed", "3", "--polish-steps", "4",
           "--validate-every", "2", "--confirm-episodes", "0", "--polish-confirm-episodes", "2", "--audit-episodes", "2"]
 TIMING = {"seconds", "wall_seconds"}
 
@@ -29,8 +29,7 @@ def _rows(run):
 
 def _policy(run):
     doc = json.loads((run / "policy.json").read_text())
-    for key in ("wall_seconds", "time_to_walk_seconds"):
-        doc["meta"].pop(key, None)
+    doc["meta"].pop("timing")
     doc["meta"]["args"].pop("output")  # the two runs live in two folders
     assert "resume" not in doc["meta"]["args"]
     return doc
@@ -80,4 +79,4 @@ def test_a_polish_killed_and_resumed_matches_an_uninterrupted_one(tmp_path, cli)
     rows = _kill_and_resume(tmp_path, cli, POLISH, [(3, signal.SIGKILL), (4, signal.SIGTERM), (6, signal.SIGINT)])
     assert [r["phase"] for r in rows] == ["search"] * 2 + ["polish"] * 4 + ["audit"]
     args = json.loads((tmp_path / "killed" / "policy.json").read_text())["meta"]["args"]
-    assert args["time_budget"] == 600 and args["polish_fraction"] == 2 / 3
+    assert args["polish_steps"] == 4 and args["fit_episodes"] == 2 and args["time_budget"] is None

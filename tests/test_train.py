@@ -18,7 +18,7 @@ from fspgen.policy import Policy
 BASE = ["--legs", "2", "--iterations", "2", "--batch-size", "8", "--episode-steps", "60", "--episodes", "1",
         "--workers", "1", "--checkpoint-every", "1", "--max-len", "12", "--validate-episodes", "1", "--confirm-episodes", "2",
         "--fit-top", "1", "--fit-steps", "1", "--fit-directions", "2", "--fit-keep", "1", "--stall-steps", "30"]
-TINY = BASE + ["--polish-fraction", "0"]  # search only: the iteration count alone ends the run
+TINY = BASE + ["--polish-steps", "0"]  # search only: the iteration count alone ends the run
 
 
 @pytest.mark.parametrize("method", ["fsp-dimx", "fsp"])
@@ -138,27 +138,25 @@ def test_fitted_policy_is_what_was_scored(tmp_path):
         assert instantiate(best["fit"]["template"], np.array(best["fit"]["theta"])) == best["expressions"]
 
 
-def test_time_budget_polish_and_time_to_walk(tmp_path, cli):
-    """The budget ends the search, the polish runs on the best structure (with feedback terms added),
-    the summary names time-to-walk."""
+def test_work_budget_search_then_polish_then_audit(tmp_path, cli):
+    """--iterations ends the search, --polish-steps ARS steps run on the best structure (with feedback terms
+    added), the audit closes; the summary names time-to-walk; the clock's facts are in meta.timing alone."""
     out = tmp_path / "run"
-    r = cli("train", *BASE, "--polish-fraction", "0.5", "--iterations", "50", "--polish-feedback", "s1,s2",
-            "--time-budget", "0.25", "--validate-every", "1", "-o", str(out))
+    r = cli("train", *BASE, "--polish-steps", "3", "--polish-feedback", "s1,s2", "--validate-every", "1",
+            "--polish-confirm-episodes", "1", "--audit-episodes", "1", "-o", str(out))
     assert r.returncode == 0, r.stderr
     rows = list(csv.DictReader((out / "metrics.csv").open()))
-    phases = [x["phase"] for x in rows]
-    assert "search" in phases and "polish" in phases and phases.index("polish") > phases.index("search")
-    order = ["search", "polish", "audit"]
-    assert phases == sorted(phases, key=order.index) and phases.count("audit") <= 1  # polish after the search
+    assert [x["phase"] for x in rows][:5] == ["search"] * 2 + ["polish"] * 3 and len(rows) <= 6
     walls = [float(x["wall_seconds"]) for x in rows]
     assert walls == sorted(walls)
-    # the run ends at the budget: no training row starts past it (a pending audit still runs, sized to a tenth of it)
-    trained = [w for x, w in zip(rows, walls) if x["phase"] != "audit"]
-    assert trained[-2] < 0.25 * 60 <= trained[-1] + 30
-    assert "time budget of 0.25 min spent" in r.stdout
-    assert "time-to-walk" in r.stdout or "never reached 21.4 m" in r.stdout
+    assert "polish done (3 steps)" in r.stdout and "cut by" not in r.stdout
+    walked = "time-to-walk" in r.stdout
+    assert walked or "never reached 21.4 m" in r.stdout
     meta = Policy.load(out / "policy.json").meta
-    assert meta["phase"] == "polish" and meta["wall_seconds"] > 0
+    assert meta["phase"] == "polish" and meta["polish_steps"] == 3 and meta["env_steps"] > 0
+    assert meta["timing"]["wall_seconds"] > 0 and meta["timing"]["cut"] is None
+    assert (meta["walked_at_env_steps"] is not None) == walked
+    assert not {"wall_seconds", "time_to_walk_seconds"} & set(meta)
     import torch
 
     state = torch.load(out / "checkpoint.pt", weights_only=True)
@@ -169,7 +167,22 @@ def test_time_budget_polish_and_time_to_walk(tmp_path, cli):
     assert state["polish_moments"]["count"] > 0  # the feedback is searched on normalised inputs
 
 
-AUDITED = [*BASE, "--seed", "1", "--time-budget", "600", "--polish-fraction", "0.5", "--polish-steps", "3",
+def test_a_time_budget_is_a_cap_that_says_it_cut_the_run(tmp_path, cli):
+    """A run of 1000 iterations under a 0.05-minute cap: no iteration starts past the cap (it is honoured within
+    one iteration), and the summary and meta.timing say where it was cut."""
+    out = tmp_path / "run"
+    r = cli("train", *TINY, "--iterations", "1000", "--time-budget", "0.05", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.DictReader((out / "metrics.csv").open()))
+    starts = [float(x["wall_seconds"]) - float(x["seconds"]) for x in rows]
+    assert all(s < 0.05 * 60 for s in starts) and float(rows[-1]["wall_seconds"]) >= 0.05 * 60
+    cut = f"cut by the time budget of 0.05 min after {len(rows)} of 1000 search iterations"
+    assert cut in r.stdout
+    meta = Policy.load(out / "policy.json").meta
+    assert meta["timing"]["cut"] == cut and meta["iterations"] == len(rows) < 1000
+
+
+AUDITED = [*BASE, "--seed", "1", "--polish-steps", "3",
            "--validate-every", "1", "--polish-confirm-episodes", "2", "--audit-episodes", "3"]
 
 

@@ -9,7 +9,7 @@ Equations as trained:
 Simplified (96+95 -> 88+95 tokens):
     a0 = -4.3787469312*s0 + 0.798329*s1 - 12.3027*s10 - 2.42156*s11 - 2.73782*s12 - 1.94035*s13 + 2.52162*s14 - 0.498026*s15 - 0.00335194*s16 - 2.45118*s17 + 3.20351*s18 - 23.4563*s19 + 2.46285*s2 - 4.49748*s3 - 2.25820616*s4 - 0.283713*s5 - 0.815761*s6 + 0.181485*s7 + 0.135365*s8 - 0.991889*s9 + 2.00432*sin(0.40741*s0) + 29.471
     a1 = 0.196829*s0 - 0.0938012*s1 - 9.42859*s10 - 14.176*s11 + 0.953516*s12 - 2.04956*s13 + 4.50278*s14 - 4.29884*s15 + 1.00742*s16 + 0.711185*s17 - 2.70143*s18 - 20.511*s19 - 0.620444*s2 + 2.92148*s3 + 2.78338*s4 + 0.426255*s5 + 0.854882*s6 - 0.493558*s7 - 0.949455*s8 + 0.173792*s9 + 0.628491*pdiv(1.39948*s0, 2.47935*s0 + 1.28642*s17) + 29.9925
-Note: a0: simplification ran past its budget; exported exactly as trained
+Note: a0, a1: simplified one additive term at a time (the whole is past the rewrite's size bound, fspgen/symbolic/sympy_bridge.py)
 """
 
 import math

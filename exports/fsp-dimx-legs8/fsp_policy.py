@@ -9,7 +9,7 @@ Equations as trained:
 Simplified (98+101 -> 98+97 tokens):
     a0 = 1.17428*s0 + 0.551518*s1 - 0.556644*s10 - 3.51296*s11 + 4.03626*s12 - 1.27164*s13 + 2.01048*s14 + 7.14328*s15 + 3.28778*s16 - 2.40163*s17 - 1.16616*s18 - 5.9763*s19 - 0.455096*s2 - 0.280535*s3 + 2.40074*s4 - 0.172694*s5 + 0.339311*s6 + 1.72418*s7 - 0.0287981*s8 + 0.189453*s9 + 0.743946*cos(plog(1.12196*s0 - pdiv(1.00852*s9, plog(1.15987*s5)))) + 2.91574
     a1 = 0.68213089048822*s0*pdiv(0.948915*s1, -1.15368*s0 + 1.27258*s2) - 0.108105*s0 + 0.724811*s1 + 1.55821*s10 - 2.57177*s11 + 1.19056*s12 + 5.0911*s13 - 4.32866*s14 - 1.21127*s15 - 3.38701*s16 + 0.843069*s17 - 2.56165*s18 + 12.7663*s19 - 7.59425*s2 + 2.09646*s3 - 5.83869*s4 - 0.890947*s5 - 0.492294*s6 - 1.3208*s7 - 0.163431*s8 + 0.238428*s9 - 9.45494
-Note: a0: simplification ran past its budget; exported exactly as trained
+Note: a0, a1: simplified one additive term at a time (the whole is past the rewrite's size bound, fspgen/symbolic/sympy_bridge.py)
 """
 
 import math

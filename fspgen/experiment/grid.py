@@ -19,9 +19,21 @@ from ..reading import decode_utf8, read_bounded
 from ..spec import check_legs
 from ..train import registry
 
-BUDGETS = ("smoke", "default", "paper")
-EVAL_EPISODES = {"smoke": 10, "default": 100, "paper": 100}
+BUDGETS = registry.BUDGETS
+EVAL_EPISODES = {"demo": 100, "smoke": 10, "default": 100, "paper": 100}
 RESULT = "result.json"
+TIMING = ("wall_s", "s_per_iteration", "s_per_iteration_note", "ns_per_step_c", "train_and_eval_s", "time_to_walk_s",
+          "cut")
+"""The fields of a result that the clock decides (the machine, not the run): two runs of one grid agree on
+every other field."""
+
+
+def timing_of(meta: dict) -> dict:
+    """A policy's ``meta.timing`` (older files kept its fields at the top of meta)."""
+    timing = meta.get("timing")
+    if isinstance(timing, dict):
+        return timing
+    return {"wall_seconds": meta.get("wall_seconds"), "time_to_walk_seconds": meta.get("time_to_walk_seconds")}
 
 
 @dataclass(frozen=True)
@@ -64,7 +76,7 @@ def parse_overrides(items: list[str]) -> dict[str, str]:
     for item in items:
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
-            raise FspgenError(f"--set {item!r}: expected FIELD=VALUE, e.g. --set time_budget=2")
+            raise FspgenError(f"--set {item!r}: expected FIELD=VALUE, e.g. --set iterations=10")
         out[key.strip().replace("-", "_")] = value.strip()
     return out
 
@@ -205,7 +217,9 @@ def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], epi
     s_it, s_it_note = seconds_per_iteration(folder, info.batch_field, config)
     result = {"method": cell.method, "legs": cell.legs, "seed": cell.seed, "budget": budget,
               "overrides": overrides, "command": " ".join(["fspgen", *cmd[3:]]).replace(" --resume", ""),
-              "wall_s": policy.meta.get("wall_seconds"), "iterations": policy.meta.get("iterations"),
+              "wall_s": timing_of(policy.meta).get("wall_seconds"), "iterations": policy.meta.get("iterations"),
+              "time_to_walk_s": timing_of(policy.meta).get("time_to_walk_seconds"),
+              "cut": timing_of(policy.meta).get("cut"), "walked_at_env_steps": policy.meta.get("walked_at_env_steps"),
               "s_per_iteration": s_it, "s_per_iteration_note": s_it_note, "env_steps": env_steps(folder), "ns_per_step_c": c_ns_per_step(policy),
               "train_and_eval_s": round(time.perf_counter() - t0, 1), **ev}
     tmp = done.with_suffix(".tmp")

@@ -117,8 +117,8 @@ def context(policy: Policy, target: ExportTarget, prefix: str, source: str, low:
         "phase_lines": phase_lines, "phase_stores": phase_stores,
         "raw_equations": low.raw_equations, "simplified_equations": low.simplified_equations,
         "tokens_before": low.tokens_before, "tokens_after": low.tokens_after,
-        "notes": [f"a{', a'.join(map(str, low.timed_out))}: simplification ran past its budget; "
-                  "exported exactly as trained"] if low.timed_out else [],
+        "notes": [f"a{', a'.join(map(str, low.by_terms))}: simplified one additive term at a time (the whole is "
+                  "past the rewrite's size bound, fspgen/symbolic/sympy_bridge.py)"] if low.by_terms else [],
         "helpers": _helpers(target, prefix), "shared_lines": shared_lines, "local_lines": local_lines,
         "leg_columns": leg_columns, "column_local_lines": [column_reads.get(line, line) for line in local_lines
                                                       if column_reads.get(line, line)],

@@ -40,7 +40,7 @@ class Lowered:
     tokens_before: list[int]
     tokens_after: list[int]
     digest: str
-    timed_out: list[int]                      # outputs whose simplification ran out of time (kept exact)
+    by_terms: list[int]                       # outputs too large to simplify whole: simplified term by term
     phase: list[tuple[sp.Symbol, sp.Expr]] = field(default_factory=list)  # per distinct phase (hoist_phases)
 
 
@@ -70,7 +70,7 @@ def lower(policy: Policy) -> Lowered:
         policy=policy, inputs=used, shared=shared, local=local, outputs=list(reduced),
         raw_equations=policy.program.infix(), simplified_equations=[sp.sstr(e) for e in simp.simplified],
         tokens_before=simp.tokens_before, tokens_after=simp.tokens_after, digest=policy_digest(policy),
-        timed_out=[j for j, late in enumerate(simp.timed_out) if late])
+        by_terms=[j for j, partial in enumerate(simp.by_terms) if partial])
 
 
 

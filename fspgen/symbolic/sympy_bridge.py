@@ -10,9 +10,6 @@ every threshold; otherwise the original is kept.
 
 from __future__ import annotations
 
-import signal
-import threading
-from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -124,11 +121,17 @@ def count_tokens(expr: sp.Expr) -> int:
     return 1 + sum(count_tokens(a) for a in expr.args)
 
 
-SIMPLIFY_SECONDS = 2.0
-"""CPU-time budget of sympy's rewrites per expression: ``simplify`` of 20 nested sin/exp does not
-finish in a minute. Past it the exact, unsimplified form is kept (and reported). CPU time of this
-process, not wall time: an export must not change because other jobs share the machine (a wall-time
-budget kept a shipped controller unsimplified while two trainings ran)."""
+SIMPLIFY_MAX_OPS = 32
+"""sympy's ``simplify`` runs on an expression (or, past this, on each additive term) of at most 32 operations
+(``sympy.count_ops``) ..."""
+SIMPLIFY_MAX_NESTING = 10
+"""... and at most 10 nested function calls: ``simplify`` of 14 nested sin/exp takes a second, each 4 more
+levels about 15 times longer. The bounds are sizes, not seconds, so one policy.json gives the same export on
+every machine, idle or loaded (a CPU-time budget once left a shipped controller unsimplified on one machine
+and simplified on another). Random 30-token programs within them simplify in under 1.5 s of CPU here."""
+EXPAND_MAX_TERMS = 64
+"""``expand`` runs where the expanded form has at most 64 terms, counted before expanding (a product of four
+two-term sums is 16 terms, of 30 such sums 10^9)."""
 
 
 @dataclass
@@ -138,67 +141,76 @@ class Simplified:
     accepted: list[bool]
     tokens_before: list[int]
     tokens_after: list[int]
-    timed_out: list[bool]
+    by_terms: list[bool]     # past the size bound as a whole: simplified one additive term at a time
 
 
-class _OutOfTime(Exception):
-    pass
+def _nesting(expr: sp.Expr) -> int:
+    """The deepest chain of nested function calls (sin, cos, the protected operators)."""
+    inner = max((_nesting(a) for a in expr.args), default=0)
+    return inner + 1 if isinstance(expr, sp.Function) else inner
 
 
-@contextmanager
-def _time_limit(seconds: float):
-    """Raise _OutOfTime in this block after ``seconds`` of this process's user CPU time (a SIGVTALRM
-    timer; main thread only, else no limit)."""
-    if threading.current_thread() is not threading.main_thread() or not hasattr(signal, "setitimer"):
-        yield
-        return
+def _expanded_terms(expr: sp.Expr, cap: int = EXPAND_MAX_TERMS + 1) -> int:
+    """How many terms ``expand`` makes of ``expr`` at its top level, and no fewer than inside any function
+    argument (``expand`` goes into those too); counted, not computed, and capped at ``cap``."""
+    if isinstance(expr, sp.Function):
+        return min(cap, max((_expanded_terms(a, cap) for a in expr.args), default=1))
+    if expr.is_Add:
+        return min(cap, sum(_expanded_terms(a, cap) for a in expr.args))
+    if expr.is_Mul:
+        n = 1
+        for a in expr.args:
+            n = min(cap, n * _expanded_terms(a, cap))
+        return n
+    if expr.is_Pow and expr.exp.is_Integer and expr.exp > 0:
+        return min(cap, _expanded_terms(expr.base, cap) ** min(int(expr.exp), 64))
+    return 1
 
-    def expire(signum, frame):  # noqa: ARG001
-        raise _OutOfTime
 
-    previous = signal.signal(signal.SIGVTALRM, expire)
-    signal.setitimer(signal.ITIMER_VIRTUAL, seconds)
+def _affordable(expr: sp.Expr) -> bool:
+    return sp.count_ops(expr) <= SIMPLIFY_MAX_OPS and _nesting(expr) <= SIMPLIFY_MAX_NESTING
+
+
+def _try(rewrite, expr: sp.Expr) -> sp.Expr | None:
     try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_VIRTUAL, 0)
-        signal.signal(signal.SIGVTALRM, previous)
+        return rewrite(expr)
+    except Exception:  # noqa: BLE001 (a rewrite that fails is just not a candidate)
+        return None
 
 
-def _simplify_one(expr: sp.Expr, seconds: float) -> tuple[sp.Expr, bool]:
-    """(smallest candidate, whether the budget ran out)."""
-    candidates = [expr]
-    try:
-        with _time_limit(seconds):
-            for rewrite in (lambda e: sp.simplify(e, ratio=1.0), sp.expand, sp.factor_terms):
-                try:
-                    candidates.append(rewrite(expr))
-                except _OutOfTime:
-                    raise
-                except Exception:  # noqa: BLE001 (a rewrite that fails is just not a candidate)
-                    continue
-    except _OutOfTime:
-        return expr, True
-    return min(candidates, key=count_tokens), False
+def _simplify_one(expr: sp.Expr) -> tuple[sp.Expr, bool]:
+    """(the smallest candidate, whether ``simplify`` ran term by term). Candidates: the expression, its
+    ``factor_terms``, its ``expand`` (within ``EXPAND_MAX_TERMS``), and ``simplify`` of the whole (within the
+    size bounds) or else of each additive term of the expanded form that is within them; the first smallest
+    by tokens wins, so the choice is the same everywhere."""
+    candidates = [expr, _try(sp.factor_terms, expr)]
+    expanded = _try(sp.expand, expr) if _expanded_terms(expr) <= EXPAND_MAX_TERMS else None
+    candidates.append(expanded)
+    by_terms = not _affordable(expr)
+    if not by_terms:
+        candidates.append(_try(lambda e: sp.simplify(e, ratio=1.0), expr))
+    else:
+        terms = sp.Add.make_args(expanded if expanded is not None else expr)
+        simplified = [(_try(lambda e: sp.simplify(e, ratio=1.0), t) if _affordable(t) else None) for t in terms]
+        candidates.append(sp.Add(*[t if u is None else u for t, u in zip(terms, simplified)]))
+    return min((c for c in candidates if c is not None), key=count_tokens), by_terms
 
 
-def simplify_program(program: Program, probes: int = 2000, tolerance: float = 1e-6,
-                     seconds: float = SIMPLIFY_SECONDS) -> Simplified:
-    """Simplify every expression; keep the original where the numeric guard disagrees or time runs out."""
+def simplify_program(program: Program, probes: int = 2000, tolerance: float = 1e-6) -> Simplified:
+    """Simplify every expression; keep the original where the numeric guard disagrees."""
     syms = input_symbols(program.n_inputs)
     original = [to_sympy(t, syms) for t in program.trees]
     X = probe_points(program.n_inputs, probes)
     reference = evaluate(program, X)
-    simplified, accepted, timed_out = [], [], []
+    simplified, accepted, by_terms = [], [], []
     for j, expr in enumerate(original):
-        cand, late = _simplify_one(expr, seconds)
-        ok = not late and np.allclose(numeric([cand], program.n_inputs)(X)[:, 0], reference[:, j],
-                                      rtol=tolerance, atol=tolerance)
+        cand, partial = _simplify_one(expr)
+        ok = np.allclose(numeric([cand], program.n_inputs)(X)[:, 0], reference[:, j], rtol=tolerance, atol=tolerance)
         simplified.append(cand if ok else expr)
         accepted.append(bool(ok))
-        timed_out.append(late)
+        by_terms.append(partial)
     return Simplified(original, simplified, accepted,
-                      [len(e) for e in program.expressions], [count_tokens(e) for e in simplified], timed_out)
+                      [len(e) for e in program.expressions], [count_tokens(e) for e in simplified], by_terms)
 
 
 def to_latex(expr: sp.Expr) -> str:

@@ -12,19 +12,38 @@ from __future__ import annotations
 import argparse
 
 from . import registry
-from .config import add_arguments, defaults_of, from_namespace
+from .config import GIVEN, add_arguments, defaults_of, from_namespace, given_flags
 
 
 def add_train_arguments(parser: argparse.ArgumentParser) -> None:
-    """``fspgen train``'s flags: the union of every registered method's config fields."""
+    """``fspgen train``'s flags: the union of every registered method's config fields, and ``--budget``."""
     methods = registry.methods()
+    parser.add_argument("--budget", choices=registry.BUDGETS, default=None,
+                        help="a named work budget of the method (flags given beside it win): demo (make demo's), "
+                        "smoke (seconds, a first look), default (the method's own defaults), paper (the paper's "
+                        "1000 iterations of batch 1000); see each method's BUDGETS")
     add_arguments(parser, list(dict.fromkeys(m.config for m in methods.values())), tuple(methods))
 
 
+def apply_budget(ns: argparse.Namespace) -> None:
+    """Fill the fields of ``--budget NAME`` that were not given; they count as given from then on (a resumed
+    run with ``--budget`` takes them, as it takes any flag)."""
+    name = getattr(ns, "budget", None)
+    if not name:
+        return
+    fields = registry.get(ns.method).budget(name)
+    given = given_flags(ns)
+    for key, value in fields.items():
+        if key not in given:
+            setattr(ns, key, value)
+    setattr(ns, GIVEN, given | set(fields))
+
+
 def config_from_args(ns: argparse.Namespace):
-    """The typed config of the method named by ``ns.method``."""
+    """The typed config of the method named by ``ns.method`` (after ``--budget``)."""
     methods = registry.methods()
     info = registry.get(ns.method)
+    apply_budget(ns)
     defaults = defaults_of([m.config for m in methods.values()])
     return from_namespace(info.config, ns, defaults, **info.preset)
 
@@ -33,11 +52,18 @@ def run_training(ns: argparse.Namespace) -> int:
     from .base import run
 
     config = config_from_args(ns)
-    return run(registry.get(config.method).trainer_class(), config)
+    return run(registry.get(config.method).trainer_class(), config, given_flags(ns))
+
+
+def parse_train_argv(argv: list[str]):
+    """(the typed config, the fields given on the command line) of ``fspgen train ARGV...``."""
+    parser = argparse.ArgumentParser(prog="fspgen train")
+    add_train_arguments(parser)
+    ns = parser.parse_args(argv)
+    config = config_from_args(ns)
+    return config, given_flags(ns)
 
 
 def config_from_argv(argv: list[str]):
     """The typed config that ``fspgen train ARGV...`` would run (for scripts, benchmarks and tests)."""
-    parser = argparse.ArgumentParser(prog="fspgen train")
-    add_train_arguments(parser)
-    return config_from_args(parser.parse_args(argv))
+    return parse_train_argv(argv)[0]

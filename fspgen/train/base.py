@@ -5,6 +5,11 @@ so far); ``run`` owns everything a user relies on being the same for every metho
 directory rules, ``--resume``, the time budget, metrics.csv, a checkpoint after every
 iteration, Ctrl-C and SIGTERM (checkpoint, then a resume command), the time-to-walk against
 the paper's Table I, and the closing summary (SB3's ``BaseAlgorithm.learn`` shape).
+
+A run ends when its work is done (``Trainer.done``); the time budget is only a cap, checked between
+iterations, so it is honoured within one iteration's duration. Everything a run decides depends on its
+work counts, none on the clock: the wall-clock facts of a run (``timing_meta``) are kept apart, in one
+object of policy.json's meta, so two runs of one command differ there and nowhere else.
 """
 
 from __future__ import annotations
@@ -34,6 +39,9 @@ class Trainer(ABC):
     config: TrainConfig
     wall: float                # seconds of training so far, over every resume
     walked_at: float | None    # wall seconds when the held-out distance first reached Table I
+    walked_at_steps: int | None  # the same moment in environment steps (the machine-free measure)
+    work_steps: int            # environment steps of the whole run so far, over every resume
+    cut: str | None            # why the time budget cut the run short, if it did
     iteration: int
 
     def __init__(self, config: TrainConfig) -> None:
@@ -43,6 +51,9 @@ class Trainer(ABC):
         self.dir = Path(config.output)
         self.wall = 0.0
         self.walked_at = None
+        self.walked_at_steps = None
+        self.work_steps = 0
+        self.cut = None
         self.iteration = 0
         self.rows_written = 0  # metrics.csv rows the checkpoint accounts for (saved with it)
 
@@ -71,9 +82,36 @@ class Trainer(ABC):
     def close(self) -> None:
         """Release what ``start`` acquired."""
 
+    def checkpoint_due(self) -> bool:
+        """Whether the row just written is followed by a checkpoint (``--checkpoint-every`` iterations)."""
+        return self.iteration % self.config.checkpoint_every == 0
+
+    def progress(self) -> str:
+        """Where the run stands against its work budget, for the line that says the time budget cut it."""
+        return f"{self.iteration} iterations"
+
     def out_of_time(self) -> bool:
-        """Whether the time budget is spent (a method that must finish a unit of work may say later)."""
-        return self.wall >= self.config.time_budget * 60
+        """Whether the time budget (a cap; none by default) is spent."""
+        cap = self.config.time_budget
+        return cap is not None and self.wall >= cap * 60
+
+    def timing_meta(self) -> dict[str, Any]:
+        """policy.json's ``meta.timing``: what the clock says of this run, and nothing else does."""
+        return {"wall_seconds": round(self.wall, 1), "time_to_walk_seconds": self.walked_at, "cut": self.cut}
+
+    def work_meta(self) -> dict[str, Any]:
+        """The run's work, for policy.json's meta (machine-free: two runs of one command agree on it)."""
+        return {"env_steps": self.work_steps, "walked_at_env_steps": self.walked_at_steps}
+
+    def run_state(self) -> dict[str, Any]:
+        """What the run loop keeps across a resume, for a trainer's checkpoint."""
+        return {"wall": self.wall, "walked_at": self.walked_at, "walked_at_steps": self.walked_at_steps,
+                "work_steps": self.work_steps, "rows_written": self.rows_written}
+
+    def restore_run_state(self, state: dict[str, Any]) -> None:
+        self.wall, self.walked_at = float(state["wall"]), state["walked_at"]
+        self.walked_at_steps, self.work_steps = state.get("walked_at_steps"), int(state.get("work_steps", 0))
+        self.rows_written = int(state["rows_written"])
 
     @classmethod
     @abstractmethod
@@ -172,13 +210,14 @@ class _StopRequest:
             raise KeyboardInterrupt
 
 
-def run(trainer_cls: type[Trainer], config: TrainConfig) -> int:
-    """Train (or resume) one run to its budget; the process exit status."""
+def run(trainer_cls: type[Trainer], config: TrainConfig, given: set[str] | None = None) -> int:
+    """Train (or resume) one run to its budget; the process exit status. ``given``: the fields whose flags
+    were on the command line (a resumed run takes those, and keeps its own settings for the rest)."""
     out = Path(config.output)
     checkpoint = out / trainer_cls.checkpoint_name
     if config.resume:
         if checkpoint.exists():
-            config = config.merged_with_saved(trainer_cls.saved_config(out))
+            config = config.merged_with_saved(trainer_cls.saved_config(out), given)
         else:
             raise FspgenError(f"--resume: no {checkpoint.name} in {out}")
     elif checkpoint.exists() or any((out / name).exists() for name in RUN_FILES):
@@ -208,7 +247,8 @@ def run(trainer_cls: type[Trainer], config: TrainConfig) -> int:
                 stop_request.check()
                 reason = trainer.done()
                 if reason is None and trainer.out_of_time():
-                    reason = f"time budget of {config.time_budget:g} min spent"
+                    reason = trainer.cut = f"cut by the time budget of {config.time_budget:g} min after " \
+                                           f"{trainer.progress()}"
                 if reason is not None:
                     break
                 # an interrupt from here to the row on disk leaves the last checkpoint as it was: resuming
@@ -219,10 +259,11 @@ def run(trainer_cls: type[Trainer], config: TrainConfig) -> int:
                     in_step = False
                     continue
                 trainer.wall += row["seconds"]
+                trainer.work_steps += int(row.get("env_steps", 0) or 0)
                 row["wall_seconds"] = trainer.wall
                 held_out = row.get("best_validation_distance", "")
                 if trainer.walked_at is None and held_out != "" and held_out >= walk:
-                    trainer.walked_at = round(trainer.wall, 1)
+                    trainer.walked_at, trainer.walked_at_steps = round(trainer.wall, 1), trainer.work_steps
                 _write_metrics_row(out / "metrics.csv", trainer.metrics, row)
                 trainer.rows_written += 1
                 in_step = False
@@ -230,7 +271,7 @@ def run(trainer_cls: type[Trainer], config: TrainConfig) -> int:
                 bar.set_postfix(phase=row.get("phase", ""), held_out=f"{held_out:.1f}m" if held_out != "" else "-",
                                 wall=f"{trainer.wall / 60:.1f}min", s_it=f"{row['seconds']:.1f}", refresh=False)
                 bar.refresh()
-                if trainer.iteration % config.checkpoint_every == 0 or row.get("phase") == "polish":
+                if trainer.checkpoint_due():
                     trainer.save_checkpoint()
         except (KeyboardInterrupt, _Stop) as stop:
             stop_request.settle()  # a second Ctrl-C while the checkpoint is written must not cut it
@@ -246,9 +287,11 @@ def run(trainer_cls: type[Trainer], config: TrainConfig) -> int:
         bar.close()
         trainer.save_checkpoint()
         trainer.close()
-    print(f"stopped: {reason}; {trainer.wall / 60:.1f} min, {trainer.iteration} iterations")
+    print(f"stopped: {reason}; {trainer.wall / 60:.1f} min, {trainer.iteration} iterations, "
+          f"{trainer.work_steps} environment steps")
     for line in trainer.summary():
         print(line)
-    print(f"time-to-walk {trainer.walked_at / 60:.1f} min (held-out distance ≥ {walk} m, paper Table I)"
-          if trainer.walked_at is not None else f"held-out distance never reached {walk} m (paper Table I)")
+    print(f"time-to-walk {trainer.walked_at / 60:.1f} min, {trainer.walked_at_steps} environment steps (held-out "
+          f"distance ≥ {walk} m, paper Table I)" if trainer.walked_at is not None
+          else f"held-out distance never reached {walk} m (paper Table I)")
     return 0

@@ -8,6 +8,11 @@ the CLI's ``fspgen train`` flags are generated from the fields of every register
 Field metadata (``option(...)``): ``help``; ``choices``; ``flag`` (a short alias such as
 ``-o``); ``fixed`` (kept from the first start on ``--resume``; a different value given then is
 refused); ``cli=False`` (set by the registry, not a flag).
+
+A run's size is counted in work (search iterations, ARS steps, environment steps), never in time, so
+the same command gives the same policy on a fast machine and a slow one; ``--time-budget`` is only a
+cap, and a run it cuts says so. A flag counts as *given* when it is on the command line (``GIVEN``),
+whatever its value: ``--resume`` can then set a field back to its default.
 """
 
 from __future__ import annotations
@@ -21,8 +26,8 @@ from typing import Any
 from ..errors import FspgenError
 from ..spec import check_legs
 
-DEFAULT_MINUTES = 20.0
-"""``--time-budget`` where a method does not say otherwise for the leg count."""
+GIVEN = "_given"
+"""The parsed namespace's attribute holding the names of the flags on the command line."""
 
 
 def option(default: Any, help: str, *, choices: tuple | None = None, flag: str | None = None,  # noqa: A002
@@ -41,8 +46,11 @@ class TrainConfig:
     output: str = option("runs/train", "run directory", flag="-o")
     resume: bool = option(False, "continue the run in --output from its checkpoint")
     seed: int = option(0, "random seed of the run", fixed=True)
-    time_budget: float | None = option(None, "wall time of the whole run in minutes (default: the method's for "
-                                       "the leg count; FSP: 30 at 2 legs, else 20)", metavar="MINUTES")
+    time_budget: float | None = option(None, "a cap on the run's wall time in minutes (default: none). The run's "
+                                       "size is its work budget (iterations, steps), so that it finds the same "
+                                       "policy on any machine; the cap ends it after the iteration that crosses "
+                                       "the cap, and the summary and policy.json's meta say it was cut",
+                                       metavar="MINUTES")
     workers: int = option(0, "evaluator processes, or Ray actors with --backend ray (0: one per core)")
     backend: str = option("pool", "where policies are evaluated: pool (local processes) or ray (a Ray cluster; "
                           'pip install "fspgen[ray]")', choices=("pool", "ray"))
@@ -53,7 +61,7 @@ class TrainConfig:
     def leg_defaults(self) -> dict[str, Any]:
         """Values of the fields left at ``None`` ("the method's default for this leg count"): a run's settings
         may depend on its size, and a flag the user gave, even one equal to another size's default, wins."""
-        return {"time_budget": DEFAULT_MINUTES}
+        return {}
 
     def resolved(self) -> "TrainConfig":
         """This config with every field left at ``None`` given its ``leg_defaults`` value. A trainer holds, and a
@@ -68,36 +76,37 @@ class TrainConfig:
         if unset:
             raise ValueError(f"check() before resolved(): {', '.join(unset)} unset")
         check_legs(self.legs)
-        if not (self.time_budget > 0 and math.isfinite(self.time_budget)):
-            raise FspgenError(f"--time-budget must be a positive number, got {self.time_budget}")
+        if self.time_budget is not None and not (self.time_budget > 0 and math.isfinite(self.time_budget)):
+            raise FspgenError(f"--time-budget must be a positive number of minutes, got {self.time_budget}")
         at_least(self, 0, "workers")
         at_least(self, 1, "checkpoint_every")
 
     def settings(self) -> dict[str, Any]:
-        """The run's settings for policy.json's meta: every scalar field but ``resume`` (how this process
+        """The run's settings for policy.json's meta: every scalar (or unset) field but ``resume`` (how this process
         was started, not what the run is, so a resumed run's policy.json equals an uninterrupted one's)."""
         return {k: v for k, v in dataclasses.asdict(self).items()
-                if k != "resume" and isinstance(v, (int, float, str, bool))}
+                if k != "resume" and (v is None or isinstance(v, (int, float, str, bool)))}
 
     # -- resume ----------------------------------------------------------------------------------
-    def merged_with_saved(self, saved: dict[str, Any]) -> "TrainConfig":
+    def merged_with_saved(self, saved: dict[str, Any], given: set[str] | None = None) -> "TrainConfig":
         """The configuration of a resumed run: the run's own settings (``fixed`` fields) from its first
-        start, every other field from this command line where it was given (differs from the default),
-        else as saved. A fixed field given with another value is refused: silently training a
-        different run than the user asked for is worse than an error."""
+        start, every other field from this command line where it was given (``given``: the flags on it;
+        None: those that differ from their defaults), else as saved. A fixed field given with another
+        value is refused: silently training a different run than the user asked for is worse than an error."""
         known = {f.name: f for f in fields(self)}
         out = {}
         for name, f in known.items():
-            mine, default = getattr(self, name), _default(f)
+            mine = getattr(self, name)
+            was_given = name in given if given is not None else mine != _default(f)
             if name in ("resume", "output") or name not in saved:
                 out[name] = mine
             elif f.metadata.get("fixed"):
-                if f.metadata.get("cli", True) and mine != default and mine != saved[name]:
+                if f.metadata.get("cli", True) and was_given and mine != saved[name]:
                     raise FspgenError(f"--resume: {flag_name(name)} {mine} contradicts the run in {self.output} "
                                       f"({flag_name(name)} {saved[name]}); drop the flag or train into another -o")
                 out[name] = saved[name]
             else:
-                out[name] = mine if mine != default else saved[name]
+                out[name] = mine if was_given else saved[name]
         return dataclasses.replace(self, **out)
 
 
@@ -126,6 +135,20 @@ def _arg_type(f: dataclasses.Field) -> type:
     if f.type in ("float | None", "int | None"):
         return float if f.type.startswith("float") else int
     return str
+
+
+class _Given(argparse.Action):
+    """Store the value and remember that the flag was on the command line (see ``GIVEN``)."""
+
+    def __call__(self, parser, namespace, values, option_string=None):  # noqa: ARG002 (argparse's signature)
+        setattr(namespace, self.dest, self.const if self.nargs == 0 else values)
+        given = set(getattr(namespace, GIVEN, ()))
+        setattr(namespace, GIVEN, given | {self.dest})
+
+
+def given_flags(ns: argparse.Namespace) -> set[str]:
+    """The fields whose flags were on the command line that made ``ns``."""
+    return set(getattr(ns, GIVEN, ()))
 
 
 def add_arguments(parser: argparse.ArgumentParser, classes: list[type[TrainConfig]], methods: tuple[str, ...]) -> None:
@@ -158,19 +181,21 @@ def add_arguments(parser: argparse.ArgumentParser, classes: list[type[TrainConfi
             if f.metadata.get("metavar"):
                 kwargs["metavar"] = f.metadata["metavar"]
             if kind is bool:
-                group.add_argument(*names, action="store_true", **kwargs)
+                group.add_argument(*names, action=_Given, nargs=0, const=True, **kwargs)
             else:
-                group.add_argument(*names, type=kind, **kwargs)
+                group.add_argument(*names, action=_Given, type=kind, **kwargs)
 
 
 def from_namespace(cls: type[TrainConfig], ns: argparse.Namespace, defaults: dict[str, Any],
                    **preset: Any) -> TrainConfig:
     """The config of ``cls`` from parsed flags. A flag that belongs to another method and was given
-    (differs from its default, ``defaults``) is refused: it would be silently ignored otherwise."""
+    is refused: it would be silently ignored otherwise."""
     mine = {f.name for f in fields(cls)}
-    for name, value in vars(ns).items():
-        if name not in mine and name in defaults and value != defaults[name]:
+    for name in sorted(given_flags(ns)):
+        if name not in mine and name in defaults:
             raise FspgenError(f"{flag_name(name)} does not apply to --method {ns.method}")
+        if name in preset and getattr(ns, name) != preset[name]:
+            raise FspgenError(f"{flag_name(name)} is fixed to {preset[name]!r} by --method {ns.method}")
     return cls(**{name: getattr(ns, name) for name in mine if hasattr(ns, name) and name not in preset}, **preset)
 
 

@@ -23,10 +23,10 @@ POLISH_CONFIRM_EPISODES = 56
 0 falls in 32 that fell in 12 of 100 evaluation episodes; of 20 confirmed iterates that fall in 10 % of episodes,
 one passes 32 episodes unfallen with probability 0.50 (1 - (1 - 0.9^32)^20), 64 episodes with 0.02. The search
 keeps 24: its candidates differ by far more than a fall rate, and 56 there tripled a short run's iterations."""
-AUDIT_FINALISTS, AUDIT_EPISODES, AUDIT_SHARE = 4, 64, 0.1
+AUDIT_FINALISTS, AUDIT_EPISODES = 4, 64
 """The polish's audit (train/selection.py): its 4 best confirmed candidates run 64 fresh episodes each, so the
-pick is judged on 128 held-out episodes of which half no choice has seen; the audit's episodes shrink so that it
-takes at most 10 % of the time budget (at 64 legs a full audit would take 7 of a default run's 20 minutes)."""
+pick is judged on 128 held-out episodes of which half no choice has seen. From 16 legs on the default is fewer
+(an episode costs more; ``FSP_BUDGETS``), so that the audit stays about a tenth of a default run."""
 CONFIRM_HELP = ("more held-out episodes that a candidate beating the best on the --validate-episodes must also "
                 "pass; it is judged on all of them (0: none; see train/selection.py)")
 PITCH_WEIGHT = 0.5

@@ -27,6 +27,11 @@ PACKAGES: tuple[str, ...] = (
 )
 
 
+BUDGETS: tuple[str, ...] = ("demo", "smoke", "default", "paper")
+"""The named work budgets every method defines (``MethodInfo.budgets``): ``fspgen train --budget`` and
+``fspgen experiment --budget``."""
+
+
 @dataclass(frozen=True)
 class MethodInfo:
     """One ``--method`` value."""
@@ -37,12 +42,20 @@ class MethodInfo:
     trainer: str                                   # "module:Class", imported when a run starts
     preset: dict[str, Any] = field(default_factory=dict)  # config fields the name fixes (e.g. dimx=True)
     budgets: dict[str, dict[str, Any]] = field(default_factory=dict)
-    """``fspgen experiment --budget NAME`` -> config fields (smoke: minutes for a first look; default:
-    the README's tables; paper: the paper's budget)."""
+    """``--budget NAME`` -> config fields, all of them work (iterations, steps, episodes), never minutes.
+    demo: ``make demo``'s; smoke: seconds, a first look; default: the method's own defaults (the README's
+    tables are what a user gets); paper: the paper's budget."""
     batch_field: str | None = None                 # the config field that is the batch (s/iteration at 1000)
     anchor_method: str | None = None
     """The method whose run this one can take as ``--anchor`` (DSP's network): an experiment grid that
     holds both trains that one first and hands its cell over, instead of training a second network."""
+
+    def budget(self, name: str) -> dict[str, Any]:
+        """The config fields of budget ``name``."""
+        if name not in self.budgets:
+            raise FspgenError(f"--budget {name}: not defined for --method {self.name} "
+                              f"(it has: {', '.join(self.budgets)})")
+        return dict(self.budgets[name])
 
     def trainer_class(self) -> type["Trainer"]:
         module, _, cls = self.trainer.partition(":")

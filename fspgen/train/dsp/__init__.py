@@ -6,9 +6,10 @@ from ..registry import MethodInfo
 from .config import DSPConfig
 
 _TRAINER = "fspgen.train.dsp.trainer:DSPTrainer"
-BUDGETS = {"smoke": {"time_budget": 1.0, "batch_size": 16, "validate_episodes": 2, "anchor_timesteps": 2000},
-           "default": {"time_budget": 20.0, "anchor_timesteps": 50000},
-           "paper": {"time_budget": 100000.0, "iterations": 1000, "batch_size": 1000, "anchor_timesteps": 1000000}}
+BUDGETS = {"demo": {"iterations": 3, "batch_size": 32, "validate_episodes": 2, "anchor_timesteps": 3000},
+           "smoke": {"iterations": 2, "batch_size": 16, "validate_episodes": 2, "anchor_timesteps": 2000},
+           "default": {"anchor_timesteps": 50000},
+           "paper": {"iterations": 1000, "batch_size": 1000, "anchor_timesteps": 1000000}}
 METHODS = {
     "dsp": MethodInfo("dsp", "DSP: one expression per action dimension in turn, an NN (TD3) anchor for the rest",
                       DSPConfig, _TRAINER, {"dimx": False, "fit": "none"}, BUDGETS, "batch_size", "nn"),

@@ -3,9 +3,12 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
+from ...spec import LEG_ACT_DIM, act_dim
+from ..budgets import for_legs
 from ..config import at_least, option
-from ..fsp.config import FSPConfig
+from ..fsp.config import FSP_BUDGETS, FSPConfig
 from ..nn.config import parse_widths
 
 
@@ -18,6 +21,15 @@ class DSPConfig(FSPConfig):
     anchor_timesteps: int = option(20000, "TD3 steps of the anchor trained when --anchor is not given", fixed=True)
     anchor_net: str = option("400,300", "hidden widths of the anchor trained when --anchor is not given "
                              "(rl-zoo's TD3)", fixed=True)
+
+    def leg_defaults(self) -> dict[str, Any]:
+        """``--iterations`` is per dimension: twice FSP's search iterations for the leg count, shared out over
+        the dimensions (the search of a 20-minute wall-clock run, as it was), at least 3 each."""
+        out = super().leg_defaults()
+        if self.iterations is None:
+            dims = LEG_ACT_DIM if self.dimx else act_dim(self.legs)
+            out["iterations"] = max(3, round(2 * for_legs(FSP_BUDGETS, self.legs).iterations / dims))
+        return out
 
     def check(self) -> None:
         super().check()

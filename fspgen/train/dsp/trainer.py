@@ -4,8 +4,7 @@ Dimension d's candidates are evaluated as ``[fixed_0 … fixed_{d-1}, candidate]
 0…d with the anchor network's actions for the others (``evaluator.Task.anchor``): the same
 risk-seeking search, validation and selection as FSP (``FSPTrainer``), with a generator of one
 expression, fresh for every dimension. A dimension's search ends after ``--iterations``
-iterations or its share of what is left of ``--time-budget`` (at least one iteration each, so a run
-always ends with a complete policy); its best held-out expression is then fixed. After
+iterations (per dimension); its best held-out expression is then fixed. After
 the last dimension the policy has no anchor left and is an ordinary policy.json. The anchor is
 ``--anchor RUN_DIR`` or, without it, a TD3 run of ``--anchor-timesteps`` trained first into
 ``RUN_DIR/anchor`` (resumable like any run). There is no polish (``--fit none``): DSP as published.
@@ -32,7 +31,6 @@ class DSPTrainer(FSPTrainer):
         self.dim = 0
         self.fixed: list[list[str]] = []
         self.dim_iterations = 0
-        self.dim_started = 0.0                 # wall seconds when this dimension's search began
         super().__init__(config)
         self.n_dims = LEG_ACT_DIM if config.dimx else act_dim(config.legs)
         self.anchor: NNPolicy | None = None
@@ -94,10 +92,7 @@ class DSPTrainer(FSPTrainer):
             ev.prefix = prefix
 
     def iterate(self) -> dict | None:
-        c = self.config
-        # this dimension's share of what is left; every dimension gets at least one iteration
-        share = (c.time_budget * 60 - self.dim_started) / (self.n_dims - self.dim)
-        if self.dim_iterations >= 1 and (self.dim_iterations >= c.iterations or self.wall - self.dim_started >= share):
+        if self.dim_iterations >= self.config.iterations:
             self._fix_dimension()
             return None
         row = self.step()
@@ -110,7 +105,7 @@ class DSPTrainer(FSPTrainer):
             raise FspgenError(f"dimension {self.dim}: no candidate was evaluated; raise --time-budget")
         self.fixed.append(list(self.best["expressions"][-1]))
         self.dim += 1
-        self.dim_iterations, self.dim_started = 0, self.wall
+        self.dim_iterations = 0
         if self.dim < self.n_dims:
             self.best = None
             self.validated_train_scores = []
@@ -126,8 +121,9 @@ class DSPTrainer(FSPTrainer):
             return self.finished or "every dimension fixed"
         return self.finished
 
-    def out_of_time(self) -> bool:
-        return False  # each dimension's share is enforced in iterate(), and every dimension is finished
+    def progress(self) -> str:
+        return f"{self.dim} of {self.n_dims} dimensions and {self.dim_iterations} of {self.config.iterations} " \
+               "iterations of the next"
 
     # -- the policy: the fixed expressions, the anchor until every dimension is --------------------
     def best_policy(self) -> Policy:
@@ -149,9 +145,8 @@ class DSPTrainer(FSPTrainer):
         return [f"{self.n_dims} dimensions fixed, {self.iteration} search iterations -> {self.dir / 'policy.json'}"]
 
     def extra_state(self) -> dict:
-        return {"dim": self.dim, "fixed": self.fixed, "dim_iterations": self.dim_iterations,
-                "dim_started": self.dim_started}
+        return {"dim": self.dim, "fixed": self.fixed, "dim_iterations": self.dim_iterations}
 
     def restore_extra(self, extra: dict) -> None:
         self.dim, self.fixed = int(extra["dim"]), [list(e) for e in extra["fixed"]]
-        self.dim_iterations, self.dim_started = int(extra["dim_iterations"]), float(extra["dim_started"])
+        self.dim_iterations = int(extra["dim_iterations"])

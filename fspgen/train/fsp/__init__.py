@@ -5,9 +5,13 @@ from .config import FSPConfig
 
 _TRAINER = "fspgen.train.fsp.trainer:FSPTrainer"
 BUDGETS = {
-    "smoke": {"time_budget": 0.75, "batch_size": 32, "validate_episodes": 2, "confirm_episodes": 4},
+    # make demo's: 4 legs in about 3 minutes on 2 cores, walking >= 20 m with <= 5 falls in 100 (seed 0)
+    "demo": {"iterations": 21, "polish_steps": 45, "audit_episodes": 32, "fit_objective": "walk", "fall_cost": 50.0,
+             "polish_confirm_episodes": 24},
+    "smoke": {"iterations": 3, "polish_steps": 2, "fit_episodes": 1, "audit_episodes": 4, "batch_size": 32, "validate_episodes": 2,
+              "confirm_episodes": 4, "polish_confirm_episodes": 4},
     "default": {},  # fspgen train's own defaults (per leg count): the README's tables are what a user gets
-    "paper": {"time_budget": 100000.0, "iterations": 1000, "batch_size": 1000, "fit": "none"},
+    "paper": {"iterations": 1000, "batch_size": 1000, "fit": "none"},
 }
 METHODS = {
     "fsp": MethodInfo("fsp", "FSP on the global observation: 2N expressions", FSPConfig, _TRAINER, {"dimx": False},

@@ -8,10 +8,22 @@ from typing import Any
 
 from ...dimx import PATTERNS
 from ...errors import FspgenError
+from ..budgets import LegBudget, for_legs
 from ...spec import DEFAULT_PERIOD, TORQUE_COSTS
 from ...symbolic.tokens import parse_input
 from ..config import TrainConfig, at_least, option
 from ..objectives import AUDIT_EPISODES, AUDIT_FINALISTS, CONFIRM_EPISODES, CONFIRM_HELP, POLISH_CONFIRM_EPISODES, SELECTION_FALL_COST_M, FIT_OBJECTIVES, OBJECTIVES
+
+
+FSP_BUDGETS: dict[int, LegBudget] = {
+    2: LegBudget(91, 160, 64), 4: LegBudget(65, 110, 64), 8: LegBudget(30, 65, 64), 16: LegBudget(22, 60, 60),
+    32: LegBudget(7, 35, 36), 64: LegBudget(3, 18, 18), 128: LegBudget(3, 9, 9)}
+"""FSP's default work per leg count: search iterations, polish steps, audit episodes per finalist. Counted in
+work so that a run finds the same policy on any machine. The numbers are what the former wall-clock defaults
+did on a 2-core x86-64 VM, one worker per run and two runs side by side: 10 search minutes (the 2-leg zoo
+entry's 91 iterations, the 4-128-leg grid's 58-77, 28-34, 22, 7, 3, 3), a 20-minute 2-leg polish (160 steps)
+and 10-minute polishes elsewhere (steps from each leg count's measured steps per second), an audit that is
+about a tenth of the run. With one worker per core a default run takes about half as long."""
 
 
 @dataclass
@@ -19,7 +31,8 @@ class FSPConfig(TrainConfig):
     """FSP: an RNN samples all expressions jointly; risk-seeking policy gradient with entropy bonus."""
 
     dimx: bool = option(True, "leg-level expressions shared by every leg (set by --method)", cli=False, fixed=True)
-    iterations: int = option(1000, "most search iterations (the time budget usually ends the search first)")
+    iterations: int | None = option(None, "search iterations (default: per leg count, FSP_BUDGETS in "
+                                    "train/fsp/config.py: 91 at 2 legs ... 3 at 128)")
     target_distance: float | None = option(None, "stop once the best policy's held-out distance reaches this",
                                            metavar="METRES")
     batch_size: int = option(128, "policies sampled per iteration", fixed=True)
@@ -44,8 +57,9 @@ class FSPConfig(TrainConfig):
     audit_finalists: int = option(AUDIT_FINALISTS, "the polish ends with an audit: its this many best confirmed "
                                   "candidates run --audit-episodes fresh episodes each, and the best over all their "
                                   "held-out episodes is kept (0: none; see train/selection.py)", fixed=True)
-    audit_episodes: int = option(AUDIT_EPISODES, "fresh episodes per finalist in the audit (fewer when the audit "
-                                 "would take more than a tenth of --time-budget)", fixed=True)
+    audit_episodes: int | None = option(None, f"fresh episodes per finalist in the audit (default: {AUDIT_EPISODES}, "
+                                        "fewer from 16 legs on, where an episode costs more: FSP_BUDGETS)",
+                                        fixed=True)
     validate_top: int = option(2, "batch leaders validated per iteration", fixed=True)
     epsilon: float = option(0.1, "risk-seeking quantile")
     entropy_weight: float = option(0.01, "beta")
@@ -83,9 +97,8 @@ class FSPConfig(TrainConfig):
                                 "-50 m) or any --objective", choices=("",) + FIT_OBJECTIVES, fixed=True)
     fit_episodes: int | None = option(None, "full episodes per ARS candidate (default: 2 at 2 legs, else 1)",
                                       fixed=True)
-    polish_fraction: float | None = option(None, "share of --time-budget spent fitting the best structure alone "
-                                           "after the search (default: 2/3 at 2 legs, else 1/2)")
-    polish_steps: int = option(0, "most ARS steps of the polish (0: until the budget)")
+    polish_steps: int | None = option(None, "ARS steps of the polish, after the search (0: no polish; default: "
+                                      "per leg count, FSP_BUDGETS; with --iterations N alone, in proportion to N)")
     polish_structures: int = option(1, "the polish first tries this many of the best distinct validated "
                                     "structures, --validate-every ARS steps (one validation) each, and goes on with the one "
                                     "that validated best (1: the best policy's structure alone)", fixed=True)
@@ -97,14 +110,15 @@ class FSPConfig(TrainConfig):
                                   "open-loop gait feedback ('': none)", fixed=True)
 
     def leg_defaults(self) -> dict[str, Any]:
-        """2 legs: 30 minutes, 20 of them polish (the search keeps its 10), and 2 episodes per ARS candidate.
-        The 2-leg polish is the slow part: after 10 minutes its gaits fell in 1-16 % of episodes (2 of 3 seeds
-        with more than 5 falls in 100), 10 more minutes passed 2 of 3, and with a second episode per candidate
-        (a fall is rare, one rollout rarely shows it) all 3 passed (README, A/B rows 31-35; their searches
-        differ)."""
-        if self.legs == 2:
-            return {"time_budget": 30.0, "polish_fraction": 2 / 3, "fit_episodes": 2}
-        return super().leg_defaults() | {"polish_fraction": 0.5, "fit_episodes": 1}
+        """The work budget of ``FSP_BUDGETS`` for the leg count, and 2 episodes per ARS candidate at 2 legs
+        (1 elsewhere): at 2 legs the polish is the slow part (its gaits fell in 1-16 % of episodes after half
+        the polish; a second episode per candidate shows the rare fall one rollout misses; docs/training-history.md).
+        ``--iterations N`` alone scales the polish with it, so a short search is not followed by a long polish."""
+        b = for_legs(FSP_BUDGETS, self.legs)
+        polish = b.polish_steps if self.iterations is None else \
+            max(1, round(b.polish_steps * self.iterations / b.iterations))
+        return super().leg_defaults() | {"iterations": b.iterations, "polish_steps": polish,
+                                         "audit_episodes": b.audit_episodes, "fit_episodes": 2 if self.legs == 2 else 1}
 
     def check(self) -> None:
         super().check()
@@ -122,8 +136,6 @@ class FSPConfig(TrainConfig):
         for name in ("fit_step_size", "fit_noise"):
             if not (getattr(self, name) > 0 and math.isfinite(getattr(self, name))):
                 raise FspgenError(f"--{name.replace('_', '-')} must be a positive number, got {getattr(self, name)}")
-        if not 0 <= self.polish_fraction < 1:
-            raise FspgenError(f"--polish-fraction must be in [0, 1), got {self.polish_fraction}")
         if self.target_distance is not None and not math.isfinite(self.target_distance):
             raise FspgenError(f"--target-distance must be a finite number, got {self.target_distance}")
         if not 0 < self.epsilon <= 1:

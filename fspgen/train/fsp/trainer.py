@@ -20,9 +20,9 @@ seed) is then not what the user gets.
 With ``--pq-size K`` the K best distinct structures found so far (``queue.py``, DSO's PQT) add their
 log-likelihood to the loss every iteration, so the generator keeps sampling around them.
 
-The numbers of a shape are fitted, not sampled (``fitting.py``): the last ``--polish-fraction`` of
-the ``--time-budget`` goes to augmented random search on the constants and input gains of the best
-validated policy (the polish); with ``--polish-structures K`` each of the K best distinct validated
+The numbers of a shape are fitted, not sampled (``fitting.py``): after ``--iterations`` search
+iterations, ``--polish-steps`` steps of augmented random search on the constants and input gains of
+the best validated policy (the polish); with ``--polish-structures K`` each of the K best distinct validated
 policies gets a short trial first, and the one that validates best is polished on. With
 ``--fit-top K`` the K best new structures of every batch are also fitted for ``--fit-steps`` steps
 during the search, and validated like any other. The generator is trained on the batch as sampled
@@ -61,7 +61,7 @@ from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
 from ..evaluator import EnvSpec, JointEvaluator, Result, cache_from_json, cache_to_json, make_backend
 from ..fitting import ARSConfig, ARSFitter, Feedback, RunningMoments, parametrize, with_feedback
 from ..generator import GeneratorConfig, PolicyGenerator
-from ..objectives import AUDIT_SHARE, FALL_COST_M, objective, selection_score
+from ..objectives import FALL_COST_M, objective, selection_score
 from ..selection import Finalist, HeldOut, keep_finalist
 from ..priors import input_prior
 from ..queue import PriorityQueue
@@ -131,7 +131,6 @@ class FSPTrainer(Trainer):
         self.fit_env_steps = 0
         self.polish_steps = 0
         self.finalists: list[Finalist] = []   # the polish's best confirmed candidates: the audit's field
-        self.polish_seconds, self.polish_env_steps = 0.0, 0  # what a polish step costs: sizes the audit
         self.audit: dict | None = None        # the last audit's record, once one ran
         self.audit_seeds_used = 0             # audit terrains judged on so far: the next audit starts after them
         self.audited_at_step = -1             # polish_steps when the last audit ran
@@ -383,8 +382,6 @@ class FSPTrainer(Trainer):
                      "return": held_out.ret, "distance": held_out.distance,
                      "fit": {"template": fitter.template, "theta": fitter.numbers().tolist()}}))
             validated, distance = 1, held_out.distance
-        self.polish_seconds += time.perf_counter() - t0
-        self.polish_env_steps += self.fit_env_steps + self.held_out.env_steps - steps0
         best = self.best
         return {"iteration": self.iteration, "best_return": best["return"], "best_distance": best["distance"],
                 "best_validation_return": best.get("validation_return", ""),
@@ -411,37 +408,13 @@ class FSPTrainer(Trainer):
                         {"pattern": b["pattern"], "fit": b.get("fit"), "iteration": b["iteration"], "score": b["score"],
                          "return": b["return"], "distance": b["distance"]})
 
-    def _episode_seconds(self) -> float | None:
-        """What one full-length episode costs at the polish's measured pace (None before its first step)."""
-        return MAX_EPISODE_STEPS * self.polish_seconds / self.polish_env_steps if self.polish_env_steps else None
-
-    def _polish_steps_spent(self) -> bool:
-        return bool(self.config.polish_steps) and self.polish_steps >= self.config.polish_steps
+    def _audit_due(self) -> bool:
+        """Whether the polish is over: its ``--polish-steps`` are spent."""
+        return self.polish_steps >= self.config.polish_steps
 
     def audit_episodes(self) -> int:
-        """Fresh episodes per finalist: ``--audit-episodes``, fewer where that many full-length episodes
-        of every finalist would take more than ``AUDIT_SHARE`` of the budget at the polish's measured pace."""
-        c, episode = self.config, self._episode_seconds()
-        if not c.audit_finalists or episode is None:
-            return c.audit_episodes if c.audit_finalists else 0
-        return min(c.audit_episodes, int(AUDIT_SHARE * c.time_budget * 60 / (c.audit_finalists * episode)))
-
-    def _audit_due(self) -> bool:
-        """Whether the polish is over: its steps are spent, or what is left of the budget is the audit's."""
-        if self._polish_steps_spent() or super().out_of_time():
-            return True
-        episode = self._episode_seconds()
-        if episode is None:
-            return False
-        # the audit, and the next polish step, which would otherwise be the one to cross the budget
-        reserve = (len(self.finalists) or 1) * self.audit_episodes() * episode + self.polish_seconds / self.polish_steps
-        return self.wall + reserve >= self.config.time_budget * 60
-
-    def out_of_time(self) -> bool:
-        """The budget is spent, unless the polish's audit is still to run (it is sized to fit what is left)."""
-        audit_pending = self.phase == "polish" and self.finalists and self.finished is None \
-            and self.polish_steps > self.audited_at_step
-        return super().out_of_time() and not audit_pending
+        """Fresh episodes per finalist (``--audit-episodes``; none without finalists to keep)."""
+        return self.config.audit_episodes if self.config.audit_finalists else 0
 
     def audit_step(self) -> dict | None:
         """Run the finalists on fresh terrains; the best over all their held-out episodes becomes the best.
@@ -450,14 +423,13 @@ class FSPTrainer(Trainer):
         steps0 = self.held_out.env_steps
         n = self.audit_episodes()
         c = self.config
-        ended = f"polish done ({self.polish_steps} steps)" if self._polish_steps_spent() \
-            else f"time budget of {c.time_budget:g} min spent"
+        ended = f"polish done ({self.polish_steps} steps)"
         if self.polish_steps <= self.audited_at_step:  # a resumed run with nothing new to judge
             self.finished = f"{ended}, audited"
             return None
         if not self.finalists or n == 0:
             why = ("no confirmed candidate" if c.audit_finalists else "--audit-finalists 0") if not self.finalists \
-                else "no time left for it"
+                else "--audit-episodes 0"
             self.finished = f"{ended} (no audit: {why})"
             return None
         judged = self.held_out.audit(self.finalists, n, offset=self.audit_seeds_used)
@@ -548,9 +520,8 @@ class FSPTrainer(Trainer):
                 "validation_return": best.get("validation_return"),
                 "validation_distance": best.get("validation_distance"), "validation_falls": best.get("validation_falls"),
                 "validation_episodes": best.get("validation_episodes", a.validate_episodes), "objective": a.objective,
-                "fitted": "fit" in best, "phase": self.phase, "audit": self.audit, "wall_seconds": round(self.wall, 1),
-                "time_to_walk_seconds": self.walked_at,
-                "fspgen_version": __version__,
+                "fitted": "fit" in best, "phase": self.phase, "audit": self.audit, "polish_steps": self.polish_steps,
+                **self.work_meta(), "timing": self.timing_meta(), "fspgen_version": __version__,
                 "args": a.settings()}
         return Policy(legs=a.legs, expressions=best["expressions"], dimx=self.dimx, phases=best["phases"],
                       period=a.period, torque_cost=a.torque_cost, meta=meta)
@@ -568,15 +539,13 @@ class FSPTrainer(Trainer):
                  "cache": cache_to_json(self.evaluator.cache), "validation_cache": cache_to_json(self.held_out.screen.cache),
                  "confirm_cache": cache_to_json(self.held_out.confirmer.cache), "confirmed": self.held_out.confirmed,
                  "validated_train_scores": self.validated_train_scores, "config": asdict(self.config),
-                 "fitted": sorted(self.fitted, key=repr), "fits": self.fits, "phase": self.phase, "wall": self.wall,
-                 "walked_at": self.walked_at, "fit_env_steps": self.fit_env_steps,
+                 "fitted": sorted(self.fitted, key=repr), "fits": self.fits, "phase": self.phase,
+                 "run": self.run_state(), "fit_env_steps": self.fit_env_steps,
                  "contenders": self.contenders,
                  "polish_runs": [dict(r, fitter=r["fitter"].state()) for r in self.polish_runs],
                  "polish_steps": self.polish_steps, "polish_moments": self.polish_moments.state(),
                  "finalists": [f.state() for f in self.finalists], "audit": self.audit,
                  "audit_seeds_used": self.audit_seeds_used, "audited_at_step": self.audited_at_step,
-                 "polish_seconds": self.polish_seconds, "polish_env_steps": self.polish_env_steps,
-                 "rows_written": self.rows_written,
                  "queue": self.queue.state(), "extra": self.extra_state()}
         tmp = self.dir / (CHECKPOINT + ".tmp")
         torch.save(state, tmp)
@@ -619,8 +588,8 @@ class FSPTrainer(Trainer):
         self.held_out.confirmed = int(state.get("confirmed", 0))
         self.validated_train_scores = list(state["validated_train_scores"])
         self.fitted = {(tuple(map(tuple, s)), None if p is None else tuple(p)) for s, p in state["fitted"]}
-        self.fits, self.phase, self.wall = state["fits"], state["phase"], state["wall"]
-        self.walked_at, self.fit_env_steps = state["walked_at"], state["fit_env_steps"]
+        self.fits, self.phase, self.fit_env_steps = state["fits"], state["phase"], state["fit_env_steps"]
+        self.restore_run_state(state.get("run", state))  # before "run": its fields at the top
         self.contenders = list(state.get("contenders", []))
         if "polish_runs" in state:
             self.polish_runs = [dict(r, fitter=ARSFitter.from_state(r["fitter"])) for r in state["polish_runs"]]
@@ -640,9 +609,6 @@ class FSPTrainer(Trainer):
         if self.audit is not None and "audit_seeds_used" not in state:  # audited before audits could follow audits
             self.audit_seeds_used, self.audited_at_step = int(self.audit["episodes"]), self.polish_steps
             self.finalists = [self._best_finalist()]
-        self.polish_seconds = float(state.get("polish_seconds", 0.0))
-        self.polish_env_steps = int(state.get("polish_env_steps", 0))
-        self.rows_written = int(state["rows_written"])
         self.queue.restore(state.get("queue", []))
 
     # -- the run loop's hooks (train/base.py) -------------------------------------------------------
@@ -656,15 +622,23 @@ class FSPTrainer(Trainer):
         """One search iteration or polish step; None when the search just ended (the phase changed)."""
         c = self.config
         if self.phase == "search":
-            search_end = c.time_budget * 60 * (1 - c.polish_fraction) if c.fit == "ars" else np.inf
-            if self.iteration >= c.iterations or self.wall >= search_end:
-                if c.fit == "none" or c.polish_fraction == 0:
+            if self.iteration >= c.iterations:
+                if c.fit == "none" or c.polish_steps == 0:
                     self.finished = "search done"
                 else:
                     self.start_polish()
                 return None
             return self.step()
         return self.audit_step() if self._audit_due() else self.polish_step()
+
+    def checkpoint_due(self) -> bool:
+        return super().checkpoint_due() or self.phase == "polish"  # a polish step leaves the iteration as it is
+
+    def progress(self) -> str:
+        c = self.config
+        if self.phase == "search":
+            return f"{self.iteration} of {c.iterations} search iterations"
+        return f"{self.iteration} search iterations and {self.polish_steps} of {c.polish_steps} polish steps"
 
     def done(self) -> str | None:
         c, best = self.config, self.best

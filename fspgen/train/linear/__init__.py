@@ -9,8 +9,8 @@ from ..registry import MethodInfo
 from .config import LinearConfig
 
 _TRAINER = "fspgen.train.linear.trainer:LinearTrainer"
-BUDGETS = {"smoke": {"time_budget": 0.75, "validate_episodes": 2, "confirm_episodes": 4}, "default": {"time_budget": 10.0},
-           "paper": {"time_budget": 60.0}}
+BUDGETS = {"demo": {"ars_steps": 30}, "smoke": {"ars_steps": 4, "validate_episodes": 2, "confirm_episodes": 4},
+           "default": {}, "paper": {"ars_steps": 1000}}
 METHODS = {
     "linear": MethodInfo("linear", "ARS on a linear law over the global observation", LinearConfig, _TRAINER,
                          {"dimx": False}, BUDGETS),

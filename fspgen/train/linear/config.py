@@ -4,11 +4,19 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 from ...errors import FspgenError
 from ...spec import DEFAULT_PERIOD, TORQUE_COSTS
+from ..budgets import for_legs
 from ..config import TrainConfig, at_least, option
 from ..objectives import CONFIRM_EPISODES, CONFIRM_HELP, OBJECTIVES
+
+
+ARS_STEPS: dict[int, int] = {2: 350, 4: 180, 8: 140, 16: 80, 32: 45, 64: 24, 128: 12}
+"""The default ARS steps per leg count: what the former 20-minute wall-clock default did with one worker on a
+2-core x86-64 VM (linear-dimx: 3.5, 6.6 and 8.7 s a step at 2, 4 and 8 legs; beyond, from the steps per
+second of the walker). Counted in work so that a run finds the same law on any machine."""
 
 
 @dataclass
@@ -16,7 +24,8 @@ class LinearConfig(TrainConfig):
     """Linear: ARS (V2-t: inputs normalised by their running mean and spread) on a linear law per joint."""
 
     dimx: bool = option(True, "leg-level law shared by every leg (set by --method)", cli=False, fixed=True)
-    ars_steps: int = option(100000, "most ARS steps (the time budget usually ends the run first)")
+    ars_steps: int | None = option(None, "ARS steps (default: per leg count, ARS_STEPS in train/linear/config.py: "
+                                   "350 at 2 legs ... 12 at 128)")
     ars_variant: str = option("v2-t", "v2-t: ARS searches the weights of the inputs normalised by their running "
                               "mean and spread over the training rollouts (Mania et al.'s V2-t); v1-t: of the raw "
                               "inputs", choices=("v2-t", "v1-t"), fixed=True)
@@ -38,6 +47,9 @@ class LinearConfig(TrainConfig):
     period: int = option(DEFAULT_PERIOD, "clock period in steps", fixed=True)
     torque_cost: str = option("per_pair", "torque cost: sum over joints (paper eq. 17) or per leg pair",
                               choices=TORQUE_COSTS, fixed=True)
+
+    def leg_defaults(self) -> dict[str, Any]:
+        return super().leg_defaults() | {"ars_steps": for_legs(ARS_STEPS, self.legs)}
 
     def check(self) -> None:
         super().check()

@@ -146,10 +146,13 @@ class LinearTrainer(Trainer):
     def done(self) -> str | None:
         return "ARS steps done" if self.iteration >= self.config.ars_steps else None
 
+    def progress(self) -> str:
+        return f"{self.iteration} of {self.config.ars_steps} ARS steps"
+
     def summary(self) -> list[str]:
         b = self.best
         if b is None:
-            raise FspgenError("no policy was evaluated; raise --time-budget or --ars-steps")
+            raise FspgenError("no policy was evaluated; raise --ars-steps or --time-budget")
         return [f"{self.iteration} ARS steps",
                 f"best: held-out {b.get('validation_episodes', self.config.validate_episodes)}×{MAX_EPISODE_STEPS} "
                 f"steps: distance "
@@ -162,8 +165,7 @@ class LinearTrainer(Trainer):
                 "validation_return": b["validation_return"], "validation_distance": b["validation_distance"],
                 "validation_falls": b.get("validation_falls"),
                 "validation_episodes": b.get("validation_episodes", c.validate_episodes), "objective": c.ars_objective,
-                "wall_seconds": round(self.wall, 1), "time_to_walk_seconds": self.walked_at,
-                "fspgen_version": __version__,
+                **self.work_meta(), "timing": self.timing_meta(), "fspgen_version": __version__,
                 "args": c.settings()}
         return Policy(legs=c.legs, expressions=b["expressions"], dimx=c.dimx, phases=self.phases, period=c.period,
                       torque_cost=c.torque_cost, meta=meta)
@@ -175,8 +177,8 @@ class LinearTrainer(Trainer):
         if self.best is not None:
             self.save_policy()
         state = {"format": "fspgen-linear-checkpoint", "config": asdict(self.config), "iteration": self.iteration,
-                 "best": self.best, "fitter": self.fitter.state(), "moments": self.moments.state(), "wall": self.wall, "walked_at": self.walked_at,
-                 "env_steps": self.env_steps, "rows_written": self.rows_written}
+                 "best": self.best, "fitter": self.fitter.state(), "moments": self.moments.state(), "run": self.run_state(),
+                 "env_steps": self.env_steps}
         tmp = self.dir / (self.checkpoint_name + ".tmp")
         tmp.write_text(json.dumps(state))
         tmp.replace(self.dir / self.checkpoint_name)
@@ -197,12 +199,11 @@ class LinearTrainer(Trainer):
         path = self.dir / self.checkpoint_name
         state = self.read_checkpoint(path)
         try:
-            self.iteration, self.best, self.wall = int(state["iteration"]), state["best"], float(state["wall"])
-            self.walked_at, self.env_steps = state["walked_at"], int(state["env_steps"])
+            self.iteration, self.best, self.env_steps = int(state["iteration"]), state["best"], int(state["env_steps"])
+            self.restore_run_state(state["run"])
             self.fitter = ARSFitter.from_state(state["fitter"])
             if "moments" in state:  # a V1 checkpoint of an earlier version has none
                 self.moments = RunningMoments.from_state(state["moments"])
             self._use_moments()
-            self.rows_written = int(state["rows_written"])
         except (KeyError, TypeError, ValueError) as err:
             raise FspgenError(f"{path}: damaged checkpoint ({type(err).__name__})") from None

@@ -6,8 +6,9 @@ from ..registry import MethodInfo
 from .config import NNConfig
 
 _TRAINER = "fspgen.train.nn.trainer:NNTrainer"
-BUDGETS = {"smoke": {"timesteps": 3000, "validate_every": 1000, "validate_episodes": 2},
-           "default": {"timesteps": 50000, "time_budget": 30.0}, "paper": {"timesteps": 1000000, "time_budget": 100000.0}}
+BUDGETS = {"demo": {"timesteps": 5000, "validate_episodes": 2}, "smoke": {"timesteps": 3000, "validate_every": 1000,
+                                                                      "validate_episodes": 2},
+           "default": {}, "paper": {"timesteps": 1000000}}
 METHODS = {
     "nn": MethodInfo("nn", "TD3 (SB3, rl-zoo's BipedalWalker-v3 settings) on the global observation", NNConfig,
                      _TRAINER, {"dimx": False}, BUDGETS),

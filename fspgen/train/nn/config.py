@@ -9,12 +9,18 @@ from ...spec import DEFAULT_PERIOD, TORQUE_COSTS
 from ..config import TrainConfig, at_least, option
 
 
+DEFAULT_TIMESTEPS = 75_000
+"""What the former 20-minute wall-clock default did on a 2-core x86-64 VM (SB3's TD3 at ~64 steps per second
+after learning starts, one thread: bench/td3_speed.py). A first look, not a baseline: TD3 walks after a few
+hundred thousand steps (rl-zoo trains 1M, ``--budget paper``)."""
+
+
 @dataclass
 class NNConfig(TrainConfig):
     """NN: TD3 from Stable-Baselines3 (rl-zoo's BipedalWalker-v3 hyper-parameters by default)."""
 
     dimx: bool = option(True, "one actor shared by every leg (set by --method)", cli=False, fixed=True)
-    timesteps: int = option(1000000, "environment steps to train for (rl-zoo: 1M)")
+    timesteps: int = option(DEFAULT_TIMESTEPS, "environment steps to train for (rl-zoo: 1M, --budget paper)")
     net: str = option("400,300", "hidden layer widths of actor and critic", fixed=True)
     learning_rate: float = option(1e-3, "Adam learning rate (actor and critic)", fixed=True)
     gamma: float = option(0.98, "discount", fixed=True)

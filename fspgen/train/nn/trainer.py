@@ -216,6 +216,9 @@ class NNTrainer(Trainer):
     def done(self) -> str | None:
         return "timesteps done" if self.timesteps >= self.config.timesteps else None
 
+    def progress(self) -> str:
+        return f"{self.timesteps} of {self.config.timesteps} environment steps"
+
     def summary(self) -> list[str]:
         b = self.best
         if b is None:
@@ -231,8 +234,7 @@ class NNTrainer(Trainer):
         policy.meta = {"method": c.method, "seed": c.seed, "timesteps": b["timesteps"], "iterations": self.iteration,
                        "best_iteration": b["iteration"], "validation_return": b["validation_return"],
                        "validation_distance": b["validation_distance"], "validation_episodes": c.validate_episodes,
-                       "wall_seconds": round(self.wall, 1), "time_to_walk_seconds": self.walked_at,
-                       "fspgen_version": __version__, "args": c.settings()}
+                       **self.work_meta(), "timing": self.timing_meta(), "fspgen_version": __version__, "args": c.settings()}
         policy.save(self.dir / "policy.json")
 
     def save_checkpoint(self) -> None:
@@ -247,8 +249,8 @@ class NNTrainer(Trainer):
                  "policy": m.policy.state_dict(), "actor_optim": m.actor.optimizer.state_dict(),
                  "critic_optim": m.critic.optimizer.state_dict(), "buffer": buffer, "buffer_pos": int(rb.pos),
                  "buffer_full": bool(rb.full), "torch_rng": torch.get_rng_state(),
-                 "numpy_rng": _np_state(np.random.get_state()), "best": self.best, "wall": self.wall,
-                 "walked_at": self.walked_at, "rows_written": self.rows_written, "episodes": self.walker.episodes}
+                 "numpy_rng": _np_state(np.random.get_state()), "best": self.best, "run": self.run_state(),
+                 "episodes": self.walker.episodes}
         tmp = self.dir / (CHECKPOINT + ".tmp")
         torch.save(state, tmp)
         tmp.replace(self.dir / CHECKPOINT)
@@ -275,8 +277,8 @@ class NNTrainer(Trainer):
             m._n_updates, m._episode_num = state["n_updates"], state["episode_num"]
             torch.set_rng_state(state["torch_rng"])
             np.random.set_state(_np_restore(state["numpy_rng"]))
-            self.iteration, self.best, self.wall = state["iteration"], state["best"], state["wall"]
-            self.walked_at, self.rows_written = state["walked_at"], state["rows_written"]
+            self.iteration, self.best = state["iteration"], state["best"]
+            self.restore_run_state(state["run"] if "run" in state else state)  # before "run": its fields at the top
             self.walker.episodes = state["episodes"]
         except (KeyError, TypeError, ValueError, RuntimeError) as err:
             raise FspgenError(f"{path}: damaged or incompatible checkpoint ({type(err).__name__})") from None
