@@ -6,7 +6,7 @@
    only) and the paper's Table III (FSP w/ Dim-X).
 2. On target (``fspgen mcu``'s code), with libm and with ``--math fast``: controller flash/RAM on every
    target, Cortex-M instructions per step (QEMU -icount), AVR cycles per step and the control rate at
-   16 MHz, and the PASS verdict; plus issue 10's 128-leg sin/cos policy.
+   16 MHz, and the PASS verdict; plus the 128-leg sin/cos policy.
 Usage:
     python bench/controller_table.py [--legs 2 4 8 16 32 64 128] [--skip-mcu]
 """
@@ -84,7 +84,7 @@ def main() -> None:
 
 
 def sincos_gait(legs: int) -> Policy:
-    """The hand gait with a sin and a cos of per-leg joint angles in each leg: issue 10's 50 Hz goal on the
+    """The hand gait with a sin and a cos of per-leg joint angles in each leg: the 50 Hz goal on the
     ATmega2560 (``fspgen mcu POLICY --target atmega2560 --math fast --run``)."""
     return Policy(legs=legs, dimx=True, phases=[0.0, math.pi] * (legs // 2),
                   expressions=[["mul", "3.0", "sub", "mul", "0.5", "s0", "sin", "s5"],

@@ -1,6 +1,6 @@
 """Constant fitting alone, on fixed structures: how far do ARS and CMA-ES get, and from where?
 
-The experiments behind the README's A/B table (issue 12): a structure is parametrised as in
+The experiments behind the A/B table of docs/notebook.md: a structure is parametrised as in
 ``fspgen/train/fitting.py`` (its constants, a gain on every input leaf, an output gain) and its
 parameters tuned on real 1000-step rollouts (one fresh terrain seed per step, shared by the
 step's candidates); every 10 steps (ARS) or 5 generations (CMA-ES) the current parameters run on

@@ -5,7 +5,7 @@ Every cell is run by ``fspgen experiment --methods fsp-dimx --legs N --seeds S -
 2 legs and 20 otherwise: exactly what a user runs) in ``OUT/fsp-dimx/legs<N>/seed<S>/``, then evaluates 100
 episodes on seeds 1000…1099 (never used in training or selection). A finished cell has ``result.json`` and is not run
 again; an interrupted one is resumed. The table compares with the paper's Table I and applies
-issue 12's bar (≥ the paper's distance, ≤ 5 falls in 100); ``OUT/tables.md`` has the runner's tables.
+the bar (≥ the paper's distance, ≤ 5 falls in 100); ``OUT/tables.md`` has the runner's tables.
 
 Usage:
     python bench/train_quality.py                 # 3 seeds at 2, 4, 8, 16 legs; 1 seed at 32, 64, 128
@@ -14,7 +14,7 @@ Usage:
     python bench/train_quality.py --collect runs/grid-a runs/grid-b --out runs/quality   # assemble, then table
 
 ``--collect`` copies the finished cells of other runner folders (grids run side by side, or in earlier
-sessions) into ``--out`` before the table is made; a cell in several of them is taken from the last one
+revisions) into ``--out`` before the table is made; a cell in several of them is taken from the last one
 named, and a cell already in ``--out`` is kept. Checkpoints are not copied (a finished cell needs none).
 """
 

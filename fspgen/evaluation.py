@@ -17,7 +17,7 @@ def evaluate_policy(policy: Policy, episodes: int = 100, seed: int = 1000, steps
     ``fresh_world`` (default: the env's, which reuses one Box2D world at 2 legs as BipedalWalker-v3 does):
     with True every episode gets a new world, so its outcome depends on (policy, seed) alone and equals what
     the training evaluator saw; with one reused world the broad-phase carries state from the episodes before,
-    a small change of the physics that a marginally stable 2-leg gait can feel (see the README's Results)."""
+    a small change of the physics that a marginally stable 2-leg gait can feel (docs/notebook.md, Results)."""
     from .errors import FspgenError
 
     if episodes < 1:

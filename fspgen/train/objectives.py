@@ -19,7 +19,7 @@ SOFT_FALL_REWARD = -30.0
 with it where the full penalty makes standing still the optimum and no penalty rewards lunging)."""
 CONFIRM_EPISODES = 24
 POLISH_CONFIRM_EPISODES = 56
-"""FSP's polish confirms on 56 (session 10): with 8 + 24 held-out episodes a 2-leg polish picked an iterate with
+"""FSP's polish confirms on 56 (commit f0d1af4): with 8 + 24 held-out episodes a 2-leg polish picked an iterate with
 0 falls in 32 that fell in 12 of 100 evaluation episodes; of 20 confirmed iterates that fall in 10 % of episodes,
 one passes 32 episodes unfallen with probability 0.50 (1 - (1 - 0.9^32)^20), 64 episodes with 0.02. The search
 keeps 24: its candidates differ by far more than a fall rate, and 56 there tripled a short run's iterations."""

@@ -10,7 +10,7 @@ of them together; the best policy's score is always such a confirmed score. The 
 
 Confirmation shrinks the curse without ending it: FSP's polish confirms dozens of near-identical ARS
 iterates on the same 64 terrains, and the luckiest wins (a 2-leg pick fell in 1 of its 64 held-out
-episodes and in 16 of 100 evaluation ones; session 11). So the polish ends with an *audit*
+episodes and in 16 of 100 evaluation ones; commit c947164). So the polish ends with an *audit*
 (``audit``): its few best confirmed candidates (``Finalists``) run on fresh terrains no choice has
 seen, and the best over all of its held-out episodes is the policy the user gets.
 """

@@ -85,7 +85,7 @@ class FSPConfig(TrainConfig):
     fit: str = option("ars", "ars: fit constants and input gains of the best structure after the search "
                       "(the polish); none: the paper's FSP, constants as sampled", choices=("ars", "none"), fixed=True)
     fit_top: int = option(0, "new structures of each batch to fit during the search (0: none; fitting inside "
-                          "the search costs iterations, see the README's A/B table)", fixed=True)
+                          "the search costs iterations: docs/notebook.md)", fixed=True)
     fit_steps: int = option(8, "ARS steps per fitted structure during the search", fixed=True)
     fit_directions: int = option(8, "ARS antithetic directions per step", fixed=True)
     fit_keep: int = option(4, "ARS directions kept per step (top b)", fixed=True)
