@@ -129,7 +129,20 @@ MATH_HELP = ("C: libm (default); fast: table-driven sin/cos/exp/log within 1e-6 
              "vectorises across legs on hosts with AVX2/AVX-512/NEON (see README)")
 
 
-def build_parser() -> argparse.ArgumentParser:
+def _help_method(argv: list[str] | None) -> str | None:
+    """The ``--method`` of ``fspgen train --method M --help``: that help shows M's flags only."""
+    argv = sys.argv[1:] if argv is None else argv
+    if not argv or argv[0] != "train" or not {"-h", "--help"} & set(argv):
+        return None
+    for i, word in enumerate(argv):
+        if word == "--method" and i + 1 < len(argv):
+            return argv[i + 1]
+        if word.startswith("--method="):
+            return word.partition("=")[2]
+    return None
+
+
+def build_parser(help_method: str | None = None) -> argparse.ArgumentParser:
     from .export.fastmath import MATHS
     from .export.targets import names as languages
     from .harness.mcu.targets import TARGETS
@@ -141,7 +154,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("train", help=f"learn a policy ({', '.join(registry.methods())})")
-    add_train_arguments(p)
+    add_train_arguments(p, help_method)
     p.set_defaults(func=_cmd_train)
 
     p = sub.add_parser("eval", help=f"distance traversed in {MAX_EPISODE_STEPS} steps, mean ± std")
@@ -227,7 +240,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = build_parser()
+    parser = build_parser(_help_method(argv))
     args = parser.parse_args(argv)
     try:
         return args.func(args)

@@ -123,3 +123,20 @@ def test_the_evaluator_returns_the_moments_of_every_row_a_policy_read():
     assert count == r.steps * 4  # one 20-value row per leg and step
     assert np.all(squares >= sums ** 2 / count - 1e-9)  # a variance is never negative
     assert JointEvaluator(EnvSpec(4), (3,), max_steps=40).results([[["s0"], ["s5"]]], [[0.0] * 4])[0].moments == ()
+
+
+def test_flags_a_method_does_not_use_are_refused_before_any_work_and_hidden_from_its_help(tmp_path, cli):
+    for args, why in ((["--method", "dsp", "--polish-steps", "3"], "--polish-steps does not apply to --method dsp"),
+                      (["--method", "dsp-dimx", "--audit-episodes", "3"], "--audit-episodes does not apply"),
+                      (["--method", "dsp", "--backend", "ray"], "does not run on --backend ray"),
+                      (["--method", "dsp", "--fit", "ars"], "--fit does not apply to --method dsp")):
+        out = tmp_path / "x"
+        r = cli("train", *args, "--legs", "2", "-o", str(out))
+        assert r.returncode == 2 and why in r.stderr and r.stderr.count("\n") == 1, r.stderr
+        assert not out.exists()  # refused before the anchor trained, before any file
+    linear = cli("train", "--method", "linear-dimx", "--help").stdout
+    assert "--ars-steps" in linear and "--batch-size" not in linear and "--polish-steps" not in linear
+    dsp = cli("train", "--method", "dsp", "--help").stdout
+    assert "--anchor" in dsp and "--iterations" in dsp and "--polish-steps" not in dsp and "--fit " not in dsp
+    everything = cli("train", "--help").stdout
+    assert "--ars-steps" in everything and "--polish-steps" in everything

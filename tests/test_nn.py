@@ -4,6 +4,7 @@ import base64
 import csv
 import json
 
+import numpy as np
 import pytest
 
 from fspgen.nn_policy import NNPolicy
@@ -74,6 +75,15 @@ def test_malformed_nn_files_get_one_line(trained, cli, tmp_path):
         path.write_text(json.dumps(d))
         r = cli("eval", str(path), "--episodes", "1")
         assert r.returncode == 2 and why in r.stderr and r.stderr.count("\n") == 1, r.stderr
-    big = NNPolicy.from_dict(doc)
+    small = NNPolicy.from_dict(doc)  # a 32-32 network: fits the ATmega328P's 32 KB of flash
+    assert small.parameters * 4 < 12 << 10
     r = cli("mcu", str(trained["nn"] / "policy.json"), "--target", "atmega328p", "-o", str(tmp_path / "x"))
-    assert big.parameters * 4 <= 12 << 10 or "B of flash" in r.stderr
+    assert r.returncode == 0, r.stderr
+    rng = np.random.default_rng(0)  # a 128-128 network on the same input: 80 KB of float32 weights
+    widths = [small.weights[0].shape[1], 128, 128, small.weights[-1].shape[0]]
+    big = NNPolicy(legs=small.legs, weights=[rng.normal(size=(o, i)) for i, o in zip(widths, widths[1:])],
+                   biases=[np.zeros(o) for o in widths[1:]], dimx=small.dimx, phases=small.phases,
+                   period=small.period, torque_cost=small.torque_cost)
+    big.save(tmp_path / "big.json")
+    r = cli("mcu", str(tmp_path / "big.json"), "--target", "atmega328p", "-o", str(tmp_path / "y"))
+    assert r.returncode == 2 and "B of flash" in r.stderr and r.stderr.count("\n") == 1, r.stderr

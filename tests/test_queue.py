@@ -51,9 +51,10 @@ def test_polish_tries_several_structures_then_goes_on_with_one(tmp_path, cli):
             "-o", str(out))
     assert r.returncode == 0, r.stderr
     state = torch.load(out / "checkpoint.pt", weights_only=True)
-    scores = [c["validation_score"] for c in state["contenders"]]
+    scores = [c["validation_score"] for c in state["search"]["contenders"]]
     assert len(scores) == 2 and scores == sorted(scores, reverse=True)
-    assert state["polish_steps"] == 4 and len(state["polish_runs"]) == 1  # 1 + 1 trial steps, then the winner
-    assert state["fits"] == 2 and state["polish_runs"][0]["id"] in (1, 2)  # a fitter per trial, one kept
+    polish = state["polish"]
+    assert polish["steps"] == 4 and len(polish["runs"]) == 1  # 1 + 1 trial steps, then the winner
+    assert state["context"]["fits"] == 2 and polish["runs"][0]["id"] in (1, 2)  # a fitter per trial, one kept
     rows = [row for row in csv.DictReader((out / "metrics.csv").open()) if row["phase"] == "polish"]
     assert len(rows) == 4 and all(row["fit_validation_distance"] != "" for row in rows)

@@ -80,3 +80,27 @@ def test_a_polish_killed_and_resumed_matches_an_uninterrupted_one(tmp_path, cli)
     assert [r["phase"] for r in rows] == ["search"] * 2 + ["polish"] * 4 + ["audit"]
     args = json.loads((tmp_path / "killed" / "policy.json").read_text())["meta"]["args"]
     assert args["polish_steps"] == 4 and args["fit_episodes"] == 2 and args["time_budget"] is None
+
+
+V1 = ["--legs", "2", "--seed", "4", "--batch-size", "16", "--episode-steps", "80", "--episodes", "1", "--workers", "1",
+      "--max-len", "14", "--validate-episodes", "2", "--confirm-episodes", "2", "--fit-top", "1", "--fit-steps", "1",
+      "--fit-directions", "2", "--fit-keep", "1", "--stall-steps", "30", "--validate-every", "1",
+      "--polish-confirm-episodes", "2", "--audit-episodes", "2", "--polish-structures", "2"]
+
+
+def test_a_version_1_checkpoint_resumes_into_the_same_run(tmp_path, cli):
+    """tests/data/fsp-checkpoint-v1 is a run of 2 search iterations saved in the flat format of before the
+    phases were objects (``V1 --iterations 2 --polish-steps 0``): upgraded and resumed to 3 iterations and 4
+    polish steps, it ends where a fresh run of that size does."""
+    import shutil
+    from pathlib import Path
+
+    old = tmp_path / "old"
+    shutil.copytree(Path(__file__).parent / "data" / "fsp-checkpoint-v1", old)
+    more = ["--iterations", "3", "--polish-steps", "4"]
+    r = cli("train", *V1, *more, "--resume", "-o", str(old))
+    assert r.returncode == 0, r.stderr[-1500:]
+    whole = tmp_path / "whole"
+    assert cli("train", *V1, *more, "-o", str(whole)).returncode == 0
+    assert _rows(old) == _rows(whole)
+    assert _policy(old) == _policy(whole)

@@ -92,31 +92,32 @@ def test_best_policy_is_chosen_on_held_out_episodes(tmp_path):
     args = config_from_argv([*TINY, "--iterations", "3", "--validate-episodes", "2", "--confirm-episodes", "2",
                              "--fit", "none", "--fall-cost", "120", "--polish-confirm-episodes", "3", "-o", str(tmp_path)])
     trainer = FSPTrainer(args)
-    rows = [trainer.step() for _ in range(3)]
-    assert sum(r["validated"] for r in rows) >= 1 and rows[-1]["confirmed"] >= 1
-    screen, confirm = trainer.held_out.evaluators
-    seeds = [set(trainer.evaluator.seeds), set(screen.seeds), set(confirm.seeds)]
+    rows = [trainer.search.step() for _ in range(3)]
+    assert sum(r.validated for r in rows) >= 1 and rows[-1].confirmed >= 1
+    screen, confirm = trainer.ctx.held_out.evaluators
+    seeds = [set(trainer.search.evaluator.seeds), set(screen.seeds), set(confirm.seeds)]
     assert sum(map(len, seeds)) == len(set.union(*seeds)) == 5  # training, screen, confirmation: disjoint
-    best = trainer.best
+    best = trainer.ctx.best
     again = JointEvaluator(screen.env, screen.seeds + confirm.seeds, max_steps=1000, stall_steps=args.stall_steps)
-    ret, dist = again.evaluate([best["expressions"]], [best["phases"]])
-    assert (ret[0], dist[0]) == pytest.approx((best["validation_return"], best["validation_distance"]), rel=1e-12)
+    ret, dist = again.evaluate([best.expressions], [best.phases])
+    assert (ret[0], dist[0]) == pytest.approx((best.held_out.ret, best.held_out.distance), rel=1e-12)
     # no screened candidate beats the chosen one: not on the screen alone, nor (if confirmed) on all 4 seeds
     screened = {t.expressions: r for t, r in screen.cache.items()}
     confirmed = {t.expressions: r for t, r in confirm.cache.items()}
     for key, r in screened.items():
         if key in confirmed:
             r = pooled(r, 2, confirmed[key], 2)
-        assert selection_score([r], args.objective)[0] <= best["validation_score"] + 1e-9
-    d, f = best["validation_distance"], best["validation_falls"]
-    assert best["validation_score"] == pytest.approx(d - (d + FALL_COST_M) * f)  # the search's fall cost picked it
+        assert selection_score([r], args.objective)[0] <= best.held_out.score + 1e-9
+    d, f = best.held_out.distance, best.held_out.falls
+    assert best.held_out.score == pytest.approx(d - (d + FALL_COST_M) * f)  # the search's fall cost picked it
     saved = Policy.load(tmp_path / "policy.json")
     assert saved.meta["validation_falls"] == f
-    trainer.start_polish()  # from now on a fall costs --fall-cost, and the best is re-scored with it
-    assert trainer.held_out.fall_cost == 120.0 and len(trainer.held_out.confirmer.seeds) == 3
-    assert trainer.held_out.confirmer.seeds[:2] == confirm.seeds  # the search's confirmation seeds come first
-    assert trainer.best["validation_score"] == pytest.approx(d - (d + 120.0) * f)
-    assert saved.meta["validation_return"] == best["validation_return"] and saved.meta["validation_episodes"] == 4
+    trainer.polish.begin(trainer.search.contenders)  # from now on a fall costs --fall-cost, the best re-scored
+    held = trainer.ctx.held_out
+    assert held.fall_cost == 120.0 and len(held.confirmer.seeds) == 3
+    assert held.confirmer.seeds[:2] == confirm.seeds  # the search's confirmation seeds come first
+    assert trainer.ctx.best.held_out.score == pytest.approx(d - (d + 120.0) * f)
+    assert saved.meta["validation_return"] == best.held_out.ret and saved.meta["validation_episodes"] == 4
 
 
 def test_fitted_policy_is_what_was_scored(tmp_path):
@@ -124,18 +125,18 @@ def test_fitted_policy_is_what_was_scored(tmp_path):
     args = config_from_argv([*TINY, "--iterations", "2", "--validate-episodes", "2", "--confirm-episodes", "0",
                              "-o", str(tmp_path)])
     trainer = FSPTrainer(args)
-    rows = [trainer.step() for _ in range(2)]
-    assert all(r["fitted"] == 1 for r in rows)  # --fit-top 1: one new structure per iteration
-    assert len(trainer.fitted) == 2
-    best = trainer.best
-    screen = trainer.held_out.screen
+    rows = [trainer.search.step() for _ in range(2)]
+    assert all(r.fitted == 1 for r in rows)  # --fit-top 1: one new structure per iteration
+    assert len(trainer.search.fitted) == 2
+    best = trainer.ctx.best
+    screen = trainer.ctx.held_out.screen
     again = JointEvaluator(screen.env, screen.seeds, max_steps=1000, stall_steps=args.stall_steps)
-    ret, dist = again.evaluate([best["expressions"]], [best["phases"]])
-    assert (ret[0], dist[0]) == (best["validation_return"], best["validation_distance"])
-    if "fit" in best:  # the fit's template with its parameters is the stored policy, token for token
+    ret, dist = again.evaluate([best.expressions], [best.phases])
+    assert (ret[0], dist[0]) == (best.held_out.ret, best.held_out.distance)
+    if best.fit is not None:  # the fit's template with its parameters is the stored policy, token for token
         from fspgen.train.fitting import instantiate
 
-        assert instantiate(best["fit"]["template"], np.array(best["fit"]["theta"])) == best["expressions"]
+        assert instantiate(best.fit["template"], np.array(best.fit["theta"])) == best.expressions
 
 
 def test_work_budget_search_then_polish_then_audit(tmp_path, cli):
@@ -160,11 +161,11 @@ def test_work_budget_search_then_polish_then_audit(tmp_path, cli):
     import torch
 
     state = torch.load(out / "checkpoint.pt", weights_only=True)
-    (polish,) = state["polish_runs"]
+    (polish,) = state["polish"]["runs"]
     for expr in polish["fitter"]["template"]:  # add, add, add, <expression>, b, mul, w1, s1, mul, w2, s2
         assert expr[:3] == ["add"] * 3 and expr[-6::3] == ["mul", "mul"] and expr[-4::3] == ["s1", "s2"]
     assert len(polish["feedback"]["biases"]) == 2 and polish["feedback"]["inputs"] == [1, 2]
-    assert state["polish_moments"]["count"] > 0  # the feedback is searched on normalised inputs
+    assert state["polish"]["moments"]["count"] > 0  # the feedback is searched on normalised inputs
 
 
 def test_a_time_budget_is_a_cap_that_says_it_cut_the_run(tmp_path, cli):

@@ -15,14 +15,19 @@ from . import registry
 from .config import GIVEN, add_arguments, defaults_of, from_namespace, given_flags
 
 
-def add_train_arguments(parser: argparse.ArgumentParser) -> None:
-    """``fspgen train``'s flags: the union of every registered method's config fields, and ``--budget``."""
+def add_train_arguments(parser: argparse.ArgumentParser, only: str | None = None) -> None:
+    """``fspgen train``'s flags: the union of every registered method's config fields, and ``--budget``;
+    ``only``: that method's alone (``fspgen train --method M --help``)."""
     methods = registry.methods()
     parser.add_argument("--budget", choices=registry.BUDGETS, default=None,
                         help="a named work budget of the method (flags given beside it win): demo (make demo's), "
                         "smoke (seconds, a first look), default (the method's own defaults), paper (the paper's "
                         "1000 iterations of batch 1000); see each method's BUDGETS")
-    add_arguments(parser, list(dict.fromkeys(m.config for m in methods.values())), tuple(methods))
+    if only in methods:
+        config = methods[only].config
+        add_arguments(parser, [config], tuple(methods), config.NOT_APPLICABLE | frozenset(methods[only].preset))
+    else:
+        add_arguments(parser, list(dict.fromkeys(m.config for m in methods.values())), tuple(methods))
 
 
 def apply_budget(ns: argparse.Namespace) -> None:

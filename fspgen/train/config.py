@@ -21,7 +21,7 @@ import argparse
 import dataclasses
 import math
 from dataclasses import dataclass, field, fields
-from typing import Any
+from typing import Any, ClassVar
 
 from ..errors import FspgenError
 from ..spec import check_legs
@@ -40,6 +40,9 @@ def option(default: Any, help: str, *, choices: tuple | None = None, flag: str |
 @dataclass
 class TrainConfig:
     """Settings every method has: what to train, where, for how long."""
+
+    NOT_APPLICABLE: ClassVar[frozenset[str]] = frozenset()
+    """Fields a subclass inherits but does not use: refused when given, hidden from its ``--help``."""
 
     method: str = option("fsp-dimx", "training method", fixed=True)
     legs: int = option(4, "number of legs (even, 2…128)", fixed=True)
@@ -151,8 +154,10 @@ def given_flags(ns: argparse.Namespace) -> set[str]:
     return set(getattr(ns, GIVEN, ()))
 
 
-def add_arguments(parser: argparse.ArgumentParser, classes: list[type[TrainConfig]], methods: tuple[str, ...]) -> None:
-    """One flag per field of every config class (a shared field once), grouped by the class that declares it."""
+def add_arguments(parser: argparse.ArgumentParser, classes: list[type[TrainConfig]], methods: tuple[str, ...],
+                  hidden: frozenset[str] = frozenset()) -> None:
+    """One flag per field of every config class (a shared field once), grouped by the class that declares it;
+    ``hidden`` fields get none (a method's ``--help`` leaves out what it does not use)."""
     seen: set[str] = set()
     for cls in classes:  # a flag shared by several methods must mean the same for all of them
         for f in fields(cls):
@@ -168,7 +173,7 @@ def add_arguments(parser: argparse.ArgumentParser, classes: list[type[TrainConfi
         title = "run" if owner is TrainConfig else owner.__name__.removesuffix("Config")
         group = parser.add_argument_group(f"{title} options", (owner.__doc__ or "").strip().splitlines()[0])
         for f in declared:
-            if f.name in seen or not f.metadata.get("cli", True):
+            if f.name in seen or not f.metadata.get("cli", True) or f.name in hidden:
                 continue
             seen.add(f.name)
             names = [flag_name(f.name)] + ([f.metadata["flag"]] if f.metadata.get("flag") else [])
@@ -192,7 +197,7 @@ def from_namespace(cls: type[TrainConfig], ns: argparse.Namespace, defaults: dic
     is refused: it would be silently ignored otherwise."""
     mine = {f.name for f in fields(cls)}
     for name in sorted(given_flags(ns)):
-        if name not in mine and name in defaults:
+        if (name not in mine and name in defaults) or name in cls.NOT_APPLICABLE:
             raise FspgenError(f"{flag_name(name)} does not apply to --method {ns.method}")
         if name in preset and getattr(ns, name) != preset[name]:
             raise FspgenError(f"{flag_name(name)} is fixed to {preset[name]!r} by --method {ns.method}")

@@ -25,14 +25,14 @@ import numpy as np
 from ..spec import MAX_EPISODE_STEPS
 from .evaluator import Backend, EnvSpec, JointEvaluator, Result
 from .objectives import FALL_COST_M, selection_score
+from .streams import Stream
 
-SCREEN_STREAM, CONFIRM_STREAM, AUDIT_STREAM = 1, 4, 5
-"""SeedSequence streams ``[seed, stream]`` of the screen, confirmation and audit terrains (training uses 0, ARS 2
-and 3)."""
+SCREEN_STREAM, CONFIRM_STREAM, AUDIT_STREAM = Stream.SCREEN, Stream.CONFIRM, Stream.AUDIT
+"""The held-out judge's seed streams (``streams.Stream``)."""
 
 
 def held_out_seeds(seed: int, stream: int, n: int) -> tuple[int, ...]:
-    return tuple(int(s) for s in np.random.SeedSequence([seed, stream]).generate_state(n) % (2 ** 31)) if n else ()
+    return tuple(int(s) for s in np.random.SeedSequence([seed, int(stream)]).generate_state(n) % (2 ** 31)) if n else ()
 
 
 def pooled(a: Result, n_a: int, b: Result, n_b: int) -> Result:

@@ -7,6 +7,7 @@ from typing import Any
 
 from ...spec import LEG_ACT_DIM, act_dim
 from ..budgets import for_legs
+from ...errors import FspgenError
 from ..config import at_least, option
 from ..fsp.config import FSP_BUDGETS, FSPConfig
 from ..nn.config import parse_widths
@@ -15,6 +16,12 @@ from ..nn.config import parse_widths
 @dataclass
 class DSPConfig(FSPConfig):
     """DSP: the FSP generator with one expression, dimension by dimension, beside a TD3 anchor."""
+
+    NOT_APPLICABLE = frozenset({
+        "fit", "fit_top", "fit_steps", "fit_directions", "fit_keep", "fit_step_size", "fit_noise", "fit_objective",
+        "fit_episodes", "polish_steps", "polish_structures", "validate_every", "polish_feedback",
+        "polish_confirm_episodes", "fall_cost", "audit_finalists", "audit_episodes"})
+    """FSP's polish and audit: DSP as published has neither."""
 
     anchor: str = option("", "run directory (or NN policy file) of an nn / nn-dimx run to use as the anchor; "
                          "empty: train one first, with --anchor-timesteps", fixed=True)
@@ -34,4 +41,7 @@ class DSPConfig(FSPConfig):
     def check(self) -> None:
         super().check()
         at_least(self, 1, "anchor_timesteps")
+        if self.backend == "ray":  # before the anchor trains: its network lives in the local workers
+            raise FspgenError(f"--method {self.method} does not run on --backend ray (the anchor network lives in "
+                              "the local process pool's workers); use --backend pool")
         parse_widths(self.anchor_net, "--anchor-net")

@@ -1,42 +1,61 @@
 """DSP: for each action dimension in turn, search one expression while the anchor drives the rest.
 
 Dimension d's candidates are evaluated as ``[fixed_0 … fixed_{d-1}, candidate]`` for dimensions
-0…d with the anchor network's actions for the others (``evaluator.Task.anchor``): the same
-risk-seeking search, validation and selection as FSP (``FSPTrainer``), with a generator of one
-expression, fresh for every dimension. A dimension's search ends after ``--iterations``
-iterations (per dimension); its best held-out expression is then fixed. After
-the last dimension the policy has no anchor left and is an ordinary policy.json. The anchor is
-``--anchor RUN_DIR`` or, without it, a TD3 run of ``--anchor-timesteps`` trained first into
-``RUN_DIR/anchor`` (resumable like any run). There is no polish (``--fit none``): DSP as published.
+0…d with the anchor network's actions for the others (``evaluator.Task.anchor``): FSP's search phase
+(``fsp/search.py``: the same risk-seeking search, validation and selection) with a generator of one
+expression, fresh for every dimension. A dimension's search ends after ``--iterations`` iterations (per
+dimension); its best held-out expression is then fixed. After the last dimension the policy has no anchor
+left and is an ordinary policy.json. The anchor is ``--anchor RUN_DIR`` or, without it, a TD3 run of
+``--anchor-timesteps`` trained first into ``RUN_DIR/anchor`` (resumable like any run). There is no polish:
+DSP as published.
 """
 
 from __future__ import annotations
 
+from dataclasses import asdict
 from pathlib import Path
+
+import torch
 
 from ...errors import FspgenError
 from ...nn_policy import NNPolicy
 from ...policy import Policy, load_policy
 from ...spec import LEG_ACT_DIM, act_dim
 from ...symbolic.program import canonical_tokens
-from ..evaluator import ANCHORS
-from ..fsp.trainer import FSPTrainer
+from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
+from ..evaluator import ANCHORS, make_backend
+from ..fsp.checkpoint import CHECKPOINT_VERSION, upgrade
+from ..fsp.records import METRICS
+from ..fsp.search import SearchPhase
+from ..fsp.shared import RunContext
+from ..fsp.trainer import best_policy
 from .config import DSPConfig
 
 
-class DSPTrainer(FSPTrainer):
+class DSPTrainer(Trainer):
     """One DSP run: a search per action dimension, then the fixed expressions are the policy."""
 
+    metrics = METRICS
+
     def __init__(self, config: DSPConfig) -> None:
+        super().__init__(config)
+        self.ctx = RunContext(self.config, self.save_policy)
+        self.search = SearchPhase(self.ctx, 1)
+        self.n_dims = LEG_ACT_DIM if config.dimx else act_dim(config.legs)
         self.dim = 0
         self.fixed: list[list[str]] = []
         self.dim_iterations = 0
-        super().__init__(config)
-        self.n_dims = LEG_ACT_DIM if config.dimx else act_dim(config.legs)
         self.anchor: NNPolicy | None = None
+        self.finished: str | None = None
 
-    def searched_expressions(self, n_out: int) -> int:
-        return 1
+    @property  # the run loop's iteration count is the search's, over every dimension
+    def iteration(self) -> int:
+        return self.ctx.iteration if hasattr(self, "ctx") else 0
+
+    @iteration.setter
+    def iteration(self, value: int) -> None:
+        if hasattr(self, "ctx"):
+            self.ctx.iteration = value
 
     # -- the anchor -------------------------------------------------------------------------------
     def _anchor(self) -> NNPolicy:
@@ -79,38 +98,44 @@ class DSPTrainer(FSPTrainer):
         self.anchor = self._anchor()
         key = str(self.dir.resolve())
         ANCHORS[key] = self.anchor            # before the pool forks: the workers inherit it
-        if self.config.backend == "ray":
-            raise FspgenError("dsp with --backend ray is not supported (the anchor lives in the local workers)")
-        for ev in (self.evaluator, *self.held_out.evaluators):
+        for ev in self._evaluators():
             ev.anchor = key
         self._set_prefix()
-        super().start()
+        c = self.config
+        self.ctx.backend = self.search.evaluator.backend = self.ctx.held_out.backend = \
+            make_backend(c.workers, c.backend, c.address or None)
+
+    def close(self) -> None:
+        self.search.evaluator.backend.close()
+
+    def _evaluators(self):
+        return (self.search.evaluator, *self.ctx.held_out.evaluators)
 
     def _set_prefix(self) -> None:
         prefix = tuple(tuple(canonical_tokens(e)) for e in self.fixed)
-        for ev in (self.evaluator, *self.held_out.evaluators):
+        for ev in self._evaluators():
             ev.prefix = prefix
 
     def iterate(self) -> dict | None:
         if self.dim_iterations >= self.config.iterations:
             self._fix_dimension()
             return None
-        row = self.step()
+        row = self.search.step()
         self.dim_iterations += 1
-        row["phase"] = f"dim{self.dim}"
-        return row
+        row.phase = f"dim{self.dim}"
+        return row.as_dict()
 
     def _fix_dimension(self) -> None:
-        if self.best is None:
-            raise FspgenError(f"dimension {self.dim}: no candidate was evaluated; raise --time-budget")
-        self.fixed.append(list(self.best["expressions"][-1]))
+        ctx = self.ctx
+        if ctx.best is None:
+            raise FspgenError(f"dimension {self.dim}: no candidate was evaluated; raise --iterations")
+        self.fixed.append(list(ctx.best.expressions[-1]))
         self.dim += 1
         self.dim_iterations = 0
         if self.dim < self.n_dims:
-            self.best = None
-            self.validated_train_scores = []
-            self.contenders = []
-            self._new_generator(1)
+            ctx.best = None
+            self.search.forget()
+            self.search.new_generator(1)
             self._set_prefix()
         else:
             self.finished = "every dimension fixed"
@@ -125,28 +150,45 @@ class DSPTrainer(FSPTrainer):
         return f"{self.dim} of {self.n_dims} dimensions and {self.dim_iterations} of {self.config.iterations} " \
                "iterations of the next"
 
-    # -- the policy: the fixed expressions, the anchor until every dimension is --------------------
-    def best_policy(self) -> Policy:
-        policy = super().best_policy()
-        policy.meta |= {"dimensions_fixed": self.dim, "anchor": self.config.anchor or "anchor/"}
-        return policy
-
-    def save_policy(self) -> None:
-        if self.dim >= self.n_dims:          # complete: the ordinary policy.json
-            best = self.best
-            self.best = dict(best, expressions=self.fixed)
-            super().save_policy()
-            self.best = best
-        # until then the best candidate is only in the checkpoint: a partial DSP policy needs its anchor
-
     def summary(self) -> list[str]:
         if self.dim < self.n_dims:
             return [f"stopped with {self.dim} of {self.n_dims} dimensions fixed; resume to finish"]
         return [f"{self.n_dims} dimensions fixed, {self.iteration} search iterations -> {self.dir / 'policy.json'}"]
 
-    def extra_state(self) -> dict:
-        return {"dim": self.dim, "fixed": self.fixed, "dim_iterations": self.dim_iterations}
+    # -- the policy: the fixed expressions, the anchor until every dimension is --------------------
+    def best_policy(self) -> Policy:
+        return best_policy(self, self.fixed, phase="search", dimensions_fixed=self.dim,
+                           anchor=self.config.anchor or "anchor/")
 
-    def restore_extra(self, extra: dict) -> None:
-        self.dim, self.fixed = int(extra["dim"]), [list(e) for e in extra["fixed"]]
-        self.dim_iterations = int(extra["dim_iterations"])
+    def save_policy(self) -> None:
+        if self.dim >= self.n_dims:  # complete: the ordinary policy.json
+            self.best_policy().save(self.dir / "policy.json")
+        # until then the best candidate is only in the checkpoint: a partial DSP policy needs its anchor
+
+    def save_checkpoint(self) -> None:
+        state = {"format": "fspgen-dsp-checkpoint", "version": CHECKPOINT_VERSION, "config": asdict(self.config),
+                 "phase": "search", "run": self.run_state(), "context": self.ctx.state(),
+                 "search": self.search.state(),
+                 "extra": {"dim": self.dim, "fixed": self.fixed, "dim_iterations": self.dim_iterations}}
+        if self.dim >= self.n_dims:
+            self.save_policy()
+        tmp = self.dir / (CHECKPOINT + ".tmp")
+        torch.save(state, tmp)
+        tmp.replace(self.dir / CHECKPOINT)
+
+    @classmethod
+    def read_checkpoint(cls, path: Path) -> dict:
+        return read_torch_checkpoint(path, "DSP")
+
+    def load_checkpoint(self) -> None:
+        path = self.dir / CHECKPOINT
+        try:
+            state = upgrade(self.read_checkpoint(path))
+            extra = state["extra"]
+            self.dim, self.fixed = int(extra["dim"]), [list(e) for e in extra["fixed"]]
+            self.dim_iterations = int(extra["dim_iterations"])
+            self.ctx.restore(state["context"], polishing=False)
+            self.search.restore(state["search"])
+            self.restore_run_state(state["run"])
+        except (KeyError, TypeError, ValueError, IndexError, RuntimeError) as err:
+            raise FspgenError(f"{path}: damaged or incompatible checkpoint ({type(err).__name__})") from None

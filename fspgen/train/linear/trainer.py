@@ -31,6 +31,7 @@ from ..evaluator import EnvSpec, JointEvaluator, make_backend
 from ..fitting import ARSConfig, ARSFitter, Feedback, RunningMoments, parametrize
 from ..objectives import objective
 from ..selection import HeldOut
+from ..streams import Stream
 from .config import LinearConfig
 
 METRICS = ["iteration", "ars_mean", "ars_best", "best_validation_return", "best_validation_distance",
@@ -108,7 +109,7 @@ class LinearTrainer(Trainer):
 
     def _score(self, policies: list, step: int) -> np.ndarray:
         c = self.config
-        seeds = tuple(int(x) for x in np.random.SeedSequence([c.seed, 2, step]).generate_state(c.ars_episodes)
+        seeds = tuple(int(x) for x in np.random.SeedSequence([c.seed, int(Stream.ARS_TERRAIN), step]).generate_state(c.ars_episodes)
                       % (2 ** 31))
         ev = JointEvaluator(self.spec, seeds, max_steps=MAX_EPISODE_STEPS, stall_steps=c.stall_steps,
                             backend=self.backend, moments=c.ars_variant == "v2-t")

@@ -36,6 +36,7 @@ from ...nn_policy import NNPolicy
 from ...rollout import rollout
 from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
 from ..objectives import selection_score
+from ..streams import Stream
 from .config import NNConfig
 
 METRICS = ["iteration", "timesteps", "episode_return", "episode_distance", "episodes", "best_validation_return",
@@ -165,7 +166,7 @@ class NNTrainer(Trainer):
                              train_freq=c.train_freq, gradient_steps=c.gradient_steps,
                              action_noise=NormalActionNoise(np.zeros(n_act), c.action_noise * np.ones(n_act)),
                              policy_kwargs=kwargs, seed=c.seed, device="cpu", verbose=0)
-        self.held_out = [int(s) for s in np.random.SeedSequence([c.seed, 1]).generate_state(c.validate_episodes)
+        self.held_out = [int(s) for s in np.random.SeedSequence([c.seed, int(Stream.SCREEN)]).generate_state(c.validate_episodes)
                          % (2 ** 31)]
         self.best: dict | None = None
         self.timesteps = 0

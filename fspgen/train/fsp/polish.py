@@ -1,0 +1,152 @@
+"""FSP's polish: augmented random search on the numbers of the search's best structure.
+
+The search samples a shape with three constant tokens; ARS (``fitting.py``) fits its constants and input
+gains for ``--polish-steps`` steps. With ``--polish-feedback`` it also adds a zero-started linear law over the
+chosen inputs to every expression and searches its weights on inputs normalised by their running mean and
+spread (ARS V2), folded into plain numbers in every candidate and in policy.json. With ``--polish-structures
+K`` each of the K best distinct validated policies first gets ``--validate-every`` steps, and the one that
+validates best goes on alone. Every ``--validate-every`` steps the iterate is judged on the held-out seeds,
+with the polish's stricter judgement (``--polish-confirm-episodes``, ``--fall-cost``); the confirmed ones
+are kept as the audit's finalists.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..evaluator import Result
+from ..fitting import ARSFitter, Feedback, RunningMoments, parametrize, with_feedback
+from ..objectives import selection_score
+from ..selection import Finalist, keep_finalist
+from .records import Best, Row, policy_key
+from .shared import RunContext
+
+FEEDBACK_SCALE = 0.6
+"""Feedback terms move in units of 0.6 of a normalised input: with the polish's alpha = nu = 0.05 that is
+ARS V2's nu = 0.03 (the linear baseline's, which walks) and alpha = 0.03."""
+
+
+def best_finalist(best: Best) -> Finalist:
+    """The best policy as a finalist, with its held-out record."""
+    h = best.held_out
+    return Finalist(best.expressions, best.phases, float(h.score), h.result(), int(h.episodes),
+                    {"pattern": best.pattern, "fit": best.fit, "iteration": best.iteration, "score": best.score,
+                     "return": best.ret, "distance": best.distance})
+
+
+class PolishPhase:
+    """The polish's fitters, its step count, the running moments of its inputs, and its finalists."""
+
+    name = "polish"
+
+    def __init__(self, ctx: RunContext) -> None:
+        self.ctx = ctx
+        self.runs: list[dict] = []           # fitters, each with its seed stream, phases, pattern and best score
+        self.steps = 0
+        self.moments = RunningMoments(ctx.n_inputs)
+        self.finalists: list[Finalist] = []  # the best confirmed candidates: the audit's field
+
+    def begin(self, contenders: list[dict]) -> None:
+        """From now on, ARS on the best policy's structure (its fit, when it has one), after a trial of each
+        ``--polish-structures`` best distinct validated one. The search validates structures as sampled, and
+        the one that walked best before fitting need not fit best."""
+        ctx = self.ctx
+        self._judgement()
+        best = ctx.best
+        if best is None:
+            return
+        if best.held_out is not None:
+            self.keep_finalist(best_finalist(best))
+        trials = [{"expressions": best.expressions, "phases": best.phases, "pattern": best.pattern, "fit": best.fit}]
+        trials += [c for c in contenders if policy_key(c["expressions"], c["phases"]) != best.key()]
+        self.runs = []
+        for t in trials[: ctx.config.polish_structures]:
+            fit = t.get("fit")
+            template, theta = parametrize(t["expressions"]) if fit is None else (fit["template"], np.array(fit["theta"]))
+            feedback = None
+            if ctx.feedback_inputs:
+                template, theta, feedback = with_feedback(template, theta, ctx.feedback_inputs)
+            fitter = ctx.new_fitter(template, theta)
+            run = {"fitter": fitter, "id": ctx.fits, "phases": t["phases"], "pattern": t["pattern"], "score": -np.inf,
+                   "feedback": None if feedback is None else feedback.state()}
+            if feedback is not None:
+                fitter.scale[feedback.slots()] = FEEDBACK_SCALE
+            self._attach_feedback(run)
+            self.runs.append(run)
+        self.steps = 0
+
+    def _judgement(self) -> None:
+        """From the polish on, a falling held-out episode costs ``--fall-cost`` (the search's: 50 m) and a
+        would-be best is confirmed on ``--polish-confirm-episodes``; the best is re-scored with the new cost, so
+        any iterate that falls less and walks nearly as far replaces it. In the search every early walker falls:
+        at 200 m a standing policy would out-score them all and be the structure the polish starts from."""
+        ctx, c = self.ctx, self.ctx.config
+        ctx.held_out.reconfigure(c.polish_confirm_episodes, c.fall_cost)
+        best = ctx.best
+        if best is None or best.held_out is None or c.objective != "walk":
+            return
+        h = best.held_out
+        h.score = float(selection_score([Result(h.ret, h.distance, 0, h.falls)], "walk", c.fall_cost)[0])
+
+    def _attach_feedback(self, run: dict) -> None:
+        """Search the run's feedback terms on inputs normalised by the polish's running moments."""
+        if run.get("feedback") is None:
+            return
+        feedback = Feedback.from_state(run["feedback"])
+        run["fitter"].decode = lambda theta: feedback.fold(theta, *self.moments.mean_std())
+
+    def keep_finalist(self, entry: Finalist) -> None:
+        k = self.ctx.config.audit_finalists
+        if k:
+            self.finalists = keep_finalist(self.finalists, entry, k, lambda f: policy_key(f.expressions, f.phases))
+
+    def spent(self) -> bool:
+        return self.steps >= self.ctx.config.polish_steps
+
+    def step(self) -> Row:
+        """One ARS step; every ``--validate-every`` steps the fit is validated."""
+        ctx, a = self.ctx, self.ctx.config
+        t0 = time.perf_counter()
+        steps0 = ctx.env_steps()
+        trial = a.validate_every
+        if len(self.runs) > 1 and self.steps == trial * len(self.runs):
+            self.runs = [max(self.runs, key=lambda r: r["score"])]
+        run = self.runs[self.steps // trial if len(self.runs) > 1 else 0]
+        fitter = run["fitter"]
+        moments = self.moments if run.get("feedback") is not None else None
+        stats = fitter.step(ctx.fit_score(run["id"], run["phases"], moments))
+        self.steps += 1
+        validated, distance = 0, ""
+        if self.steps % a.validate_every == 0:
+            policy = fitter.policy()
+            val_score, held_out, confirmed = ctx.held_out.judge_one(policy, run["phases"], ctx.bar())
+            run["score"] = max(run["score"], float(val_score))
+            ctx.offer(policy, run["phases"], run["pattern"], fitter, val_score, held_out)
+            if confirmed:
+                self.keep_finalist(Finalist(
+                    policy, run["phases"], float(val_score), held_out, ctx.held_out.episodes + ctx.held_out.confirm,
+                    {"pattern": run["pattern"], "iteration": ctx.iteration, "score": float(val_score),
+                     "return": held_out.ret, "distance": held_out.distance,
+                     "fit": {"template": fitter.template, "theta": fitter.numbers().tolist()}}))
+            validated, distance = 1, held_out.distance
+        return Row(iteration=ctx.iteration, validated=validated, quantile_return=stats["best"],
+                   seconds=time.perf_counter() - t0, env_steps=ctx.env_steps() - steps0,
+                   phase_pattern=ctx.best.pattern, phase="polish", fitted=1, fit_validation_distance=distance,
+                   confirmed=ctx.held_out.confirmed).with_best(ctx.best)
+
+    # -- persistence ------------------------------------------------------------------------------
+    def state(self) -> dict:
+        return {"runs": [dict(r, fitter=r["fitter"].state()) for r in self.runs], "steps": self.steps,
+                "moments": self.moments.state(), "finalists": [f.state() for f in self.finalists]}
+
+    def restore(self, state: dict) -> None:
+        self.runs = [dict(r, fitter=ARSFitter.from_state(r["fitter"])) for r in state["runs"]]
+        for run in self.runs:
+            self._attach_feedback(run)
+        self.steps = int(state["steps"])
+        if state["moments"] is not None:  # None: a checkpoint from before the moments were kept
+            self.moments = RunningMoments.from_state(state["moments"])
+        self.finalists = [Finalist.from_state(f) for f in state["finalists"]]
+
