@@ -41,7 +41,7 @@ demo: apt setup
 	$(VENV)/bin/fspgen env --legs 8 --render $(DEMO_DIR)/walker8.gif --steps 200
 	$(VENV)/bin/fspgen train --method fsp-dimx --legs 4 --budget demo -o $(DEMO_DIR)/train
 	$(VENV)/bin/fspgen show $(DEMO_DIR)/train/policy.json
-	$(VENV)/bin/fspgen eval $(DEMO_DIR)/train/policy.json --episodes 5
+	$(VENV)/bin/fspgen eval $(DEMO_DIR)/train/policy.json --episodes 10
 	$(VENV)/bin/fspgen export --lang c $(DEMO_DIR)/train/policy.json -o $(DEMO_DIR)/export
 	$(VENV)/bin/fspgen export --lang python $(DEMO_DIR)/train/policy.json -o $(DEMO_DIR)/export
 	$(VENV)/bin/fspgen verify $(DEMO_DIR)/train/policy.json --lang all --target cortex-m4 --target atmega328p

@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 from fspgen.train import config_from_argv
-from fspgen.train.evaluator import make_backend
+from fspgen.train.backends import make_backend
 from fspgen.train.fsp.trainer import FSPTrainer
 
 RAY = str(Path(sys.executable).with_name("ray"))

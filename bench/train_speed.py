@@ -15,7 +15,7 @@ import tempfile
 import time
 
 from fspgen.train import config_from_argv
-from fspgen.train.evaluator import make_backend
+from fspgen.train.backends import make_backend
 from fspgen.train.fsp.trainer import FSPTrainer
 
 # Table II of the paper, FSP w/ Dim-X, seconds per iteration at batch 1000

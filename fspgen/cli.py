@@ -146,7 +146,7 @@ def build_parser(help_method: str | None = None) -> argparse.ArgumentParser:
     from .export.fastmath import MATHS
     from .export.targets import names as languages
     from .harness.mcu.targets import TARGETS
-    from .spec import MAX_EPISODE_STEPS
+    from .spec import EVAL_SEED, MAX_EPISODE_STEPS
     from .train import add_train_arguments, registry
 
     parser = argparse.ArgumentParser(prog="fspgen", description="Train symbolic walking policies "
@@ -160,7 +160,7 @@ def build_parser(help_method: str | None = None) -> argparse.ArgumentParser:
     p = sub.add_parser("eval", help=f"distance traversed in {MAX_EPISODE_STEPS} steps, mean ± std")
     p.add_argument("policy")
     p.add_argument("--episodes", type=int, default=100)
-    p.add_argument("--seed", type=int, default=1000, help="first episode seed")
+    p.add_argument("--seed", type=int, default=EVAL_SEED, help="first episode seed")
     p.add_argument("--fresh-world", action="store_true",
                    help="a new Box2D world every episode, as in training (default: the env's; at 2 legs one world "
                         "for all episodes, as BipedalWalker-v3)")

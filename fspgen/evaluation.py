@@ -8,9 +8,10 @@ from tqdm import tqdm
 from .envs import MAX_EPISODE_STEPS
 from .policy import Policy
 from .rollout import rollout
+from .spec import EVAL_SEED
 
 
-def evaluate_policy(policy: Policy, episodes: int = 100, seed: int = 1000, steps: int = MAX_EPISODE_STEPS,
+def evaluate_policy(policy: Policy, episodes: int = 100, seed: int = EVAL_SEED, steps: int = MAX_EPISODE_STEPS,
                     progress: bool = True, fresh_world: bool | None = None) -> dict:
     """Mean ± std of distance and return over ``episodes`` seeded episodes.
 

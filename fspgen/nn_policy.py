@@ -25,6 +25,7 @@ import numpy as np
 
 from . import spec
 from .dimx import DimX
+from .envelope import read_env_fields
 from .errors import FspgenError
 from .spec import DEFAULT_PERIOD, ENV_ID, check_legs
 
@@ -66,7 +67,7 @@ class NNPolicy(spec.PolicyShape):
     dimx: bool = False
     phases: list[float] | None = None
     period: int = DEFAULT_PERIOD
-    torque_cost: str = "per_pair"
+    torque_cost: str = spec.TRAINING_TORQUE_COST
     meta: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -129,16 +130,14 @@ class NNPolicy(spec.PolicyShape):
         return hashlib.sha256(json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":")).encode()).hexdigest()
 
     def save(self, path: str | Path) -> None:
+        from .writing import replace_atomically
+
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(path.suffix + ".tmp")
-        tmp.write_text(json.dumps(self.to_dict()) + "\n")
-        tmp.replace(path)
+        replace_atomically(path, json.dumps(self.to_dict()) + "\n")
 
     @classmethod
     def from_dict(cls, doc: dict) -> "NNPolicy":
-        from .policy import read_env_fields
-
         if doc.get("version") != VERSION:
             raise FspgenError(f"version: unsupported version {doc.get('version')!r}, this fspgen reads {VERSION}")
         unknown = set(doc) - {"format", "version", "env", "dimx", "network", "meta"}

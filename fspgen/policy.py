@@ -8,7 +8,6 @@ field and the reason.
 from __future__ import annotations
 
 import json
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -18,9 +17,10 @@ import numpy as np
 
 from . import spec
 from .dimx import DimX
+from .envelope import read_env_fields
 from .errors import FspgenError
 from .reading import load_json_file
-from .spec import DEFAULT_PERIOD, ENV_ID, TORQUE_COSTS, check_legs, period_from_omega
+from .spec import DEFAULT_PERIOD, ENV_ID, check_legs
 from .symbolic import Program, compile_program
 
 if TYPE_CHECKING:
@@ -94,11 +94,11 @@ class Policy(spec.PolicyShape):
         }
 
     def save(self, path: str | Path) -> None:
+        from .writing import replace_atomically
+
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(path.suffix + ".tmp")
-        tmp.write_text(json.dumps(self.to_dict(), indent=2) + "\n")
-        tmp.replace(path)
+        replace_atomically(path, json.dumps(self.to_dict(), indent=2) + "\n")
 
     @classmethod
     def from_dict(cls, doc: Any) -> "Policy":
@@ -140,36 +140,6 @@ class Policy(spec.PolicyShape):
             return cls.from_dict(doc)
         except FspgenError as err:
             raise FspgenError(f"{path}: {err}") from None
-
-def read_env_fields(doc: dict) -> tuple[int, int, str]:
-    """(legs, period, torque_cost) from a policy file's ``env`` object, each field checked."""
-    env = doc.get("env")
-    if not isinstance(env, dict):
-        raise FspgenError("env: must be an object")
-    if env.get("id", ENV_ID) != ENV_ID:
-        raise FspgenError(f"env.id: unknown environment {env.get('id')!r}, expected {ENV_ID!r}")
-    try:
-        legs = check_legs(env.get("legs"))
-    except FspgenError as err:
-        raise FspgenError(f"env.legs: {err}") from None
-    if "omega" not in env and "period" not in env:
-        raise FspgenError("env.omega: required field is missing")
-    try:
-        period = period_from_omega(env["omega"]) if "omega" in env else None
-    except FspgenError as err:
-        raise FspgenError(f"env.omega: {err}") from None
-    if "period" in env:
-        p = env["period"]
-        if isinstance(p, bool) or not isinstance(p, int) or p < 2:
-            raise FspgenError(f"env.period: must be a whole number of steps >= 2, got {p!r}")
-        if period is not None and p != period:
-            raise FspgenError(f"env.period: {p} disagrees with env.omega (2*pi/omega = {2 * math.pi / env['omega']:g})")
-        period = p
-    torque_cost = env.get("torque_cost", "sum")
-    if torque_cost not in TORQUE_COSTS:
-        raise FspgenError(f"env.torque_cost: must be one of {TORQUE_COSTS}, got {torque_cost!r}")
-    return legs, period, torque_cost
-
 
 def load_policy(path: str | Path):
     """A policy.json (``Policy``) or a neural-network policy file (``NNPolicy``), by its ``format``."""

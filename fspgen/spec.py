@@ -54,6 +54,16 @@ FALL_REWARD = -100.0
 """BipedalWalker-v3's reward for the step that falls (it replaces that step's reward)."""
 TORQUE_COSTS = ("sum", "per_pair")
 """How the torque cost is charged: "sum" over every joint (paper eq. 17), "per_pair" divided by N/2."""
+FILE_TORQUE_COST = "sum"
+"""The env's torque cost, and a policy file's where it names none: the paper's reward (at 2 legs, exactly
+BipedalWalker-v3's)."""
+TRAINING_TORQUE_COST = "per_pair"
+"""What every trainer charges by default: with the summed cost a 128-leg walker pays ~64× more for moving
+than it earns for progress and learns to stand still (``--torque-cost sum`` for the paper's)."""
+TORQUE_COST_HELP = "torque cost: sum over joints (paper eq. 17) or per leg pair"
+EVAL_SEED = 1000
+"""The first seed of ``fspgen eval``'s episodes (1000, 1001, …): disjoint from every training stream's
+draws in practice, and the same everywhere a distance is reported."""
 
 HULL_DIM = 4
 LEG_DIM = 5

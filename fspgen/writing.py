@@ -54,3 +54,22 @@ def write_files(out_dir: Path, files: dict[str, str | bytes]) -> list[Path]:
         raise FspgenError(f"{out_dir}: cannot write the output ({err.strerror or err})") from None
     finally:
         shutil.rmtree(staging, ignore_errors=True)
+
+
+def replace_atomically(path: Path, content: str | bytes) -> None:
+    """Write ``path`` whole or not at all: into a fresh temporary of an unguessable name beside it, created
+    exclusively (``mkstemp``: O_CREAT | O_EXCL, so a planted file or symbolic link is never written through),
+    then renamed over ``path`` (a rename replaces a link at ``path`` itself, never its target)."""
+    path = Path(path)
+    data = content.encode("utf-8") if isinstance(content, str) else content
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "wb") as f:
+            f.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        try:
+            os.unlink(tmp)
+        except OSError:
+            pass
+        raise

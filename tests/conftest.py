@@ -32,3 +32,25 @@ def spawn(cmd: list[str], **kwargs) -> subprocess.Popen:
 @pytest.fixture
 def cli():
     return run_cli
+
+
+def wait_running(run: Path, proc: subprocess.Popen, rows: int = 0, timeout: float = 180.0) -> None:
+    """Wait for the handshake of the run ``proc`` started in ``run``: its ``run.lock`` says ``pid <its pid>
+    running`` (its Ctrl-C and SIGTERM handling is in place; a killed predecessor's text does not count) and
+    metrics.csv has at least ``rows`` rows; fails if the run ended first."""
+    import time
+
+    deadline = time.time() + timeout
+
+    def ready() -> bool:
+        try:
+            running = (run / "run.lock").read_text().split() == ["pid", str(proc.pid), "running"]
+            lines = (run / "metrics.csv").read_text().splitlines() if rows else []
+        except OSError:
+            return False
+        return running and max(0, len(lines) - 1) >= rows
+
+    while not ready():
+        assert proc.poll() is None, f"the run ended (exit {proc.returncode}) before the handshake"
+        assert time.time() < deadline, "no handshake from the run"
+        time.sleep(0.005)

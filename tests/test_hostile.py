@@ -176,3 +176,46 @@ def test_simplification_size_bound_keeps_show_fast(tmp_path, cli):
     # the size bound is what is tested (the whole is past it, so it goes term by term); the time bound only
     # catches a simplification that ignores it (minutes), with room for a loaded machine
     assert r.returncode == 0 and "simplified term by term" in r.stdout and time.perf_counter() - t0 < 120
+
+
+def test_a_run_folder_with_planted_links_is_refused(tmp_path, capsys):
+    """A run file that is a symbolic link (even a dangling one) would be written where it points."""
+    from fspgen.cli import main
+    from test_train import TINY
+
+    for name in ("config.json", "metrics.csv", "policy.json", "checkpoint.pt", "run.lock"):
+        run = tmp_path / f"run-{name}"
+        run.mkdir()
+        target = tmp_path / f"target-{name}"
+        (run / name).symlink_to(target)
+        assert main(["train", *TINY, "-o", str(run)]) == 2
+        err = capsys.readouterr().err
+        assert "symbolic link" in err and err.count("\n") == 1, err
+        assert not target.exists()
+
+
+def test_a_second_writer_of_a_run_folder_is_refused_naming_the_holder(tmp_path, capsys):
+    import signal
+    import subprocess
+    import sys
+
+    from conftest import spawn, wait_running
+    from test_train import TINY
+
+    run = tmp_path / "run"
+    first = spawn([sys.executable, "-m", "fspgen.cli", "train", *TINY, "--iterations", "1000", "-o", str(run)],
+                  stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        wait_running(run, first, rows=1)
+        from fspgen.cli import main
+
+        assert main(["train", *TINY, "--iterations", "3", "--resume", "-o", str(run)]) == 2
+        err = capsys.readouterr().err
+        assert f"in use by another fspgen run (pid {first.pid})" in err and err.count("\n") == 1, err
+        assert main(["train", *TINY, "--seed", "2", "-o", str(run)]) == 2  # a fresh run: the folder holds one
+        assert "already holds a run" in capsys.readouterr().err
+    finally:
+        first.send_signal(signal.SIGINT)
+        assert first.wait(timeout=120) == 130
+    rows = (run / "metrics.csv").read_text().splitlines()
+    assert len(rows) == len(set(rows))  # no row written twice

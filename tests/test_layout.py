@@ -9,6 +9,17 @@ from pathlib import Path
 PKG = Path(__file__).resolve().parents[1] / "fspgen"
 
 
+def _imports(tree: ast.AST):
+    """Every import statement of a module, at any depth, but those under ``if TYPE_CHECKING:`` (never run)."""
+    for node in ast.iter_child_nodes(tree):
+        if isinstance(node, ast.If) and "TYPE_CHECKING" in ast.unparse(node.test):
+            continue
+        if isinstance(node, (ast.Import, ast.ImportFrom)):
+            yield node
+        else:
+            yield from _imports(node)
+
+
 def _module_imports() -> dict[str, set[str]]:
     mods = {}
     for p in PKG.rglob("*.py"):
@@ -17,7 +28,7 @@ def _module_imports() -> dict[str, set[str]]:
     graph: dict[str, set[str]] = {m: set() for m in mods}
     for name, p in mods.items():
         package = name if p.name == "__init__.py" else name.rsplit(".", 1)[0]
-        for node in ast.parse(p.read_text()).body:  # module level only: imports inside functions are lazy
+        for node in _imports(ast.parse(p.read_text())):  # function-level imports too: a lazy cycle is a cycle
             if isinstance(node, ast.Import):
                 targets = [a.name for a in node.names]
             elif isinstance(node, ast.ImportFrom):

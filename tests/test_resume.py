@@ -9,15 +9,14 @@ import json
 import signal
 import subprocess
 import sys
-import time
 
-from conftest import spawn
+from conftest import spawn, wait_running
 from test_train import BASE, TINY
 
-RUN = [*TINY, "--iterations", "6", "--seed", "3"]
+RUN = [*TINY, "--iterations", "8", "--seed", "3"]  # the last kill lands at row 5: three iterations to spare
 # 2 search iterations, 4 polish steps (the feedback law on running moments, validated every 2), the audit; the
 # 2-leg default --fit-episodes (2), which each resume must take from the checkpoint, not re-derive
-POLISH = [*BASE, "--seed", "3", "--polish-steps", "4",
+POLISH = [*BASE, "--seed", "3", "--polish-steps", "6",
           "--validate-every", "2", "--confirm-episodes", "0", "--polish-confirm-episodes", "2", "--audit-episodes", "2"]
 TIMING = {"seconds", "wall_seconds"}
 
@@ -40,22 +39,13 @@ def _start(run, resume, args=RUN):
     return spawn(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
-def _count_rows(run):
-    try:
-        return max(0, len((run / "metrics.csv").read_text().splitlines()) - 1)
-    except OSError:
-        return 0
-
-
 def _kill_and_resume(tmp_path, cli, args, plan):
     whole = tmp_path / "whole"
     assert cli("train", *args, "-o", str(whole)).returncode == 0
     run = tmp_path / "killed"
     for k, sig in plan:
         proc = _start(run, (run / "checkpoint.pt").exists(), args)
-        deadline = time.time() + 120
-        while _count_rows(run) < k and proc.poll() is None and time.time() < deadline:
-            time.sleep(0.005)
+        wait_running(run, proc, rows=k)  # the handshake: handlers in place, row k on disk, the run still going
         proc.send_signal(sig)
         code = proc.wait(timeout=60)
         assert code == (130 if sig != signal.SIGKILL else -signal.SIGKILL), (k, sig, code)  # it landed mid-run
@@ -77,9 +67,9 @@ def test_a_polish_killed_and_resumed_matches_an_uninterrupted_one(tmp_path, cli)
     """The polish's fitter, its feedback slots and the running moments its weights are normalised by
     are all in the checkpoint: a polish cut twice ends exactly where an uncut one does."""
     rows = _kill_and_resume(tmp_path, cli, POLISH, [(3, signal.SIGKILL), (4, signal.SIGTERM), (6, signal.SIGINT)])
-    assert [r["phase"] for r in rows] == ["search"] * 2 + ["polish"] * 4 + ["audit"]
+    assert [r["phase"] for r in rows] == ["search"] * 2 + ["polish"] * 6 + ["audit"]
     args = json.loads((tmp_path / "killed" / "policy.json").read_text())["meta"]["args"]
-    assert args["polish_steps"] == 4 and args["fit_episodes"] == 2 and args["time_budget"] is None
+    assert args["polish_steps"] == 6 and args["fit_episodes"] == 2 and args["time_budget"] is None
 
 
 V1 = ["--legs", "2", "--seed", "4", "--batch-size", "16", "--episode-steps", "80", "--episodes", "1", "--workers", "1",

@@ -268,17 +268,16 @@ def test_sigterm_checkpoints_and_resumes(tmp_path):
     import signal
     import subprocess
     import sys
-    import time
 
     out = tmp_path / "run"
+    from conftest import wait_running
+
     proc = subprocess.Popen([sys.executable, "-m", "fspgen.cli", "train", *TINY, "--iterations", "1000",
-                             "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 120
-    while not (out / "metrics.csv").exists() and time.time() < deadline:
-        time.sleep(0.2)
+                             "-o", str(out)], stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, text=True)
+    wait_running(out, proc, rows=1)
     proc.send_signal(signal.SIGTERM)
-    stdout, stderr = proc.communicate(timeout=120)
-    assert proc.returncode == 130, stderr
+    stdout, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stdout[-1500:]
     assert "terminated" in stdout and "--resume" in stdout
     done = len(list(csv.DictReader((out / "metrics.csv").open())))
     assert (out / "checkpoint.pt").exists() and Policy.load(out / "policy.json")

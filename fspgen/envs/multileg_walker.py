@@ -28,7 +28,7 @@ from gymnasium import spaces
 
 from .. import spec
 from ..errors import FspgenError
-from ..spec import DEFAULT_PERIOD, FALL_REWARD, TORQUE_COSTS, check_legs
+from ..spec import DEFAULT_PERIOD, FALL_REWARD, FILE_TORQUE_COST, TORQUE_COSTS, check_legs
 from . import terrain as T
 from .body import HULL_TAG, INITIAL_RANDOM, LEG_H, MOTORS_TORQUE, SPEED_HIP, SPEED_KNEE, body_length, build_body
 
@@ -79,7 +79,7 @@ class MultiLegWalker(gym.Env):
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": FPS}
 
-    def __init__(self, legs: int = 2, period: int = DEFAULT_PERIOD, torque_cost: str = "sum",
+    def __init__(self, legs: int = 2, period: int = DEFAULT_PERIOD, torque_cost: str = FILE_TORQUE_COST,
                  render_mode: str | None = None, fresh_world: bool | None = None) -> None:
         self.legs = check_legs(legs)
         if torque_cost not in TORQUE_COSTS:

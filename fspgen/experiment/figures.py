@@ -8,6 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from .. import paper
+from ..spec import EVAL_SEED
 
 FIGURES = (("fig4_distance.png", "distance_mean", paper.TABLE_I, "distance in 1000 steps (m)", False),
            ("fig5_train_time.png", "s_per_iteration", paper.TABLE_II, "seconds per training iteration", True),
@@ -103,7 +104,7 @@ def gifs(results: list[dict], root: Path, out: Path, steps: int = 200) -> list[P
         best = max((r for r in mine if r["legs"] == legs), key=lambda r: r["distance_mean"])
         policy = load_policy(root / m / f"legs{legs}" / f"seed{best['seed']}" / "policy.json")
         frames: list = []
-        rollout(policy.make_env(render_mode="rgb_array"), policy.act, seed=1000, steps=steps, frames=frames,
+        rollout(policy.make_env(render_mode="rgb_array"), policy.act, seed=EVAL_SEED, steps=steps, frames=frames,
                 frame_every=4)
         path = out / f"{m}_legs{legs}.gif"
         save_gif(frames, str(path))

@@ -16,6 +16,7 @@ from typing import Any
 
 from ..errors import FspgenError
 from ..reading import decode_utf8, read_bounded
+from ..writing import replace_atomically
 from ..spec import check_legs
 from ..train import registry
 
@@ -222,9 +223,7 @@ def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], epi
               "cut": timing_of(policy.meta).get("cut"), "walked_at_env_steps": policy.meta.get("walked_at_env_steps"),
               "s_per_iteration": s_it, "s_per_iteration_note": s_it_note, "env_steps": env_steps(folder), "ns_per_step_c": c_ns_per_step(policy),
               "train_and_eval_s": round(time.perf_counter() - t0, 1), **ev}
-    tmp = done.with_suffix(".tmp")
-    tmp.write_text(json.dumps(result, indent=2) + "\n")
-    tmp.replace(done)
+    replace_atomically(done, json.dumps(result, indent=2) + "\n")
     return result
 
 

@@ -82,8 +82,7 @@ def closed_loop(policy: Policy, controller, seed: int = 0, steps: int = MAX_EPIS
             "first_divergence_step": first, "pass": along <= OPEN_LOOP_TOLERANCE}
 
 
-EVAL_SEED = 1000
-"""Distribution episodes use the evaluation seeds of ``fspgen eval`` (1000, 1001, ...)."""
+from ..spec import EVAL_SEED  # distribution episodes use the evaluation seeds of ``fspgen eval``
 
 
 def _summary(distances: list[float], falls: int) -> dict:

@@ -53,9 +53,32 @@ def config_from_args(ns: argparse.Namespace):
     return from_namespace(info.config, ns, defaults, **info.preset)
 
 
+def _method_of_run(ns: argparse.Namespace) -> None:
+    """``fspgen train --resume -o DIR`` without ``--method``: the method of the run in DIR (its config.json)."""
+    import json
+    from pathlib import Path
+
+    from ..errors import FspgenError
+    from ..reading import decode_utf8, read_bounded
+
+    if not getattr(ns, "resume", False) or "method" in given_flags(ns):
+        return
+    path = Path(ns.output) / "config.json"
+    if not path.is_file():
+        return  # the trainer says what is missing
+    try:
+        method = json.loads(decode_utf8(read_bounded(path, 1 << 20, "config.json"), str(path))).get("method")
+    except (ValueError, AttributeError):
+        raise FspgenError(f"{path}: not a readable run configuration") from None
+    if method not in registry.methods():
+        raise FspgenError(f"{path}: names no method of this version ({method!r})")
+    ns.method = method
+
+
 def run_training(ns: argparse.Namespace) -> int:
     from .base import run
 
+    _method_of_run(ns)
     config = config_from_args(ns)
     return run(registry.get(config.method).trainer_class(), config, given_flags(ns))
 

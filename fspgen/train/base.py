@@ -26,7 +26,9 @@ from tqdm import tqdm
 
 from ..errors import FspgenError
 from ..paper import walk_distance
+from ..writing import replace_atomically
 from .config import TrainConfig
+from .run_folder import RunLock, refuse_links
 
 CHECKPOINT = "checkpoint.pt"
 
@@ -75,6 +77,16 @@ class Trainer(ABC):
     @abstractmethod
     def summary(self) -> list[str]:
         """Closing lines: what was trained, where the policy is."""
+
+    def write_checkpoint(self, state: dict[str, Any]) -> None:
+        """Save a torch checkpoint whole or not at all (``writing.replace_atomically``)."""
+        import io
+
+        import torch
+
+        buffer = io.BytesIO()
+        torch.save(state, buffer)
+        replace_atomically(self.dir / self.checkpoint_name, buffer.getvalue())
 
     def start(self) -> None:
         """Acquire workers and the like, after a resume has restored the state."""
@@ -150,9 +162,7 @@ def _truncate_metrics(path: Path, rows: int) -> None:
         return
     lines = path.read_text().splitlines(keepends=True)
     if len(lines) > rows + 1:
-        tmp = path.with_suffix(".csv.tmp")
-        tmp.write_text("".join(lines[: rows + 1]))
-        tmp.replace(path)
+        replace_atomically(path, "".join(lines[: rows + 1]))
 
 
 def _write_metrics_row(path: Path, fields: list[str], row: dict) -> None:
@@ -210,83 +220,108 @@ class _StopRequest:
             raise KeyboardInterrupt
 
 
-def run(trainer_cls: type[Trainer], config: TrainConfig, given: set[str] | None = None) -> int:
-    """Train (or resume) one run to its budget; the process exit status. ``given``: the fields whose flags
-    were on the command line (a resumed run takes those, and keeps its own settings for the rest)."""
+def _settle_config(trainer_cls: type[Trainer], config: TrainConfig, given: set[str] | None) -> TrainConfig:
+    """The run's config (merged with its checkpoint's on ``--resume``), after the folder's checks."""
     out = Path(config.output)
     checkpoint = out / trainer_cls.checkpoint_name
-    if config.resume:
-        if checkpoint.exists():
-            config = config.merged_with_saved(trainer_cls.saved_config(out), given)
-        else:
-            raise FspgenError(f"--resume: no {checkpoint.name} in {out}")
-    elif checkpoint.exists() or any((out / name).exists() for name in RUN_FILES):
-        raise FspgenError(f"{out} already holds a run; use --resume to continue it or pick another -o")
     if out.exists() and not out.is_dir():
         raise FspgenError(f"-o {out}: exists and is not a directory")
-    trainer = trainer_cls(config)
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise FspgenError(f"-o {out}: cannot create the run directory ({err.strerror or err})") from None
+    if out.is_dir():
+        refuse_links(out, RUN_FILES + (trainer_cls.checkpoint_name,))
     if config.resume:
+        if not checkpoint.exists():
+            raise FspgenError(f"--resume: no {checkpoint.name} in {out}")
+        return config.merged_with_saved(trainer_cls.saved_config(out), given)
+    if checkpoint.exists() or any((out / name).exists() for name in RUN_FILES):
+        raise FspgenError(f"{out} already holds a run; use --resume to continue it or pick another -o")
+    return config
+
+
+def _open(trainer: Trainer, out: Path) -> None:
+    """Restore (``--resume``) or first-save the run, start its workers, write config.json."""
+    if trainer.config.resume:
         trainer.load_checkpoint()
         _truncate_metrics(out / "metrics.csv", trainer.rows_written)
     else:
         trainer.save_checkpoint()  # from the first moment a run has files, it has a checkpoint to resume
     trainer.start()
-    config = trainer.config  # the leg-dependent defaults filled in
-    (out / "config.json").write_text(json.dumps(dataclasses.asdict(config), indent=2))
+    replace_atomically(out / "config.json", json.dumps(dataclasses.asdict(trainer.config), indent=2))
+
+
+def _record(trainer: Trainer, row: dict[str, Any], out: Path, walk: float, bar: tqdm) -> None:
+    """Count a finished iteration's row into the run and write it to metrics.csv."""
+    trainer.wall += row["seconds"]
+    trainer.work_steps += int(row.get("env_steps", 0) or 0)
+    row["wall_seconds"] = trainer.wall
+    held_out = row.get("best_validation_distance", "")
+    if trainer.walked_at is None and held_out != "" and held_out >= walk:
+        trainer.walked_at, trainer.walked_at_steps = round(trainer.wall, 1), trainer.work_steps
+    _write_metrics_row(out / "metrics.csv", trainer.metrics, row)
+    trainer.rows_written += 1
+    bar.n = trainer.iteration
+    bar.set_postfix(phase=row.get("phase", ""), held_out=f"{held_out:.1f}m" if held_out != "" else "-",
+                    wall=f"{trainer.wall / 60:.1f}min", s_it=f"{row['seconds']:.1f}", refresh=False)
+    bar.refresh()
+
+
+def _train(trainer: Trainer, out: Path, stop_request: "_StopRequest") -> str | None:
+    """Iterate until the run is done or cut: why it stopped, or None when a signal stopped it."""
+    config = trainer.config
     walk = walk_distance(config.legs)
-    with _StopRequest() as stop_request:
-        bar = tqdm(initial=trainer.iteration, desc=f"{config.method} {config.legs} legs", unit="it",
-                   dynamic_ncols=True)
-        reason, in_step = None, False
-        try:
-            while True:
-                stop_request.check()
-                reason = trainer.done()
-                if reason is None and trainer.out_of_time():
-                    reason = trainer.cut = f"cut by the time budget of {config.time_budget:g} min after " \
-                                           f"{trainer.progress()}"
-                if reason is not None:
-                    break
-                # an interrupt from here to the row on disk leaves the last checkpoint as it was: resuming
-                # redoes this iteration exactly (and drops a row written without its checkpoint)
-                in_step = True
-                row = trainer.iterate()
-                if row is None:
-                    in_step = False
-                    continue
-                trainer.wall += row["seconds"]
-                trainer.work_steps += int(row.get("env_steps", 0) or 0)
-                row["wall_seconds"] = trainer.wall
-                held_out = row.get("best_validation_distance", "")
-                if trainer.walked_at is None and held_out != "" and held_out >= walk:
-                    trainer.walked_at, trainer.walked_at_steps = round(trainer.wall, 1), trainer.work_steps
-                _write_metrics_row(out / "metrics.csv", trainer.metrics, row)
-                trainer.rows_written += 1
-                in_step = False
-                bar.n = trainer.iteration
-                bar.set_postfix(phase=row.get("phase", ""), held_out=f"{held_out:.1f}m" if held_out != "" else "-",
-                                wall=f"{trainer.wall / 60:.1f}min", s_it=f"{row['seconds']:.1f}", refresh=False)
-                bar.refresh()
+    bar = tqdm(initial=trainer.iteration, desc=f"{config.method} {config.legs} legs", unit="it", dynamic_ncols=True)
+    in_step = False
+    try:
+        while True:
+            stop_request.check()
+            reason = trainer.done()
+            if reason is None and trainer.out_of_time():
+                reason = trainer.cut = f"cut by the time budget of {config.time_budget:g} min after {trainer.progress()}"
+            if reason is not None:
+                break
+            # an interrupt from here to the row on disk leaves the last checkpoint as it was: resuming
+            # redoes this iteration exactly (and drops a row written without its checkpoint)
+            in_step = True
+            row = trainer.iterate()
+            if row is not None:
+                _record(trainer, row, out, walk, bar)
                 if trainer.checkpoint_due():
                     trainer.save_checkpoint()
-        except (KeyboardInterrupt, _Stop) as stop:
-            stop_request.settle()  # a second Ctrl-C while the checkpoint is written must not cut it
-            bar.close()
-            if not in_step:  # a half-done iteration is not saved: resuming redoes it exactly
-                trainer.save_checkpoint()
-            trainer.close()
-            what = "terminated" if isinstance(stop, _Stop) else "interrupted"
-            print(f"{what} at iteration {trainer.iteration}; best policy in {out / 'policy.json'}, "
-                  f"resume with: fspgen train --resume -o {out}")
-            return 130
-        stop_request.settle()
+            in_step = False
+    except (KeyboardInterrupt, _Stop) as stop:
+        stop_request.settle()  # a second Ctrl-C while the checkpoint is written must not cut it
         bar.close()
-        trainer.save_checkpoint()
+        if not in_step:  # a half-done iteration is not saved: resuming redoes it exactly
+            trainer.save_checkpoint()
         trainer.close()
+        what = "terminated" if isinstance(stop, _Stop) else "interrupted"
+        print(f"{what} at iteration {trainer.iteration}; best policy in {out / 'policy.json'}, "
+              f"resume with: fspgen train --method {config.method} --resume -o {out}")
+        return None
+    stop_request.settle()
+    bar.close()
+    trainer.save_checkpoint()
+    trainer.close()
+    return reason
+
+
+def run(trainer_cls: type[Trainer], config: TrainConfig, given: set[str] | None = None) -> int:
+    """Train (or resume) one run to its budget; the process exit status. ``given``: the fields whose flags
+    were on the command line (a resumed run takes those, and keeps its own settings for the rest)."""
+    config = _settle_config(trainer_cls, config, given)
+    out = Path(config.output)
+    trainer = trainer_cls(config)  # checks every setting before any file is written
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise FspgenError(f"-o {out}: cannot create the run directory ({err.strerror or err})") from None
+    with RunLock(out) as lock:
+        _open(trainer, out)
+        with _StopRequest() as stop_request:
+            lock.running()
+            reason = _train(trainer, out, stop_request)
+    if reason is None:
+        return 130
+    walk = walk_distance(trainer.config.legs)
     print(f"stopped: {reason}; {trainer.wall / 60:.1f} min, {trainer.iteration} iterations, "
           f"{trainer.work_steps} environment steps")
     for line in trainer.summary():

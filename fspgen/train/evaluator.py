@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import json
 import multiprocessing as mp
-import os
 import signal
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -26,7 +25,7 @@ import numpy as np
 
 from ..dimx import DimX
 from ..envs import MultiLegWalker
-from ..spec import DEFAULT_PERIOD, LEG_OBS_DIM, MAX_EPISODE_STEPS
+from ..spec import DEFAULT_PERIOD, FILE_TORQUE_COST, LEG_OBS_DIM, MAX_EPISODE_STEPS
 from ..symbolic import Program, compile_program
 from ..symbolic.program import canonical_tokens
 
@@ -35,7 +34,7 @@ from ..symbolic.program import canonical_tokens
 class EnvSpec:
     legs: int
     period: int = DEFAULT_PERIOD
-    torque_cost: str = "sum"
+    torque_cost: str = FILE_TORQUE_COST
 
 
 @dataclass(frozen=True)
@@ -175,16 +174,6 @@ class ProcessBackend:
 
 
 BACKENDS = ("pool", "ray")
-
-
-def make_backend(workers: int | None, kind: str = "pool", address: str | None = None) -> Backend:
-    """``pool``: local worker processes (inline for one); ``ray``: Ray actors (``address`` None: a local Ray)."""
-    if kind == "ray":
-        from .ray_backend import RayBackend
-
-        return RayBackend(workers or 0, address)
-    workers = workers or os.cpu_count() or 1
-    return InlineBackend() if workers <= 1 else ProcessBackend(workers)
 
 
 @dataclass

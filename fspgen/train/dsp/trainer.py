@@ -15,7 +15,6 @@ from __future__ import annotations
 from dataclasses import asdict
 from pathlib import Path
 
-import torch
 
 from ...errors import FspgenError
 from ...nn_policy import NNPolicy
@@ -23,7 +22,8 @@ from ...policy import Policy, load_policy
 from ...spec import LEG_ACT_DIM, act_dim
 from ...symbolic.program import canonical_tokens
 from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
-from ..evaluator import ANCHORS, make_backend
+from ..backends import make_backend
+from ..evaluator import ANCHORS
 from ..fsp.checkpoint import CHECKPOINT_VERSION, upgrade
 from ..fsp.records import METRICS
 from ..fsp.search import SearchPhase
@@ -172,9 +172,7 @@ class DSPTrainer(Trainer):
                  "extra": {"dim": self.dim, "fixed": self.fixed, "dim_iterations": self.dim_iterations}}
         if self.dim >= self.n_dims:
             self.save_policy()
-        tmp = self.dir / (CHECKPOINT + ".tmp")
-        torch.save(state, tmp)
-        tmp.replace(self.dir / CHECKPOINT)
+        self.write_checkpoint(state)
 
     @classmethod
     def read_checkpoint(cls, path: Path) -> dict:

@@ -9,7 +9,7 @@ from typing import Any
 from ...dimx import PATTERNS
 from ...errors import FspgenError
 from ..budgets import LegBudget, for_legs
-from ...spec import DEFAULT_PERIOD, TORQUE_COSTS
+from ...spec import DEFAULT_PERIOD, TORQUE_COST_HELP, TORQUE_COSTS, TRAINING_TORQUE_COST
 from ...symbolic.tokens import parse_input
 from ..config import TrainConfig, at_least, option
 from ..objectives import AUDIT_EPISODES, AUDIT_FINALISTS, CONFIRM_EPISODES, CONFIRM_HELP, POLISH_CONFIRM_EPISODES, SELECTION_FALL_COST_M, FIT_OBJECTIVES, OBJECTIVES
@@ -80,7 +80,7 @@ class FSPConfig(TrainConfig):
     phases: str = option("alternating", f"Dim-X phases: a pattern ({', '.join(PATTERNS)}), 'learn', or "
                          "comma-separated radians", fixed=True)
     period: int = option(DEFAULT_PERIOD, "clock period in steps", fixed=True)
-    torque_cost: str = option("per_pair", "torque cost: sum over joints (paper eq. 17) or per leg pair",
+    torque_cost: str = option(TRAINING_TORQUE_COST, TORQUE_COST_HELP,
                               choices=TORQUE_COSTS, fixed=True)
     fit: str = option("ars", "ars: fit constants and input gains of the best structure after the search "
                       "(the polish); none: the paper's FSP, constants as sampled", choices=("ars", "none"), fixed=True)

@@ -17,14 +17,13 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-import torch
 
 from ... import __version__
 from ...errors import FspgenError
 from ...policy import Policy
 from ...spec import MAX_EPISODE_STEPS
 from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
-from ..evaluator import make_backend
+from ..backends import make_backend
 from .audit import AuditPhase
 from .checkpoint import CHECKPOINT_VERSION, upgrade
 from .config import FSPConfig
@@ -151,9 +150,7 @@ class FSPTrainer(Trainer):
                  "phase": self.phase, "run": self.run_state(), "context": self.ctx.state(),
                  "search": self.search.state(), "polish": self.polish.state(), "audit": self.audit.state(),
                  "extra": {}}
-        tmp = self.dir / (CHECKPOINT + ".tmp")
-        torch.save(state, tmp)
-        tmp.replace(self.dir / CHECKPOINT)
+        self.write_checkpoint(state)
 
     @classmethod
     def read_checkpoint(cls, path: Path) -> dict[str, Any]:

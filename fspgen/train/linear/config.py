@@ -7,7 +7,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ...errors import FspgenError
-from ...spec import DEFAULT_PERIOD, TORQUE_COSTS
+from ...spec import DEFAULT_PERIOD, TORQUE_COST_HELP, TORQUE_COSTS, TRAINING_TORQUE_COST
 from ..budgets import for_legs
 from ..config import TrainConfig, at_least, option
 from ..objectives import CONFIRM_EPISODES, CONFIRM_HELP, OBJECTIVES
@@ -45,7 +45,7 @@ class LinearConfig(TrainConfig):
     validate_every: int = option(5, "validate the current law every this many steps", fixed=True)
     phases: str = option("alternating", "Dim-X phases: a pattern or comma-separated radians", fixed=True)
     period: int = option(DEFAULT_PERIOD, "clock period in steps", fixed=True)
-    torque_cost: str = option("per_pair", "torque cost: sum over joints (paper eq. 17) or per leg pair",
+    torque_cost: str = option(TRAINING_TORQUE_COST, TORQUE_COST_HELP,
                               choices=TORQUE_COSTS, fixed=True)
 
     def leg_defaults(self) -> dict[str, Any]:

@@ -25,9 +25,11 @@ from ... import __version__
 from ...dimx import PATTERNS, phase_pattern
 from ...errors import FspgenError
 from ...policy import Policy
+from ...writing import replace_atomically
 from ...spec import LEG_ACT_DIM, LEG_OBS_DIM, MAX_EPISODE_STEPS, act_dim, obs_dim
 from ..base import Trainer
-from ..evaluator import EnvSpec, JointEvaluator, make_backend
+from ..backends import make_backend
+from ..evaluator import EnvSpec, JointEvaluator
 from ..fitting import ARSConfig, ARSFitter, Feedback, RunningMoments, parametrize
 from ..objectives import objective
 from ..selection import HeldOut
@@ -180,9 +182,7 @@ class LinearTrainer(Trainer):
         state = {"format": "fspgen-linear-checkpoint", "config": asdict(self.config), "iteration": self.iteration,
                  "best": self.best, "fitter": self.fitter.state(), "moments": self.moments.state(), "run": self.run_state(),
                  "env_steps": self.env_steps}
-        tmp = self.dir / (self.checkpoint_name + ".tmp")
-        tmp.write_text(json.dumps(state))
-        tmp.replace(self.dir / self.checkpoint_name)
+        replace_atomically(self.dir / self.checkpoint_name, json.dumps(state))
 
     @classmethod
     def read_checkpoint(cls, path: Path) -> dict:

@@ -5,7 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ...errors import FspgenError
-from ...spec import DEFAULT_PERIOD, TORQUE_COSTS
+from ...spec import DEFAULT_PERIOD, TORQUE_COST_HELP, TORQUE_COSTS, TRAINING_TORQUE_COST
 from ..config import TrainConfig, at_least, option
 
 
@@ -35,7 +35,7 @@ class NNConfig(TrainConfig):
     validate_episodes: int = option(8, "held-out full episodes that pick the best policy", fixed=True)
     phases: str = option("alternating", "Dim-X phases: a pattern or comma-separated radians", fixed=True)
     period: int = option(DEFAULT_PERIOD, "clock period in steps", fixed=True)
-    torque_cost: str = option("per_pair", "torque cost: sum over joints (paper eq. 17) or per leg pair",
+    torque_cost: str = option(TRAINING_TORQUE_COST, TORQUE_COST_HELP,
                               choices=TORQUE_COSTS, fixed=True)
 
     def widths(self) -> list[int]:

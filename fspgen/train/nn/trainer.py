@@ -252,9 +252,7 @@ class NNTrainer(Trainer):
                  "buffer_full": bool(rb.full), "torch_rng": torch.get_rng_state(),
                  "numpy_rng": _np_state(np.random.get_state()), "best": self.best, "run": self.run_state(),
                  "episodes": self.walker.episodes}
-        tmp = self.dir / (CHECKPOINT + ".tmp")
-        torch.save(state, tmp)
-        tmp.replace(self.dir / CHECKPOINT)
+        self.write_checkpoint(state)
 
     @classmethod
     def read_checkpoint(cls, path: Path) -> dict:
