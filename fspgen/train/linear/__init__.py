@@ -9,7 +9,8 @@ from ..registry import MethodInfo
 from .config import LinearConfig
 
 _TRAINER = "fspgen.train.linear.trainer:LinearTrainer"
-BUDGETS = {"demo": {"ars_steps": 30}, "smoke": {"ars_steps": 4, "validate_episodes": 2, "confirm_episodes": 4},
+BUDGETS = {"demo": {"ars_steps": 30}, "smoke": {"ars_steps": 3, "ars_directions": 4, "ars_keep": 2,
+                                                 "validate_episodes": 2, "confirm_episodes": 4},
            "default": {}, "paper": {"ars_steps": 1000}}
 METHODS = {
     "linear": MethodInfo("linear", "ARS on a linear law over the global observation", LinearConfig, _TRAINER,
