@@ -142,20 +142,45 @@ def _help_method(argv: list[str] | None) -> str | None:
     return None
 
 
-def build_parser(help_method: str | None = None) -> argparse.ArgumentParser:
-    from .export.fastmath import MATHS
-    from .export.targets import names as languages
-    from .harness.mcu.targets import TARGETS
-    from .spec import EVAL_SEED, MAX_EPISODE_STEPS
+def _add_run_commands(sub, help_method: str | None) -> None:
+    """train, experiment, env: the commands that run the walker (``help_method``: see ``_help_method``)."""
     from .train import add_train_arguments, registry
 
-    parser = argparse.ArgumentParser(prog="fspgen", description="Train symbolic walking policies "
-                                     "(FSP + Dim-X) and export them as C99 / Python controllers.")
-    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     p = sub.add_parser("train", help=f"learn a policy ({', '.join(registry.methods())})")
     add_train_arguments(p, help_method)
     p.set_defaults(func=_cmd_train)
+
+    p = sub.add_parser("experiment", help="the paper's grid: Tables I-III and Figures 4-6 from one command")
+    p.add_argument("--methods", default="fsp-dimx,fsp", help="comma-separated --method names")
+    p.add_argument("--legs", default="2,4", help="comma-separated leg counts")
+    p.add_argument("--seeds", default="0", help="comma-separated seeds")
+    p.add_argument("--budget", choices=registry.BUDGETS, default="smoke",
+                   help="each cell's work budget (as fspgen train --budget): demo: make demo's; smoke: seconds per "
+                   "cell, a first look; default: fspgen train's defaults (the README's tables); paper: 1000 "
+                   "iterations x batch 1000")
+    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
+                   help="override a training field in every cell (repeatable), e.g. --set iterations=10")
+    p.add_argument("--episodes", type=int, default=None, help="evaluation episodes per cell (default: 10 for "
+                   "smoke, 100 otherwise)")
+    p.add_argument("--no-gifs", action="store_true", help="skip the walker GIFs")
+    p.add_argument("--backend", choices=("pool", "ray"), default="pool",
+                   help="ray: every cell is a Ray task of one CPU (run directories on a shared file system)")
+    p.add_argument("--address", default="", help="with --backend ray: the cluster (auto, HOST:PORT); empty: local")
+    p.add_argument("-o", "--output", default="runs/experiment")
+    p.set_defaults(func=_cmd_experiment)
+
+    p = sub.add_parser("env", help="inspect an environment: dims, body, a rendered clip")
+    p.add_argument("--legs", type=int, default=2)
+    p.add_argument("--render", metavar="OUT.gif")
+    p.add_argument("--steps", type=int, default=300)
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=_cmd_env)
+
+
+def _add_policy_commands(sub) -> None:
+    """eval, show, bench: the commands that read a policy."""
+    from .spec import EVAL_SEED, MAX_EPISODE_STEPS
 
     p = sub.add_parser("eval", help=f"distance traversed in {MAX_EPISODE_STEPS} steps, mean ± std")
     p.add_argument("policy")
@@ -171,6 +196,19 @@ def build_parser(help_method: str | None = None) -> argparse.ArgumentParser:
     p.add_argument("policy")
     p.add_argument("--latex", action="store_true", help="also print LaTeX")
     p.set_defaults(func=_cmd_show)
+
+    p = sub.add_parser("bench", help="nanoseconds per control step, per backend")
+    p.add_argument("policy")
+    p.add_argument("--repeats", type=int, default=7)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=_cmd_bench)
+
+
+def _add_export_commands(sub) -> None:
+    """export, verify, mcu: the commands that write and check controllers."""
+    from .export.fastmath import MATHS
+    from .export.targets import names as languages
+    from .harness.mcu.targets import TARGETS
 
     p = sub.add_parser("export", help="write a standalone C99 or Python controller")
     p.add_argument("policy")
@@ -205,37 +243,14 @@ def build_parser(help_method: str | None = None) -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true")
     p.set_defaults(func=_cmd_mcu)
 
-    p = sub.add_parser("bench", help="nanoseconds per control step, per backend")
-    p.add_argument("policy")
-    p.add_argument("--repeats", type=int, default=7)
-    p.add_argument("--json", action="store_true")
-    p.set_defaults(func=_cmd_bench)
 
-    p = sub.add_parser("experiment", help="the paper's grid: Tables I-III and Figures 4-6 from one command")
-    p.add_argument("--methods", default="fsp-dimx,fsp", help="comma-separated --method names")
-    p.add_argument("--legs", default="2,4", help="comma-separated leg counts")
-    p.add_argument("--seeds", default="0", help="comma-separated seeds")
-    p.add_argument("--budget", choices=registry.BUDGETS, default="smoke",
-                   help="each cell's work budget (as fspgen train --budget): demo: make demo's; smoke: seconds per "
-                   "cell, a first look; default: fspgen train's defaults (the README's tables); paper: 1000 "
-                   "iterations x batch 1000")
-    p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
-                   help="override a training field in every cell (repeatable), e.g. --set iterations=10")
-    p.add_argument("--episodes", type=int, default=None, help="evaluation episodes per cell (default: 10 for "
-                   "smoke, 100 otherwise)")
-    p.add_argument("--no-gifs", action="store_true", help="skip the walker GIFs")
-    p.add_argument("--backend", choices=("pool", "ray"), default="pool",
-                   help="ray: every cell is a Ray task of one CPU (run directories on a shared file system)")
-    p.add_argument("--address", default="", help="with --backend ray: the cluster (auto, HOST:PORT); empty: local")
-    p.add_argument("-o", "--output", default="runs/experiment")
-    p.set_defaults(func=_cmd_experiment)
-
-    p = sub.add_parser("env", help="inspect an environment: dims, body, a rendered clip")
-    p.add_argument("--legs", type=int, default=2)
-    p.add_argument("--render", metavar="OUT.gif")
-    p.add_argument("--steps", type=int, default=300)
-    p.add_argument("--seed", type=int, default=0)
-    p.set_defaults(func=_cmd_env)
+def build_parser(help_method: str | None = None) -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="fspgen", description="Train symbolic walking policies "
+                                     "(FSP + Dim-X) and export them as C99 / Python controllers.")
+    sub = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_run_commands(sub, help_method)
+    _add_policy_commands(sub)
+    _add_export_commands(sub)
     return parser
 
 

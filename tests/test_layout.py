@@ -77,3 +77,14 @@ def test_layout_numbers_live_in_the_spec():
     hits = [f"{p}:{i}" for p in PKG.rglob("*") if p.suffix in (".py", ".j2") and p.name != "spec.py"
             for i, line in enumerate(p.read_text().splitlines(), 1) if pattern.search(line)]
     assert not hits, hits
+
+
+def test_modules_and_functions_stay_small():
+    """One job per module, one thought per function: no file of the package over 400 lines, no function
+    over 60 (split the phase, the command or the template context instead)."""
+    long_files = [f"{p} ({n})" for p in PKG.rglob("*.py") if (n := len(p.read_text().splitlines())) > 400]
+    long_functions = [f"{p}:{node.name} ({node.end_lineno - node.lineno + 1})" for p in PKG.rglob("*.py")
+                      for node in ast.walk(ast.parse(p.read_text()))
+                      if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef))
+                      and node.end_lineno - node.lineno + 1 > 60]
+    assert not long_files and not long_functions, long_files + long_functions

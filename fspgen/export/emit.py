@@ -58,6 +58,23 @@ def _helpers(target: ExportTarget, prefix: str) -> list[dict[str, str]]:
     return out
 
 
+def _file_context(policy: Policy, target: ExportTarget, prefix: str, source: str, low: Lowered) -> dict:
+    """The template variables that describe the controller as a whole: names, sizes, provenance, equations."""
+    number = target.syntax.number
+    return {
+        "prefix": prefix, "PREFIX": prefix.upper(), "version": __version__, "source": comment_text(Path(source).name),
+        "digest": low.digest, "legs": policy.legs, "obs_dim": policy.obs_dim, "act_dim": policy.act_dim,
+        "joints_per_leg": spec.JOINTS_PER_LEG, "period": policy.period, "omega": number(policy.omega),
+        "theta": target.theta(prefix), "action_low": number(spec.ACTION_LOW), "action_high": number(spec.ACTION_HIGH),
+        "dimx": policy.dimx, "clock_used": spec.CLOCK in low.inputs,
+        "raw_equations": low.raw_equations, "simplified_equations": low.simplified_equations,
+        "tokens_before": low.tokens_before, "tokens_after": low.tokens_after,
+        "notes": [f"a{', a'.join(map(str, low.by_terms))}: simplified one additive term at a time (the whole is "
+                  "past the rewrite's size bound, fspgen/symbolic/sympy_bridge.py)"] if low.by_terms else [],
+        "helpers": _helpers(target, prefix),
+    }
+
+
 def context(policy: Policy, target: ExportTarget, prefix: str, source: str, low: Lowered) -> dict:
     """Every template variable of ``target``'s files for ``policy``."""
     number = target.syntax.number
@@ -103,23 +120,13 @@ def context(policy: Policy, target: ExportTarget, prefix: str, source: str, low:
 
     phases = list(policy.phases) if policy.dimx else []
     table = distinct if hoisted else phases
-    return {
-        "prefix": prefix, "PREFIX": prefix.upper(), "version": __version__, "source": comment_text(Path(source).name),
-        "digest": low.digest, "legs": policy.legs, "obs_dim": policy.obs_dim, "act_dim": policy.act_dim,
-        "joints_per_leg": spec.JOINTS_PER_LEG, "period": policy.period, "omega": number(policy.omega),
-        "theta": target.theta(prefix), "action_low": number(spec.ACTION_LOW), "action_high": number(spec.ACTION_HIGH),
-        "dimx": policy.dimx, "clock_used": spec.CLOCK in low.inputs,
+    return _file_context(policy, target, prefix, source, low) | {
         "phase_rows": table_rows([number(p) for p in phases]),
         "phase_cos_rows": table_rows([number(math.cos(p)) for p in table]),
         "phase_sin_rows": table_rows([number(math.sin(p)) for p in table]),
         "hoisted": hoisted, "n_phases": len(table), "n_phase_values": max(1, len(looked_up)),
         "phase_index_rows": table_rows([f"{distinct.index(p)}u" for p in phases], per_row=16) if hoisted else [],
-        "phase_lines": phase_lines, "phase_stores": phase_stores,
-        "raw_equations": low.raw_equations, "simplified_equations": low.simplified_equations,
-        "tokens_before": low.tokens_before, "tokens_after": low.tokens_after,
-        "notes": [f"a{', a'.join(map(str, low.by_terms))}: simplified one additive term at a time (the whole is "
-                  "past the rewrite's size bound, fspgen/symbolic/sympy_bridge.py)"] if low.by_terms else [],
-        "helpers": _helpers(target, prefix), "shared_lines": shared_lines, "local_lines": local_lines,
+        "phase_lines": phase_lines, "phase_stores": phase_stores, "shared_lines": shared_lines, "local_lines": local_lines,
         "leg_columns": leg_columns, "column_local_lines": [column_reads.get(line, line) for line in local_lines
                                                       if column_reads.get(line, line)],
         "outputs": [printer(e) for e in low.outputs], **target.extra_context(policy, prefix),
