@@ -6,13 +6,12 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from ...dimx import PATTERNS
 from ...errors import FspgenError
 from ..budgets import LegBudget, for_legs
-from ...spec import DEFAULT_PERIOD, TORQUE_COST_HELP, TORQUE_COSTS, TRAINING_TORQUE_COST
 from ...symbolic.tokens import parse_input
 from ..config import TrainConfig, at_least, option
-from ..objectives import AUDIT_EPISODES, AUDIT_FINALISTS, CONFIRM_EPISODES, CONFIRM_HELP, POLISH_CONFIRM_EPISODES, SELECTION_FALL_COST_M, FIT_OBJECTIVES, OBJECTIVES
+from ..options import HeldOutConfig, WalkerConfig
+from ..objectives import AUDIT_EPISODES, AUDIT_FINALISTS, FIT_OBJECTIVES, OBJECTIVES, POLISH_CONFIRM_EPISODES, SELECTION_FALL_COST_M
 
 
 FSP_BUDGETS: dict[int, LegBudget] = {
@@ -27,7 +26,7 @@ about a tenth of the run. With one worker per core a default run takes about hal
 
 
 @dataclass
-class FSPConfig(TrainConfig):
+class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     """FSP: an RNN samples all expressions jointly; risk-seeking policy gradient with entropy bonus."""
 
     dimx: bool = option(True, "leg-level expressions shared by every leg (set by --method)", cli=False, fixed=True)
@@ -38,15 +37,10 @@ class FSPConfig(TrainConfig):
     batch_size: int = option(128, "policies sampled per iteration", fixed=True)
     episodes: int = option(2, "episodes per policy (N_E)", fixed=True)
     episode_steps: int = option(500, "training episode length (evaluation uses the full episode)", fixed=True)
-    stall_steps: int = option(100, "end a training episode after this many steps without 0.1 m of progress "
-                              "(0: never)")
     objective: str = option("walk", "what the gradient and the selection maximise: walk (distance, halved for an "
                             "episode that falls; in the held-out selection a fall counts as -50 m), the env's "
                             "return (the paper), progress (the return without the fall penalty; a fall still "
                             "ends the episode), or distance", choices=OBJECTIVES, fixed=True)
-    validate_episodes: int = option(8, "held-out full episodes that pick the best policy (0: pick by training "
-                                    "return)", fixed=True)
-    confirm_episodes: int = option(CONFIRM_EPISODES, CONFIRM_HELP, fixed=True)
     polish_confirm_episodes: int = option(POLISH_CONFIRM_EPISODES, "--confirm-episodes of the polish, whose "
                                           "iterates differ by a few falls in 100 (see train/objectives.py)",
                                           fixed=True)
@@ -77,11 +71,6 @@ class FSPConfig(TrainConfig):
     input_prior: str = option("grouped", "grouped: each sensor (clock, hull, leg joints, lidar) gets the same share "
                               "of input samples; uniform: each input does (the 10 lidar rays then take half)",
                               choices=("grouped", "uniform"), fixed=True)
-    phases: str = option("alternating", f"Dim-X phases: a pattern ({', '.join(PATTERNS)}), 'learn', or "
-                         "comma-separated radians", fixed=True)
-    period: int = option(DEFAULT_PERIOD, "clock period in steps", fixed=True)
-    torque_cost: str = option(TRAINING_TORQUE_COST, TORQUE_COST_HELP,
-                              choices=TORQUE_COSTS, fixed=True)
     fit: str = option("ars", "ars: fit constants and input gains of the best structure after the search "
                       "(the polish); none: the paper's FSP, constants as sampled", choices=("ars", "none"), fixed=True)
     fit_top: int = option(0, "new structures of each batch to fit during the search (0: none; fitting inside "
@@ -123,7 +112,7 @@ class FSPConfig(TrainConfig):
     def check(self) -> None:
         super().check()
         at_least(self, 1, "iterations", "batch_size", "episodes", "episode_steps", "hidden", "min_len", "max_len",
-                 "period", "validate_top", "fit_steps", "fit_directions", "fit_keep", "fit_episodes",
+                 "validate_top", "fit_steps", "fit_directions", "fit_keep", "fit_episodes",
                  "validate_every", "polish_structures")
         at_least(self, 0, "validate_episodes", "confirm_episodes", "polish_confirm_episodes", "fit_top", "polish_steps", "stall_steps", "pq_size",
                  "audit_finalists", "audit_episodes")

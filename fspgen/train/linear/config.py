@@ -7,10 +7,10 @@ from dataclasses import dataclass
 from typing import Any
 
 from ...errors import FspgenError
-from ...spec import DEFAULT_PERIOD, TORQUE_COST_HELP, TORQUE_COSTS, TRAINING_TORQUE_COST
 from ..budgets import for_legs
 from ..config import TrainConfig, at_least, option
-from ..objectives import CONFIRM_EPISODES, CONFIRM_HELP, OBJECTIVES
+from ..options import HeldOutConfig, WalkerConfig
+from ..objectives import OBJECTIVES
 
 
 ARS_STEPS: dict[int, int] = {2: 350, 4: 180, 8: 140, 16: 80, 32: 45, 64: 24, 128: 12}
@@ -20,7 +20,7 @@ second of the walker). Counted in work so that a run finds the same law on any m
 
 
 @dataclass
-class LinearConfig(TrainConfig):
+class LinearConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     """Linear: ARS (V2-t: inputs normalised by their running mean and spread) on a linear law per joint."""
 
     dimx: bool = option(True, "leg-level law shared by every leg (set by --method)", cli=False, fixed=True)
@@ -34,19 +34,11 @@ class LinearConfig(TrainConfig):
     ars_step_size: float = option(0.02, "ARS alpha", fixed=True)
     ars_noise: float = option(0.03, "ARS nu (v2-t: per unit of normalised input)", fixed=True)
     ars_episodes: int = option(1, "full episodes per ARS candidate", fixed=True)
-    stall_steps: int = option(100, "end a training episode after this many steps without 0.1 m of progress "
-                              "(0: never)")
     ars_objective: str = option("return30", "what ARS maximises (see --objective; the best law is always picked "
                                 "by held-out distance with falls costly). return30: the env's return with a fall "
                                 "costing 30 instead of 100 (bench/fit_ab.py's best for linear laws)",
                                 choices=OBJECTIVES, fixed=True)
-    validate_episodes: int = option(8, "held-out full episodes that pick the best policy", fixed=True)
-    confirm_episodes: int = option(CONFIRM_EPISODES, CONFIRM_HELP, fixed=True)
     validate_every: int = option(5, "validate the current law every this many steps", fixed=True)
-    phases: str = option("alternating", "Dim-X phases: a pattern or comma-separated radians", fixed=True)
-    period: int = option(DEFAULT_PERIOD, "clock period in steps", fixed=True)
-    torque_cost: str = option(TRAINING_TORQUE_COST, TORQUE_COST_HELP,
-                              choices=TORQUE_COSTS, fixed=True)
 
     def leg_defaults(self) -> dict[str, Any]:
         return super().leg_defaults() | {"ars_steps": for_legs(ARS_STEPS, self.legs)}
@@ -54,8 +46,7 @@ class LinearConfig(TrainConfig):
     def check(self) -> None:
         super().check()
         at_least(self, 1, "ars_steps", "ars_directions", "ars_keep", "ars_episodes", "validate_episodes",
-                 "validate_every", "period")
-        at_least(self, 0, "stall_steps", "confirm_episodes")
+                 "validate_every")
         if self.ars_keep > self.ars_directions:
             raise FspgenError(f"--ars-keep {self.ars_keep} exceeds --ars-directions {self.ars_directions}")
         for name in ("ars_step_size", "ars_noise"):

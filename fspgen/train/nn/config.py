@@ -5,8 +5,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ...errors import FspgenError
-from ...spec import DEFAULT_PERIOD, TORQUE_COST_HELP, TORQUE_COSTS, TRAINING_TORQUE_COST
 from ..config import TrainConfig, at_least, option
+from ..options import HeldOutConfig, WalkerConfig
 
 
 DEFAULT_TIMESTEPS = 75_000
@@ -16,8 +16,11 @@ hundred thousand steps (rl-zoo trains 1M, ``--budget paper``)."""
 
 
 @dataclass
-class NNConfig(TrainConfig):
+class NNConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     """NN: TD3 from Stable-Baselines3 (rl-zoo's BipedalWalker-v3 hyper-parameters by default)."""
+
+    NOT_APPLICABLE = frozenset({"confirm_episodes", "stall_steps"})
+    """TD3 validates its actor on --validate-episodes alone and trains on full episodes."""
 
     dimx: bool = option(True, "one actor shared by every leg (set by --method)", cli=False, fixed=True)
     timesteps: int = option(DEFAULT_TIMESTEPS, "environment steps to train for (rl-zoo: 1M, --budget paper)")
@@ -32,11 +35,6 @@ class NNConfig(TrainConfig):
     gradient_steps: int = option(1, "gradient steps per update", fixed=True)
     chunk: int = option(1000, "environment steps per metrics row and checkpoint", fixed=True)
     validate_every: int = option(5, "validate the actor on held-out episodes every this many chunks", fixed=True)
-    validate_episodes: int = option(8, "held-out full episodes that pick the best policy", fixed=True)
-    phases: str = option("alternating", "Dim-X phases: a pattern or comma-separated radians", fixed=True)
-    period: int = option(DEFAULT_PERIOD, "clock period in steps", fixed=True)
-    torque_cost: str = option(TRAINING_TORQUE_COST, TORQUE_COST_HELP,
-                              choices=TORQUE_COSTS, fixed=True)
 
     def widths(self) -> list[int]:
         return parse_widths(self.net, "--net")
@@ -45,7 +43,7 @@ class NNConfig(TrainConfig):
         super().check()
         self.widths()
         at_least(self, 1, "timesteps", "buffer_size", "nn_batch_size", "train_freq", "gradient_steps", "chunk",
-                 "validate_every", "validate_episodes", "period")
+                 "validate_every", "validate_episodes")
         at_least(self, 0, "learning_starts")
         if not 0 < self.gamma <= 1:
             raise FspgenError(f"--gamma must be in (0, 1], got {self.gamma}")

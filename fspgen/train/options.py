@@ -1,0 +1,43 @@
+"""Settings several methods share, declared once: the walker a method trains for, and its held-out judge.
+
+A method's config composes these parts (``class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig)``), so a
+flag shared by methods has one default, one help text and one check, and ``fspgen train --help`` shows each
+part as a group of its own.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from ..dimx import PATTERNS
+from ..spec import DEFAULT_PERIOD, TORQUE_COST_HELP, TORQUE_COSTS, TRAINING_TORQUE_COST
+from .config import at_least, option
+from .objectives import CONFIRM_EPISODES, CONFIRM_HELP
+
+
+@dataclass
+class WalkerConfig:
+    """Walker: the clock and phases the policy gets, and the reward's torque charge."""
+
+    phases: str = option("alternating", f"Dim-X phases: a pattern ({', '.join(PATTERNS)}), comma-separated radians, "
+                         "or (FSP) 'learn'", fixed=True)
+    period: int = option(DEFAULT_PERIOD, "clock period in steps", fixed=True)
+    torque_cost: str = option(TRAINING_TORQUE_COST, TORQUE_COST_HELP, choices=TORQUE_COSTS, fixed=True)
+
+    def check(self) -> None:
+        super().check()  # type: ignore[misc]  (the next part of the composed config)
+        at_least(self, 2, "period")
+
+
+@dataclass
+class HeldOutConfig:
+    """Held-out judge: the episodes that pick the policy a user gets (``train/selection.py``)."""
+
+    validate_episodes: int = option(8, "held-out full episodes that pick the best policy", fixed=True)
+    confirm_episodes: int = option(CONFIRM_EPISODES, CONFIRM_HELP, fixed=True)
+    stall_steps: int = option(100, "end a training episode after this many steps without 0.1 m of progress "
+                              "(0: never)")
+
+    def check(self) -> None:
+        super().check()  # type: ignore[misc]
+        at_least(self, 0, "validate_episodes", "confirm_episodes", "stall_steps")
