@@ -129,6 +129,21 @@ MATH_HELP = ("C: libm (default); fast: table-driven sin/cos/exp/log within 1e-6 
              "vectorises across legs on hosts with AVX2/AVX-512/NEON (see README)")
 
 
+COUNTS = {"eval": {"episodes": 1, "seed": 0}, "env": {"steps": 1, "seed": 0}, "verify": {"seeds": 1, "episodes": 0},
+          "bench": {"repeats": 1}, "mcu": {"vectors": 1}, "experiment": {"episodes": 1}}
+"""The least value of each command's count flags (``fspgen train``'s are its config's, checked there)."""
+
+
+def _check_counts(args: argparse.Namespace) -> None:
+    """A count below its least value is refused in one line, before any work (never silently raised)."""
+    for name, least in COUNTS.get(args.command, {}).items():
+        value = getattr(args, name, None)
+        if value is not None and value < least:
+            raise FspgenError(f"--{name} must be at least {least}, got {value}")
+    if getattr(args, "seed", None) is not None and args.seed >= 2 ** 32:
+        raise FspgenError(f"--seed must be below 2^32, got {args.seed}")
+
+
 def _help_method(argv: list[str] | None) -> str | None:
     """The ``--method`` of ``fspgen train --method M --help``: that help shows M's flags only."""
     argv = sys.argv[1:] if argv is None else argv
@@ -258,6 +273,7 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser(_help_method(argv))
     args = parser.parse_args(argv)
     try:
+        _check_counts(args)
         return args.func(args)
     except FspgenError as err:
         print(f"fspgen {args.command}: error: {err}", file=sys.stderr)

@@ -219,3 +219,34 @@ def test_a_second_writer_of_a_run_folder_is_refused_naming_the_holder(tmp_path, 
         assert first.wait(timeout=120) == 130
     rows = (run / "metrics.csv").read_text().splitlines()
     assert len(rows) == len(set(rows))  # no row written twice
+
+
+@pytest.mark.parametrize("args, why", [
+    (["eval", "exports/hand_gait_2/policy.json", "--seed", "-1"], "--seed must be at least 0"),
+    (["eval", "exports/hand_gait_2/policy.json", "--episodes", "0"], "--episodes must be at least 1"),
+    (["env", "--steps", "0"], "--steps must be at least 1"),
+    (["env", "--seed", "-1"], "--seed must be at least 0"),
+    (["verify", "exports/hand_gait_2/policy.json", "--seeds", "0"], "--seeds must be at least 1"),
+    (["bench", "exports/hand_gait_2/policy.json", "--repeats", "-1"], "--repeats must be at least 1"),
+    (["mcu", "exports/hand_gait_2/policy.json", "--target", "atmega328p", "--vectors", "0", "-o", "x"],
+     "--vectors must be at least 1"),
+    (["experiment", "--episodes", "0"], "--episodes must be at least 1"),
+    (["train", "--seed", "-5"], "--seed must be at least 0"),
+    (["train", "--seed", "100000000000000000000000"], "--seed must be below 2^32"),
+    (["train", "--lr", "nan"], "--lr must be a positive number"),
+    (["train", "--lr", "-1"], "--lr must be a positive number"),
+    (["train", "--entropy-weight", "nan"], "--entropy-weight must be a non-negative number"),
+    (["train", "--workers", "10000"], "--workers 10000: at most"),
+    (["train", "--period", "1"], "--period must be at least 2"),
+])
+def test_out_of_range_numbers_are_refused_in_one_line_before_any_work(args, why, tmp_path, capsys, monkeypatch):
+    from pathlib import Path
+
+    from fspgen.cli import main
+
+    monkeypatch.chdir(Path(__file__).resolve().parents[1])
+    out = ["-o", str(tmp_path / "run")] if args[0] in ("train", "experiment") else []
+    assert main([*args, *out]) == 2
+    err = capsys.readouterr().err
+    assert why in err and err.count("\n") == 1, err
+    assert not (tmp_path / "run").exists()

@@ -20,12 +20,15 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import math
+import os
 from dataclasses import dataclass, field, fields
 from typing import Any, ClassVar
 
 from ..errors import FspgenError
 from ..spec import check_legs
 
+MAX_RAY_WORKERS = 4096
+"""Ray actors one run may ask for (a cluster's CPUs, not this machine's)."""
 GIVEN = "_given"
 """The parsed namespace's attribute holding the names of the flags on the command line."""
 
@@ -81,7 +84,14 @@ class TrainConfig:
         check_legs(self.legs)
         if self.time_budget is not None and not (self.time_budget > 0 and math.isfinite(self.time_budget)):
             raise FspgenError(f"--time-budget must be a positive number of minutes, got {self.time_budget}")
-        at_least(self, 0, "workers")
+        at_least(self, 0, "workers", "seed")
+        if self.seed >= 2 ** 32:
+            raise FspgenError(f"--seed must be below 2^32, got {self.seed}")
+        cores = os.cpu_count() or 1
+        most = MAX_RAY_WORKERS if self.backend == "ray" else 4 * cores
+        if self.workers > most:
+            raise FspgenError(f"--workers {self.workers}: at most {most} with --backend {self.backend}"
+                              + (f" (4 per core; this machine has {cores})" if self.backend == "pool" else ""))
         at_least(self, 1, "checkpoint_every")
 
     def settings(self) -> dict[str, Any]:

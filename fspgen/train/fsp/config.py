@@ -120,6 +120,13 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
             raise FspgenError(f"--fit-keep {self.fit_keep} exceeds --fit-directions {self.fit_directions}")
         if not (self.fall_cost >= 0 and math.isfinite(self.fall_cost)):
             raise FspgenError(f"--fall-cost must be a non-negative number, got {self.fall_cost}")
+        for name in ("lr", "soft_len"):
+            if not (getattr(self, name) > 0 and math.isfinite(getattr(self, name))):
+                raise FspgenError(f"--{name.replace('_', '-')} must be a positive number, got {getattr(self, name)}")
+        if not (self.entropy_weight >= 0 and math.isfinite(self.entropy_weight)):
+            raise FspgenError(f"--entropy-weight must be a non-negative number, got {self.entropy_weight}")
+        if not 0 < self.entropy_gamma <= 1:
+            raise FspgenError(f"--entropy-gamma must be in (0, 1], got {self.entropy_gamma}")
         if not (self.pq_weight >= 0 and math.isfinite(self.pq_weight)):
             raise FspgenError(f"--pq-weight must be a non-negative number, got {self.pq_weight}")
         for name in ("fit_step_size", "fit_noise"):
