@@ -27,12 +27,12 @@ from ..evaluator import ANCHORS
 from ..fsp.checkpoint import CHECKPOINT_VERSION, upgrade
 from ..fsp.records import METRICS
 from ..fsp.search import SearchPhase
-from ..fsp.shared import RunContext
+from ..fsp.shared import ContextIteration, RunContext
 from ..fsp.trainer import best_policy
 from .config import DSPConfig
 
 
-class DSPTrainer(Trainer):
+class DSPTrainer(ContextIteration, Trainer):
     """One DSP run: a search per action dimension, then the fixed expressions are the policy."""
 
     metrics = METRICS
@@ -47,15 +47,6 @@ class DSPTrainer(Trainer):
         self.dim_iterations = 0
         self.anchor: NNPolicy | None = None
         self.finished: str | None = None
-
-    @property  # the run loop's iteration count is the search's, over every dimension
-    def iteration(self) -> int:
-        return self.ctx.iteration if hasattr(self, "ctx") else 0
-
-    @iteration.setter
-    def iteration(self, value: int) -> None:
-        if hasattr(self, "ctx"):
-            self.ctx.iteration = value
 
     # -- the anchor -------------------------------------------------------------------------------
     def _anchor(self) -> NNPolicy:

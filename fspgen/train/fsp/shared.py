@@ -37,6 +37,19 @@ def phases_arg(text: str, legs: int) -> str | list[float]:
     return phase_pattern(values, legs).tolist()
 
 
+class ContextIteration:
+    """For a trainer over a ``RunContext``: the run loop's iteration count is the context's (the search's)."""
+
+    @property
+    def iteration(self) -> int:
+        return self.ctx.iteration if hasattr(self, "ctx") else 0
+
+    @iteration.setter
+    def iteration(self, value: int) -> None:
+        if hasattr(self, "ctx"):  # the base class sets 0 before the context exists
+            self.ctx.iteration = value
+
+
 class RunContext:
     """One FSP (or DSP) run's shared state."""
 

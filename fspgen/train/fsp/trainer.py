@@ -30,7 +30,7 @@ from .config import FSPConfig
 from .polish import PolishPhase, best_finalist
 from .records import METRICS
 from .search import SearchPhase
-from .shared import RunContext
+from .shared import ContextIteration, RunContext
 
 
 def best_policy(trainer: Trainer, expressions: list, **extra: Any) -> Policy:
@@ -49,7 +49,7 @@ def best_policy(trainer: Trainer, expressions: list, **extra: Any) -> Policy:
                   torque_cost=a.torque_cost, meta=meta)
 
 
-class FSPTrainer(Trainer):
+class FSPTrainer(ContextIteration, Trainer):
     """One FSP run (search, polish, audit) in one run directory."""
 
     metrics = METRICS
@@ -64,15 +64,6 @@ class FSPTrainer(Trainer):
         self.audit = AuditPhase(ctx)
         self.phase = "search"
         self.finished: str | None = None  # why the run is over, once it is
-
-    @property  # the run loop's iteration count is the search's
-    def iteration(self) -> int:
-        return self.ctx.iteration if hasattr(self, "ctx") else 0
-
-    @iteration.setter
-    def iteration(self, value: int) -> None:
-        if hasattr(self, "ctx"):
-            self.ctx.iteration = value
 
     # -- the run loop's hooks (train/base.py) -------------------------------------------------------
     def start(self) -> None:
