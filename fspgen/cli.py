@@ -48,7 +48,7 @@ def _cmd_show(args: argparse.Namespace) -> int:
 
 
 def _cmd_eval(args: argparse.Namespace) -> int:
-    from .evaluation import evaluate_policy
+    from .evaluation import evaluate_policy, size_text
     from .policy import load_policy
 
     policy = load_policy(args.policy)
@@ -59,7 +59,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
     else:
         print(f"distance in {result['steps']} steps over {result['episodes']} episodes: "
               f"{result['distance_mean']:.2f} ± {result['distance_std']:.2f} m "
-              f"(return {result['return_mean']:.1f} ± {result['return_std']:.1f}, falls {result['falls']})")
+              f"(return {result['return_mean']:.1f} ± {result['return_std']:.1f}, falls {result['falls']}; "
+              f"{size_text(result)})")
     return 0
 
 

@@ -32,4 +32,19 @@ def evaluate_policy(policy: Policy, episodes: int = 100, seed: int = EVAL_SEED, 
         falls += ep.fell
     d, r = np.array(dist), np.array(rets)
     return {"episodes": episodes, "steps": steps, "fresh_world": env.fresh_world, "distance_mean": float(d.mean()), "distance_std": float(d.std()),
-            "return_mean": float(r.mean()), "return_std": float(r.std()), "falls": falls}
+            "return_mean": float(r.mean()), "return_std": float(r.std()), "falls": falls, **policy_size(policy)}
+
+
+def policy_size(policy) -> dict:
+    """How big the controller is, reported beside every distance: tokens per expression (as stored in the
+    policy file) for a symbolic policy, weights for a network."""
+    if hasattr(policy, "expressions"):
+        return {"tokens": [len(e) for e in policy.expressions], "weights": None}
+    return {"tokens": None, "weights": int(policy.parameters)}
+
+
+def size_text(result: dict) -> str:
+    """``96+95 tokens`` or ``133,764 weights``."""
+    if result.get("tokens"):
+        return "+".join(map(str, result["tokens"])) + " tokens"
+    return f"{result['weights']:,} weights" if result.get("weights") is not None else "size unknown"

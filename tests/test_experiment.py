@@ -25,6 +25,9 @@ def test_experiment_writes_tables_figures_and_skips_finished_cells(tmp_path, cli
     nn_row = next(ln for ln in (out / "tables.md").read_text().splitlines() if ln.startswith("| NN (baseline) |"))
     assert not nn_row.startswith("| NN (baseline) | — (21.5)")  # NN ran: ours shown at 2 legs
     assert all(float(r["distance_mean"]) == float(r["distance_mean"]) and int(r["episodes"]) == 2 for r in rows)
+    size = {r["method"]: (r["tokens"], r["weights"]) for r in rows}  # the size beside every distance
+    assert size["nn"][0] == "" and int(size["nn"][1]) > 1000
+    assert all(int(n) >= 1 for n in size["fsp-dimx"][0].split("+")) and size["fsp-dimx"][1] == ""
     tables = (out / "tables.md").read_text()
     for title in ("Table I", "Table II", "Table III", "Budgets"):
         assert title in tables

@@ -11,7 +11,7 @@ import numpy as np
 from .. import paper
 
 COLUMNS = ["method", "legs", "seed", "budget", "wall_s", "iterations", "env_steps", "s_per_iteration", "distance_mean",
-           "distance_std", "falls", "episodes", "ns_per_step_c", "command"]
+           "distance_std", "falls", "episodes", "tokens", "weights", "ns_per_step_c", "command"]
 
 
 def write_csv(results: list[dict], path: Path) -> None:
@@ -19,7 +19,8 @@ def write_csv(results: list[dict], path: Path) -> None:
         w = csv.DictWriter(f, fieldnames=COLUMNS, extrasaction="ignore")
         w.writeheader()
         for r in sorted(results, key=lambda r: (r["method"], r["legs"], r["seed"])):
-            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else v) for k, v in r.items()})
+            w.writerow({k: (f"{v:.6g}" if isinstance(v, float) else "+".join(map(str, v)) if isinstance(v, list) else v)
+                        for k, v in r.items()})
 
 
 def _by_cell(results: list[dict]) -> dict[tuple[str, int], list[dict]]:

@@ -168,7 +168,8 @@ class LinearTrainer(Trainer):
                 "validation_return": b["validation_return"], "validation_distance": b["validation_distance"],
                 "validation_falls": b.get("validation_falls"),
                 "validation_episodes": b.get("validation_episodes", c.validate_episodes), "objective": c.ars_objective,
-                **self.work_meta(), "timing": self.timing_meta(), "fspgen_version": __version__,
+                "tokens": [len(e) for e in b["expressions"]], **self.work_meta(), "timing": self.timing_meta(),
+                "fspgen_version": __version__,
                 "args": c.settings()}
         return Policy(legs=c.legs, expressions=b["expressions"], dimx=c.dimx, phases=self.phases, period=c.period,
                       torque_cost=c.torque_cost, meta=meta)
