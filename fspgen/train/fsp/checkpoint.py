@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from typing import Any
 
+from ..objectives import FALL_COST_M
+
 CHECKPOINT_VERSION = 2
 
 
@@ -21,6 +23,23 @@ def upgrade(state: dict[str, Any]) -> dict[str, Any]:
     if version != 1:
         raise ValueError(f"checkpoint version {version} is newer than this fspgen's {CHECKPOINT_VERSION}")
     return _from_v1(state)
+
+
+def _best_from_v1(best: dict[str, Any] | None) -> dict[str, Any] | None:
+    """The flat best-policy dict of version 1 as ``records.Best.state()``."""
+    if best is None:
+        return None
+    held = None
+    if "validation_score" in best:
+        d, score = best["validation_distance"], best["validation_score"]
+        falls = best.get("validation_falls")
+        if falls is None:  # before the falls were kept: from the search's score
+            falls = (d - score) / (d + FALL_COST_M) if d + FALL_COST_M > 0 else 0.0
+        held = {"score": score, "ret": best["validation_return"], "distance": d, "falls": float(falls),
+                "episodes": int(best.get("validation_episodes", 0))}
+    return {"expressions": best["expressions"], "phases": best["phases"], "pattern": best["pattern"],
+            "score": best["score"], "ret": best["return"], "distance": best["distance"],
+            "iteration": best["iteration"], "held_out": held, "fit": best.get("fit")}
 
 
 def _from_v1(s: dict[str, Any]) -> dict[str, Any]:
@@ -37,7 +56,7 @@ def _from_v1(s: dict[str, Any]) -> dict[str, Any]:
     return {
         "format": "fspgen-fsp-checkpoint", "version": CHECKPOINT_VERSION, "config": s["config"], "phase": s["phase"],
         "run": s.get("run") or {"wall": s["wall"], "walked_at": s["walked_at"], "rows_written": s["rows_written"]},
-        "context": {"best": best, "iteration": s["iteration"], "fits": s["fits"], "fit_env_steps": s["fit_env_steps"],
+        "context": {"best": _best_from_v1(best), "iteration": s["iteration"], "fits": s["fits"], "fit_env_steps": s["fit_env_steps"],
                     "confirmed": s.get("confirmed", 0), "validation_cache": s["validation_cache"],
                     "confirm_cache": s.get("confirm_cache", "[]")},
         "search": {k: s[k] for k in ("generator", "phase_logits", "optim", "torch_rng", "sample_rng", "cache",

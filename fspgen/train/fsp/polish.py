@@ -16,7 +16,6 @@ import time
 
 import numpy as np
 
-from ..evaluator import Result
 from ..fitting import ARSFitter, Feedback, RunningMoments, parametrize, with_feedback
 from ..objectives import selection_score
 from ..selection import Finalist, keep_finalist
@@ -88,7 +87,7 @@ class PolishPhase:
         if best is None or best.held_out is None or c.objective != "walk":
             return
         h = best.held_out
-        h.score = float(selection_score([Result(h.ret, h.distance, 0, h.falls)], "walk", c.fall_cost)[0])
+        h.score = float(selection_score([h.result()], "walk", c.fall_cost)[0])
 
     def _attach_feedback(self, run: dict) -> None:
         """Search the run's feedback terms on inputs normalised by the polish's running moments."""

@@ -2,8 +2,8 @@
 
 The best is the one fact every phase of a run reads and writes (the search replaces it, the polish
 offers its iterates to it, the audit picks among finalists), so it is a dataclass, not a dict whose
-keys come and go; a checkpoint stores ``Best.state()``, and ``Best.from_state`` also reads the flat dict
-older checkpoints hold.
+keys come and go; a checkpoint stores ``Best.state()`` (``checkpoint.upgrade`` turns the flat dict older
+checkpoints held into it).
 """
 
 from __future__ import annotations
@@ -13,7 +13,6 @@ from typing import Any
 
 from ...symbolic.program import canonical_tokens
 from ..evaluator import Result
-from ..objectives import FALL_COST_M
 
 METRICS = ["iteration", "best_return", "best_distance", "best_validation_return", "best_validation_distance",
            "validated", "best_score", "best_validation_score", "batch_best_return", "batch_mean_return",
@@ -73,21 +72,9 @@ class Best:
     def from_state(cls, state: dict[str, Any] | None) -> "Best | None":
         if state is None:
             return None
-        if "held_out" in state:
-            held = state["held_out"]
-            return cls(**{k: v for k, v in state.items() if k != "held_out"},
-                       held_out=None if held is None else HeldOutRecord(**held))
-        # the flat dict of checkpoints before this record existed
-        held = None
-        if "validation_score" in state:
-            d, score = state["validation_distance"], state["validation_score"]
-            falls = state.get("validation_falls")
-            if falls is None:  # before the falls were kept: from the search's score
-                falls = (d - score) / (d + FALL_COST_M) if d + FALL_COST_M > 0 else 0.0
-            held = HeldOutRecord(score, state["validation_return"], d, float(falls),
-                                 int(state.get("validation_episodes", 0)))
-        return cls(state["expressions"], state["phases"], state["pattern"], state["score"], state["return"],
-                   state["distance"], state["iteration"], held, state.get("fit"))
+        held = state["held_out"]
+        return cls(**{k: v for k, v in state.items() if k != "held_out"},
+                   held_out=None if held is None else HeldOutRecord(**held))
 
 
 @dataclass
