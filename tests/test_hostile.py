@@ -250,3 +250,38 @@ def test_out_of_range_numbers_are_refused_in_one_line_before_any_work(args, why,
     err = capsys.readouterr().err
     assert why in err and err.count("\n") == 1, err
     assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize("setting, why", [
+    ("legs=4", "legs names the cell; choose it with --methods, --legs or --seeds"),
+    ("seed=3", "seed names the cell"),
+    ("bogus_key=1", "linear-dimx at 2 legs: unrecognized arguments: --bogus-key 1"),
+    ("time_budget=-1", "--time-budget must be a positive number of minutes"),
+    ("ars_steps=abc", "invalid int value: 'abc'"),
+])
+def test_an_experiment_grid_is_checked_before_any_cell_trains(setting, why, tmp_path, capsys):
+    """``--set`` cannot rename a cell (results.csv would say 2 legs of a 4-leg policy), and a value no cell's
+    ``fspgen train`` takes is refused before the first cell runs, not after every cell failed."""
+    from fspgen.cli import main
+
+    out = tmp_path / "exp"
+    assert main(["experiment", "--methods", "linear-dimx", "--legs", "2", "--set", setting, "-o", str(out)]) == 2
+    err = capsys.readouterr().err
+    assert why in err and err.count("\n") == 1, err
+    assert not out.exists()
+
+
+def test_an_experiment_whose_cells_all_fail_keeps_the_folder_s_results(tmp_path, capsys):
+    from fspgen.cli import main
+    from fspgen.experiment.grid import Cell
+
+    out = tmp_path / "exp"
+    cell = Cell("linear-dimx", 2, 0).folder(out)
+    cell.mkdir(parents=True)
+    (cell / "config.json").symlink_to(tmp_path / "elsewhere.json")  # the cell's training refuses the folder
+    (out / "results.csv").write_text("kept\n")
+    (out / "tables.md").write_text("kept\n")
+    assert main(["experiment", "--methods", "linear-dimx", "--legs", "2", "--budget", "smoke", "--no-gifs",
+                 "-o", str(out)]) == 2
+    assert "no cell finished" in capsys.readouterr().err
+    assert (out / "results.csv").read_text() == (out / "tables.md").read_text() == "kept\n"

@@ -319,3 +319,24 @@ def test_steady_objective_charges_the_hull_pitch():
     assert objective([res], "steady")[0] == pytest.approx(objective([res], "walk")[0] * (1 - PITCH_WEIGHT * pitch2))
     with pytest.raises(ValueError, match="moments"):
         objective([Result(0.0, 1.0, 10)], "steady")
+
+
+def test_start_from_polishes_a_given_policy_under_its_own_objective(tmp_path, cli):
+    """--start-from skips the search: the given policy is judged on the held-out seeds and is the best the
+    polish starts from; --polish-objective return picks by the env's return (torque charged), in the polish
+    and the audit alike; a policy of another leg count is refused in one line."""
+    out = tmp_path / "run"
+    gait = "exports/hand_gait_2/policy.json"
+    r = cli("train", *BASE, "--start-from", gait, "--polish-objective", "return", "--polish-steps", "2",
+            "--polish-feedback", "", "--validate-every", "1", "--polish-confirm-episodes", "1",
+            "--audit-episodes", "1", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.DictReader((out / "metrics.csv").open()))
+    assert {x["phase"] for x in rows} <= {"polish", "audit"} and "0 search iterations, 2 polish steps" in r.stdout
+    policy = Policy.load(out / "policy.json")
+    assert policy.meta["phase_pattern"] == "given" and policy.phases == Policy.load(gait).phases
+    best = float(rows[-1]["best_validation_score"])
+    assert best == pytest.approx(float(rows[-1]["best_validation_return"]))  # the score is the return
+    r = cli("train", *BASE, "--start-from", "exports/hand_gait_8/policy.json", "-o", str(tmp_path / "other"))
+    assert r.returncode == 2 and "a Dim-X policy for 8 legs; this run trains 2 legs" in r.stderr, r.stderr
+    assert not (tmp_path / "other").exists()  # refused before any file is written

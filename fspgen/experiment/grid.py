@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import argparse
+import os
+
 import csv
 import io
 import json
@@ -72,14 +75,43 @@ def grid(methods: str, legs: str, seeds: str) -> list[Cell]:
     return [Cell(m, n, s) for m in names for n in leg_counts for s in parse_list(seeds, "seeds", int)]
 
 
+CELL_FIELDS = ("method", "legs", "seed", "output", "resume")
+"""What a cell is (its folder name, its results.csv row): ``--methods/--legs/--seeds`` choose them, never ``--set``."""
+
+
 def parse_overrides(items: list[str]) -> dict[str, str]:
     out = {}
     for item in items:
         key, sep, value = item.partition("=")
         if not sep or not key.strip():
             raise FspgenError(f"--set {item!r}: expected FIELD=VALUE, e.g. --set iterations=10")
-        out[key.strip().replace("-", "_")] = value.strip()
+        key = key.strip().replace("-", "_")
+        if key in CELL_FIELDS:
+            raise FspgenError(f"--set {item!r}: {key} names the cell; choose it with --methods, --legs or --seeds")
+        out[key] = value.strip()
     return out
+
+
+class _Refusing(argparse.ArgumentParser):
+    """A parser whose complaints are FspgenErrors (a grid is checked before any cell runs)."""
+
+    def error(self, message: str):  # type: ignore[override]
+        raise FspgenError(message)
+
+
+def check_cells(cells: list[Cell], budget: str, overrides: dict[str, str]) -> None:
+    """Refuse, before any cell trains, a grid whose ``--set`` or budget no cell's ``fspgen train`` would take:
+    an unknown field, a value out of range, a flag of another method."""
+    from ..train import add_train_arguments, config_from_args
+
+    for cell in {(c.method, c.legs): c for c in cells}.values():
+        parser = _Refusing(prog="fspgen train", add_help=False)
+        add_train_arguments(parser)
+        argv = train_command(cell, Path(os.devnull), budget, overrides, resume=False)[4:]
+        try:
+            config_from_args(parser.parse_args(argv)).resolved().check()
+        except FspgenError as err:
+            raise FspgenError(f"{cell.method} at {cell.legs} legs: {err}") from None
 
 
 def anchor_cell(cell: Cell, root: Path) -> Path | None:

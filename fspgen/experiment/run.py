@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from ..errors import FspgenError
-from .grid import EVAL_EPISODES, RESULT, grid, load_result, parse_overrides, run_cell
+from .grid import EVAL_EPISODES, RESULT, check_cells, grid, load_result, parse_overrides, run_cell
 
 
 def _run_on_ray(cells, out: Path, budget: str, extra: dict, episodes: int, address: str | None) -> None:
@@ -52,6 +52,7 @@ def experiment(methods: str, legs: str, seeds: str, budget: str, out: Path, over
 
     cells = grid(methods, legs, seeds)
     extra = parse_overrides(overrides)
+    check_cells(cells, budget, extra)
     episodes = episodes or EVAL_EPISODES[budget]
     if episodes < 1:
         raise FspgenError(f"--episodes must be at least 1, got {episodes}")
@@ -76,6 +77,9 @@ def experiment(methods: str, legs: str, seeds: str, budget: str, out: Path, over
               flush=True)
         results.append(r)
     results = finished_cells(out, results)
+    if not results:
+        raise FspgenError(f"no cell finished (each cell's log is in its folder under {out}); "
+                          "results.csv and tables.md left as they were")
     write_csv(results, out / "results.csv")
     command = "fspgen " + " ".join(shlex.quote(a) for a in sys.argv[1:]) if sys.argv[1:] else "fspgen experiment"
     (out / "tables.md").write_text(tables(results, command))

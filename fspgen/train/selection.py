@@ -63,10 +63,12 @@ class HeldOut:
         return JointEvaluator(self.screen.env, held_out_seeds(self.seed, CONFIRM_STREAM, n), max_steps=MAX_EPISODE_STEPS,
                               stall_steps=self.stall_steps, backend=self.screen.backend)
 
-    def reconfigure(self, confirm: int, fall_cost: float) -> None:
+    def reconfigure(self, confirm: int, fall_cost: float, kind: str | None = None) -> None:
         """A stricter judgement from now on (FSP's polish): ``confirm`` confirmation episodes, of which the
-        first are the old ones (seed streams are prefix-stable), and a fall costing ``fall_cost``."""
+        first are the old ones (seed streams are prefix-stable), a fall costing ``fall_cost``, and (if given)
+        another objective ``kind``."""
         self.fall_cost = fall_cost
+        self.kind = kind or self.kind
         if confirm != self.confirm:
             self.retired_steps += self.confirmer.env_steps
             self.confirm, self.confirmer = confirm, self._confirmer(confirm)

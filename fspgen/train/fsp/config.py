@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from typing import Any
 
 from ...errors import FspgenError
+from ...policy import Policy
 from ..budgets import LegBudget, for_legs
 from ...symbolic.tokens import parse_input
 from ..config import TrainConfig, at_least, option
@@ -54,6 +55,13 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     audit_episodes: int | None = option(None, f"fresh episodes per finalist in the audit (default: {AUDIT_EPISODES}, "
                                         "fewer from 16 legs on, where an episode costs more: FSP_BUDGETS)",
                                         fixed=True)
+    polish_objective: str = option("", "what picks the policy in the polish and the audit, on held-out episodes: '' "
+                                   "(--objective; walk: distance, a fall counting --fall-cost), return (the env's "
+                                   "return, torque charged: BipedalWalker-v3's score at 2 legs) or any --objective",
+                                   choices=("",) + OBJECTIVES, fixed=True)
+    start_from: str = option("", "no search: polish the expressions of this policy.json (an FSP w/ Dim-X or FSP "
+                             "policy for the same legs; its phases kept), e.g. to retune a zoo policy for "
+                             "another objective", fixed=True, metavar="POLICY")
     validate_top: int = option(2, "batch leaders validated per iteration", fixed=True)
     epsilon: float = option(0.1, "risk-seeking quantile")
     entropy_weight: float = option(0.01, "beta")
@@ -139,8 +147,23 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
         for tok in () if self.polish_feedback.strip() in ("all", "auto") else self.feedback_inputs_of(0):
             if parse_input(tok) is None:
                 raise FspgenError(f"--polish-feedback: {tok!r} is not an input (s0, s1, ...)")
+        if self.start_from:
+            self.start_policy()
         if self.min_len > self.max_len:
             raise FspgenError(f"--min-len {self.min_len} exceeds --max-len {self.max_len}")
+
+    def start_policy(self) -> Policy:
+        """The policy of ``--start-from``, read and checked against the run (its legs, Dim-X and clock)."""
+        path = self.start_from
+        policy = Policy.load(path)
+        if policy.legs != self.legs or policy.dimx != self.dimx:
+            kind = "a Dim-X" if policy.dimx else "a global"
+            raise FspgenError(f"--start-from {path}: {kind} policy for {policy.legs} legs; this run trains "
+                              f"{self.legs} legs {'with' if self.dimx else 'without'} Dim-X")
+        if policy.period != self.period:  # its clock shapes the gait (the torque charge is the run's choice)
+            raise FspgenError(f"--start-from {path}: its clock period is {policy.period} steps, the run's "
+                              f"{self.period} (--period)")
+        return policy
 
     def feedback_inputs_of(self, n_inputs: int) -> tuple[str, ...]:
         """``--polish-feedback`` as input tokens of a policy that reads ``n_inputs`` inputs."""

@@ -82,12 +82,12 @@ class PolishPhase:
         any iterate that falls less and walks nearly as far replaces it. In the search every early walker falls:
         at 200 m a standing policy would out-score them all and be the structure the polish starts from."""
         ctx, c = self.ctx, self.ctx.config
-        ctx.held_out.reconfigure(c.polish_confirm_episodes, c.fall_cost)
+        ctx.held_out.reconfigure(c.polish_confirm_episodes, c.fall_cost, c.polish_objective)
         best = ctx.best
-        if best is None or best.held_out is None or c.objective != "walk":
+        if best is None or best.held_out is None:
             return
         h = best.held_out
-        h.score = float(selection_score([h.result()], "walk", c.fall_cost)[0])
+        h.score = float(selection_score([h.result()], ctx.held_out.kind, c.fall_cost)[0])
 
     def _attach_feedback(self, run: dict) -> None:
         """Search the run's feedback terms on inputs normalised by the polish's running moments."""

@@ -140,7 +140,8 @@ class RunContext:
         self.best = Best.from_state(state["best"])
         self.iteration, self.fits, self.fit_env_steps = state["iteration"], state["fits"], state["fit_env_steps"]
         if polishing:  # the polish's judgement (the best was re-scored when the polish began)
-            self.held_out.reconfigure(self.config.polish_confirm_episodes, self.config.fall_cost)
+            self.held_out.reconfigure(self.config.polish_confirm_episodes, self.config.fall_cost,
+                                      self.config.polish_objective)
         self.held_out.screen.cache = cache_from_json(state["validation_cache"])
         self.held_out.confirmer.cache = cache_from_json(state["confirm_cache"])
         self.held_out.confirmed = int(state["confirmed"])

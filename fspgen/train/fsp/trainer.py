@@ -77,6 +77,11 @@ class FSPTrainer(ContextIteration, Trainer):
     def iterate(self) -> dict | None:
         """One search iteration, polish step or the audit; None when only the phase changed."""
         c = self.config
+        if self.phase == "search" and c.start_from:
+            self._adopt()
+            self.phase = "polish"
+            self.polish.begin([])
+            return None
         if self.phase == "search":
             if self.ctx.iteration < c.iterations:
                 return self.search.step().as_dict()
@@ -90,6 +95,16 @@ class FSPTrainer(ContextIteration, Trainer):
             row, self.finished = self.audit.run(self.polish)
             return None if row is None else row.as_dict()
         return self.polish.step().as_dict()
+
+    def _adopt(self) -> None:
+        """``--start-from``: its policy, judged on the held-out seeds, is the best the polish starts
+        from (as if a search had found it)."""
+        ctx = self.ctx
+        policy = self.config.start_policy()
+        phases = None if policy.phases is None else [float(p) for p in policy.phases]
+        score, result, _ = ctx.held_out.judge_one(policy.expressions, phases, -float("inf"))
+        ctx.keep_best(policy.expressions, phases, "given", score, result.ret, result.distance,
+                      ctx.record(score, result))
 
     def checkpoint_due(self) -> bool:
         return super().checkpoint_due() or self.phase == "polish"  # a polish step leaves the iteration as it is
