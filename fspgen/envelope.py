@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 
 from .errors import FspgenError
-from .spec import ENV_ID, FILE_TORQUE_COST, TORQUE_COSTS, check_legs, period_from_omega
+from .spec import ENV_ID, FILE_TORQUE_COST, MAX_PERIOD, TORQUE_COSTS, check_legs, period_from_omega
 
 
 def read_env_fields(doc: dict) -> tuple[int, int, str]:
@@ -31,8 +31,8 @@ def read_env_fields(doc: dict) -> tuple[int, int, str]:
         raise FspgenError(f"env.omega: {err}") from None
     if "period" in env:
         p = env["period"]
-        if isinstance(p, bool) or not isinstance(p, int) or p < 2:
-            raise FspgenError(f"env.period: must be a whole number of steps >= 2, got {p!r}")
+        if isinstance(p, bool) or not isinstance(p, int) or not 2 <= p <= MAX_PERIOD:
+            raise FspgenError(f"env.period: must be a whole number of steps from 2 to {MAX_PERIOD}, got {p!r}")
         if period is not None and p != period:
             raise FspgenError(f"env.period: {p} disagrees with env.omega (2*pi/omega = {2 * math.pi / env['omega']:g})")
         period = p

@@ -49,6 +49,9 @@ MAX_EPISODE_STEPS = 1000
 """Length of an evaluation episode (the paper's "distance traversed in 1000 steps")."""
 DEFAULT_PERIOD = 60
 """Gait clock period in steps (omega = 2*pi/60)."""
+MAX_PERIOD = 1_000_000
+"""The slowest clock a policy may name: a thousand evaluation episodes per cycle. Beyond it the clock is a
+constant, and the C's ``t % P`` and ``omega`` would lose the period in float32 and int32."""
 
 FALL_REWARD = -100.0
 """BipedalWalker-v3's reward for the step that falls (it replaces that step's reward)."""
@@ -202,6 +205,9 @@ def period_from_omega(value: Any) -> int:
     if not (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value > 0):
         raise FspgenError(f"omega must be a positive number, got {value!r}")
     period = round(2 * math.pi / value)
+    if period > MAX_PERIOD:
+        raise FspgenError(f"omega must be at least 2*pi/{MAX_PERIOD} (a clock period of at most {MAX_PERIOD} steps), "
+                          f"got {value!r}")
     if period < 2 or abs(omega(period) - value) > 1e-9 * value:
         raise FspgenError(f"omega must be 2*pi/P for a whole number of steps P, got {value!r}")
     return period

@@ -285,3 +285,65 @@ def test_an_experiment_whose_cells_all_fail_keeps_the_folder_s_results(tmp_path,
                  "-o", str(out)]) == 2
     assert "no cell finished" in capsys.readouterr().err
     assert (out / "results.csv").read_text() == (out / "tables.md").read_text() == "kept\n"
+
+
+def _tiny_network(dimx: bool):
+    import numpy as np
+
+    from fspgen.nn_policy import NNPolicy
+    from fspgen.spec import LEG_ACT_DIM, LEG_OBS_DIM, act_dim, obs_dim
+
+    rng = np.random.default_rng(0)
+    n_in, n_out = (LEG_OBS_DIM, LEG_ACT_DIM) if dimx else (obs_dim(2), act_dim(2))
+    return NNPolicy(legs=2, weights=[rng.normal(size=(8, n_in)), rng.normal(size=(n_out, 8))],
+                    biases=[np.zeros(8), np.zeros(n_out)], dimx=dimx, phases=[0.0, 3.14159] if dimx else None)
+
+
+@pytest.mark.parametrize("kind", ["symbolic", "nn", "nn-dimx"])
+def test_the_python_export_refuses_an_observation_of_the_wrong_length(kind, tmp_path, cli):
+    """The same contract as the reference (``Policy.act``): an observation of another length is an error, not
+    actions computed from the wrong sensors or a bare IndexError."""
+    import importlib.util
+
+    if kind == "symbolic":
+        policy_file = "exports/hand_gait_2/policy.json"
+    else:
+        policy_file = str(tmp_path / "net.json")
+        _tiny_network(kind == "nn-dimx").save(policy_file)
+    r = cli("export", "--lang", "python", policy_file, "-o", str(tmp_path / "py"))
+    assert r.returncode == 0, r.stderr
+    spec = importlib.util.spec_from_file_location("exported", tmp_path / "py" / "fsp_policy.py")
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert len(module.step(0, [0.0] * module.OBS_DIM)) == module.ACT_DIM
+    for n in (module.OBS_DIM - 1, module.OBS_DIM + 1, 100):
+        with pytest.raises(ValueError, match=f"observation must have {module.OBS_DIM} values, got {n}"):
+            module.step(0, [0.0] * n)
+
+
+def test_a_clock_slower_than_a_million_steps_is_refused(tmp_path, cli):
+    doc = json.loads(open("exports/hand_gait_2/policy.json").read())
+    doc["env"] = {k: v for k, v in doc["env"].items() if k != "omega"} | {"period": 10 ** 30}
+    path = tmp_path / "slow.json"
+    path.write_text(json.dumps(doc))
+    _one_line_error(cli("export", "--lang", "c", str(path), "-o", str(tmp_path / "c")), "env.period", "1000000")
+    assert not (tmp_path / "c").exists()
+    _one_line_error(cli("train", "--period", "2000000", "-o", str(tmp_path / "run")), "--period must be at most")
+
+
+@pytest.mark.parametrize("text, why", [
+    ('{"format": "fspgen-linear-checkpoint", "iteration": Infinity}', "Infinity"),
+    ("[" * 5000 + "]" * 5000, "nested"),
+    ('{"format": "fspgen-linear-checkpoint", "wall": NaN}', "NaN"),
+])
+def test_state_files_are_read_by_the_strict_reader(text, why, tmp_path, cli):
+    """checkpoint.json, config.json and result.json go through the policy files' reader: no NaN/Infinity,
+    bounded nesting and size, one line naming the cause."""
+    run = tmp_path / "run"
+    r = cli("train", "--method", "linear-dimx", "--legs", "2", "--ars-steps", "1", "--ars-directions", "1",
+            "--ars-keep", "1", "--validate-episodes", "1", "--confirm-episodes", "0", "--workers", "1", "-o", str(run))
+    assert r.returncode == 0, r.stderr
+    (run / "checkpoint.json").write_text(text)
+    _one_line_error(cli("train", "--resume", "-o", str(run)), "checkpoint", why)
+    (run / "config.json").write_text(text)
+    _one_line_error(cli("train", "--resume", "-o", str(run)), "config.json")

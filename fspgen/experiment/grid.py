@@ -18,7 +18,7 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import FspgenError
-from ..reading import decode_utf8, read_bounded
+from ..reading import decode_utf8, load_json_file, read_bounded
 from ..writing import replace_atomically
 from ..spec import check_legs
 from ..train import registry
@@ -213,7 +213,7 @@ MAX_RESULT_BYTES = 1 << 20
 def load_result(path: Path) -> dict:
     """A finished cell's result.json (size-bounded), with its env steps filled in from metrics.csv where the
     cell finished before results recorded them."""
-    result = json.loads(decode_utf8(read_bounded(path, MAX_RESULT_BYTES, RESULT), str(path)))
+    result = load_json_file(path, MAX_RESULT_BYTES, RESULT)
     if not isinstance(result, dict):
         raise ValueError(f"{path}: not a result object")
     if result.get("env_steps") is None:
@@ -245,7 +245,7 @@ def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], epi
         raise FspgenError(f"{cell.method} at {cell.legs} legs, seed {cell.seed} ended without a policy; see "
                           f"{folder.parent / f'seed{cell.seed}.log'}")
     policy = load_policy(folder / "policy.json")
-    config = json.loads((folder / "config.json").read_text())
+    config = load_json_file(folder / "config.json", MAX_RESULT_BYTES, "config.json")
     ev = evaluate_policy(policy, episodes=episodes, progress=False)
     s_it, s_it_note = seconds_per_iteration(folder, info.batch_field, config)
     result = {"method": cell.method, "legs": cell.legs, "seed": cell.seed, "budget": budget,

@@ -55,11 +55,10 @@ def config_from_args(ns: argparse.Namespace):
 
 def _method_of_run(ns: argparse.Namespace) -> None:
     """``fspgen train --resume -o DIR`` without ``--method``: the method of the run in DIR (its config.json)."""
-    import json
     from pathlib import Path
 
     from ..errors import FspgenError
-    from ..reading import decode_utf8, read_bounded
+    from ..reading import load_json_file
 
     if not getattr(ns, "resume", False) or "method" in given_flags(ns):
         return
@@ -67,7 +66,7 @@ def _method_of_run(ns: argparse.Namespace) -> None:
     if not path.is_file():
         return  # the trainer says what is missing
     try:
-        method = json.loads(decode_utf8(read_bounded(path, 1 << 20, "config.json"), str(path))).get("method")
+        method = load_json_file(path, 1 << 20, "config.json").get("method")
     except (ValueError, AttributeError):
         raise FspgenError(f"{path}: not a readable run configuration") from None
     if method not in registry.methods():

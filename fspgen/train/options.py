@@ -10,7 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..dimx import PATTERNS
-from ..spec import DEFAULT_PERIOD, TORQUE_COST_HELP, TORQUE_COSTS, TRAINING_TORQUE_COST
+from ..errors import FspgenError
+from ..spec import DEFAULT_PERIOD, MAX_PERIOD, TORQUE_COST_HELP, TORQUE_COSTS, TRAINING_TORQUE_COST
 from .config import at_least, option
 from .objectives import CONFIRM_EPISODES, CONFIRM_HELP
 
@@ -27,6 +28,8 @@ class WalkerConfig:
     def check(self) -> None:
         super().check()  # type: ignore[misc]  (the next part of the composed config)
         at_least(self, 2, "period")
+        if self.period > MAX_PERIOD:
+            raise FspgenError(f"--period must be at most {MAX_PERIOD} steps, got {self.period}")
 
 
 @dataclass

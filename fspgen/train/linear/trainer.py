@@ -24,6 +24,7 @@ import numpy as np
 from ... import __version__
 from ...dimx import PATTERNS, phase_pattern
 from ...errors import FspgenError
+from ...reading import load_json_file
 from ...policy import Policy
 from ...writing import replace_atomically
 from ...spec import LEG_ACT_DIM, LEG_OBS_DIM, MAX_EPISODE_STEPS, act_dim, obs_dim
@@ -63,6 +64,10 @@ def _phases(text: str, legs: int) -> list[float]:
     except ValueError:
         raise FspgenError(f"--phases: {text!r} is neither a pattern ({', '.join(PATTERNS)}) nor a list of "
                           "numbers") from None
+
+
+MAX_CHECKPOINT_BYTES = 16 << 20
+"""A linear run's checkpoint.json: a few laws of a few thousand weights (a 128-leg global law: ~1 MB)."""
 
 
 class LinearTrainer(Trainer):
@@ -190,9 +195,9 @@ class LinearTrainer(Trainer):
         if not path.exists():
             raise FspgenError(f"--resume: no {cls.checkpoint_name} in {path.parent}")
         try:
-            state = json.loads(path.read_text(encoding="utf-8"))
-        except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-            raise FspgenError(f"{path}: not a readable fspgen checkpoint ({type(err).__name__})") from None
+            state = load_json_file(path, MAX_CHECKPOINT_BYTES, cls.checkpoint_name)
+        except FspgenError as err:
+            raise FspgenError(f"not a readable fspgen checkpoint: {err}") from None
         if not isinstance(state, dict) or state.get("format") != "fspgen-linear-checkpoint":
             raise FspgenError(f"{path}: not an fspgen linear checkpoint")
         return state
