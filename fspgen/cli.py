@@ -20,6 +20,10 @@ from .errors import FspgenError
 def _cmd_env(args: argparse.Namespace) -> int:
     from .envs import MultiLegWalker
 
+    if args.render:
+        from .writing import check_output_name
+
+        check_output_name(args.render, ".gif")
     env = MultiLegWalker(legs=args.legs, render_mode="rgb_array" if args.render else None)
     info = env.describe()
     for key, value in info.items():
@@ -32,7 +36,6 @@ def _cmd_env(args: argparse.Namespace) -> int:
         policy = hand_gait(args.legs)
         frames: list = []
         ep = rollout(env, policy.act, seed=args.seed, steps=args.steps, frames=frames)
-        Path(args.render).parent.mkdir(parents=True, exist_ok=True)
         save_gif(frames, args.render)
         print(f"rendered {len(frames)} frames of the hand-written gait to {args.render} "
               f"(distance {ep.distance:.2f} m in {ep.steps} steps)")
@@ -141,6 +144,8 @@ def _check_counts(args: argparse.Namespace) -> None:
         value = getattr(args, name, None)
         if value is not None and value < least:
             raise FspgenError(f"--{name} must be at least {least}, got {value}")
+    if getattr(args, "output", None) is not None and not str(args.output).strip():
+        raise FspgenError("-o/--output: empty; name a folder")
     if getattr(args, "seed", None) is not None and args.seed >= 2 ** 32:
         raise FspgenError(f"--seed must be below 2^32, got {args.seed}")
 

@@ -56,6 +56,12 @@ def write_files(out_dir: Path, files: dict[str, str | bytes]) -> list[Path]:
         shutil.rmtree(staging, ignore_errors=True)
 
 
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 def replace_atomically(path: Path, content: str | bytes) -> None:
     """Write ``path`` whole or not at all: into a fresh temporary of an unguessable name beside it, created
     exclusively (``mkstemp``: O_CREAT | O_EXCL, so a planted file or symbolic link is never written through),
@@ -64,6 +70,7 @@ def replace_atomically(path: Path, content: str | bytes) -> None:
     data = content.encode("utf-8") if isinstance(content, str) else content
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
+        os.fchmod(fd, 0o666 & ~_umask())  # mkstemp's 0600 would hide a policy from the user's group
         with os.fdopen(fd, "wb") as f:
             f.write(data)
         os.replace(tmp, path)
@@ -73,3 +80,31 @@ def replace_atomically(path: Path, content: str | bytes) -> None:
         except OSError:
             pass
         raise
+
+
+def check_output_name(path: str | Path, suffix: str) -> Path:
+    """Refuse, before any work, a user-named output file (``--render OUT.gif``) that could not be written: a
+    name without ``suffix``, a folder, a nearest existing parent that is not a writable folder."""
+    path = Path(path)
+    if path.suffix.lower() != suffix or not path.stem:
+        raise FspgenError(f"{path}: the output must be a {suffix} file")
+    if path.is_dir():
+        raise FspgenError(f"{path}: is a folder; name a {suffix} file")
+    parent = path.parent
+    while not parent.exists() and parent != parent.parent:
+        parent = parent.parent
+    if not parent.is_dir() or not os.access(parent, os.W_OK | os.X_OK):
+        raise FspgenError(f"{path}: cannot write the output ({parent} is not a writable folder)")
+    return path
+
+
+def write_output_file(path: str | Path, content: bytes, suffix: str) -> Path:
+    """A user-named output file, whole or not at all (``check_output_name``'s refusals, and any the file
+    system gives, as a FspgenError naming the cause)."""
+    path = check_output_name(path, suffix)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        replace_atomically(path, content)
+    except OSError as err:
+        raise FspgenError(f"{path}: cannot write the output ({err.strerror or err})") from None
+    return path

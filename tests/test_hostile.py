@@ -347,3 +347,35 @@ def test_state_files_are_read_by_the_strict_reader(text, why, tmp_path, cli):
     _one_line_error(cli("train", "--resume", "-o", str(run)), "checkpoint", why)
     (run / "config.json").write_text(text)
     _one_line_error(cli("train", "--resume", "-o", str(run)), "config.json")
+
+
+@pytest.mark.parametrize("args, why", [
+    (["env", "--legs", "2", "--render", "{tmp}"], "the output must be a .gif file"),
+    (["env", "--legs", "2", "--render", "{tmp}/frames.txt"], "the output must be a .gif file"),
+    (["env", "--legs", "2", "--render", "/proc/fspgen/x.gif"], "cannot write the output"),
+    (["train", "--constants", "abc", "-o", "{tmp}/run"], "--constants: 'abc' is not a finite decimal number"),
+    (["train", "--constants", "0.1,inf", "-o", "{tmp}/run"], "--constants: 'inf' is not a finite decimal number"),
+    (["train", "--method", "fsp", "--legs", "2", "--phases", "wave", "-o", "{tmp}/run"],
+     "--phases applies to Dim-X methods only"),
+    (["export", "--lang", "c", "exports/hand_gait_2/policy.json", "-o", ""], "-o/--output: empty"),
+])
+def test_outputs_and_flags_that_cannot_work_are_refused_before_any_file(args, why, tmp_path, capsys, monkeypatch):
+    from pathlib import Path
+
+    from fspgen.cli import main
+
+    monkeypatch.chdir(Path(__file__).resolve().parents[1])
+    before = set(Path(".").iterdir())
+    assert main([a.replace("{tmp}", str(tmp_path)) for a in args]) == 2
+    err = capsys.readouterr().err
+    assert why in err and err.count("\n") == 1, err
+    assert not (tmp_path / "run").exists() and set(Path(".").iterdir()) == before
+
+
+def test_a_render_replaces_a_planted_link_instead_of_writing_through_it(tmp_path, cli):
+    target = tmp_path / "elsewhere.gif"
+    (tmp_path / "out.gif").symlink_to(target)
+    r = cli("env", "--legs", "2", "--steps", "3", "--render", str(tmp_path / "out.gif"))
+    assert r.returncode == 0, r.stderr
+    assert not target.exists() and not (tmp_path / "out.gif").is_symlink()
+    assert (tmp_path / "out.gif").stat().st_mode & 0o044  # readable like any file the user writes

@@ -6,11 +6,14 @@ every leg is on the picture.
 
 from __future__ import annotations
 
+import io
+
 import numpy as np
 from PIL import Image, ImageDraw
 
 from . import terrain as T
 from .body import body_length
+from ..writing import write_output_file
 
 PIXELS_PER_M = T.SCALE
 HEIGHT_PX = T.VIEWPORT_H
@@ -65,6 +68,8 @@ def draw(env) -> np.ndarray:
 
 
 def save_gif(frames: list[np.ndarray], path: str, fps: int = 25) -> None:
-    """Write frames as an animated GIF (Pillow only)."""
+    """Write frames as an animated GIF (Pillow only), whole or not at all (``writing.write_output_file``)."""
     images = [Image.fromarray(f) for f in frames]
-    images[0].save(path, save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
+    buffer = io.BytesIO()
+    images[0].save(buffer, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
+    write_output_file(path, buffer.getvalue(), ".gif")

@@ -16,11 +16,14 @@ from .config import at_least, option
 from .objectives import CONFIRM_EPISODES, CONFIRM_HELP
 
 
+DEFAULT_PHASES = "alternating"
+
+
 @dataclass
 class WalkerConfig:
     """Walker: the clock and phases the policy gets, and the reward's torque charge."""
 
-    phases: str = option("alternating", f"Dim-X phases: a pattern ({', '.join(PATTERNS)}), comma-separated radians, "
+    phases: str = option(DEFAULT_PHASES, f"Dim-X phases: a pattern ({', '.join(PATTERNS)}), comma-separated radians, "
                          "or (FSP) 'learn'", fixed=True)
     period: int = option(DEFAULT_PERIOD, "clock period in steps", fixed=True)
     torque_cost: str = option(TRAINING_TORQUE_COST, TORQUE_COST_HELP, choices=TORQUE_COSTS, fixed=True)
@@ -28,6 +31,9 @@ class WalkerConfig:
     def check(self) -> None:
         super().check()  # type: ignore[misc]  (the next part of the composed config)
         at_least(self, 2, "period")
+        if not self.dimx and self.phases != DEFAULT_PHASES:
+            raise FspgenError(f"--phases applies to Dim-X methods only (--method {self.method} gives the legs no "
+                              "phases)")
         if self.period > MAX_PERIOD:
             raise FspgenError(f"--period must be at most {MAX_PERIOD} steps, got {self.period}")
 

@@ -9,7 +9,7 @@ from typing import Any
 from ...errors import FspgenError
 from ...policy import Policy
 from ..budgets import LegBudget, for_legs
-from ...symbolic.tokens import parse_input
+from ...symbolic.tokens import parse_constant, parse_input
 from ..config import TrainConfig, at_least, option
 from ..options import HeldOutConfig, WalkerConfig
 from ..objectives import AUDIT_EPISODES, AUDIT_FINALISTS, FIT_OBJECTIVES, OBJECTIVES, POLISH_CONFIRM_EPISODES, SELECTION_FALL_COST_M
@@ -147,6 +147,10 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
         for tok in () if self.polish_feedback.strip() in ("all", "auto") else self.feedback_inputs_of(0):
             if parse_input(tok) is None:
                 raise FspgenError(f"--polish-feedback: {tok!r} is not an input (s0, s1, ...)")
+        for tok in self.constants.split(","):
+            value = parse_constant(tok.strip())
+            if value is None or not math.isfinite(value):
+                raise FspgenError(f"--constants: {tok.strip()!r} is not a finite decimal number")
         if self.start_from:
             self.start_policy()
         if self.min_len > self.max_len:
