@@ -1,4 +1,5 @@
-"""The part of a policy file both kinds share: the ``env`` object (which walker, which clock, which reward).
+"""The part of a policy file both kinds share: the ``env`` object (which walker, which clock, which reward)
+and the ``dimx`` object (Dim-X on or off, one phase per leg).
 
 policy.json (``policy.py``) and NN policy files (``nn_policy.py``) are two formats with one envelope; the
 envelope's reader lives here so that neither format module imports the other.
@@ -7,6 +8,9 @@ envelope's reader lives here so that neither format module imports the other.
 from __future__ import annotations
 
 import math
+from typing import Any
+
+import numpy as np
 
 from .errors import FspgenError
 from .spec import ENV_ID, FILE_TORQUE_COST, MAX_PERIOD, TORQUE_COSTS, check_legs, period_from_omega
@@ -40,3 +44,40 @@ def read_env_fields(doc: dict) -> tuple[int, int, str]:
     if torque_cost not in TORQUE_COSTS:
         raise FspgenError(f"env.torque_cost: must be one of {TORQUE_COSTS}, got {torque_cost!r}")
     return legs, period, torque_cost
+
+
+MAX_PHASE = 1000.0
+"""The largest phase magnitude in radians: a larger one swamps the clock's angle in floating point."""
+
+
+def check_phases(phases: Any, legs: int) -> list[float]:
+    """One phase per leg, each a finite real number within ``MAX_PHASE``; the rule of both policy kinds."""
+    if not isinstance(phases, (list, tuple, np.ndarray)) or isinstance(phases, str):
+        raise FspgenError(f"dimx.phases: must be a list of {legs} numbers (radians), one per leg")
+    values = list(phases)
+    if not all(isinstance(p, (int, float, np.floating, np.integer)) and not isinstance(p, bool) for p in values):
+        raise FspgenError("dimx.phases: every phase must be a number (radians)")
+    if len(values) != legs:
+        raise FspgenError(f"dimx.phases: {len(values)} phases for {legs} legs, need one per leg")
+    out = [float(p) for p in values]
+    if not all(math.isfinite(p) for p in out):
+        raise FspgenError("dimx.phases: every phase must be a finite number")
+    if any(abs(p) > MAX_PHASE for p in out):
+        raise FspgenError(f"dimx.phases: every phase must lie within ±{MAX_PHASE:g} rad (reduce it modulo 2*pi): a "
+                          "larger one swamps the clock's angle in floating point")
+    return out
+
+
+def read_dimx(doc: dict, legs: int) -> tuple[bool, list[float] | None]:
+    """(enabled, phases) from a policy file's ``dimx`` object, every field checked, none unknown."""
+    dimx = doc.get("dimx")
+    if not isinstance(dimx, dict) or not isinstance(dimx.get("enabled"), bool):
+        raise FspgenError("dimx.enabled: must be true or false")
+    unknown = set(dimx) - {"enabled", "phases"}
+    if unknown:
+        raise FspgenError(f"dimx.{sorted(unknown)[0]}: unknown field")
+    if not dimx["enabled"]:
+        if dimx.get("phases") not in (None, []):
+            raise FspgenError("dimx.phases: a policy without Dim-X has no phases")
+        return False, None
+    return True, check_phases(dimx.get("phases"), legs)

@@ -25,7 +25,7 @@ import numpy as np
 
 from . import spec
 from .dimx import DimX
-from .envelope import read_env_fields
+from .envelope import check_phases, read_dimx, read_env_fields
 from .errors import FspgenError
 from .spec import DEFAULT_PERIOD, ENV_ID, check_legs
 
@@ -73,10 +73,7 @@ class NNPolicy(spec.PolicyShape):
     def __post_init__(self) -> None:
         self.legs = check_legs(self.legs)
         if self.dimx:
-            phases = np.zeros(self.legs) if self.phases is None else np.asarray(self.phases, dtype=float)
-            if phases.shape != (self.legs,) or not np.all(np.isfinite(phases)):
-                raise FspgenError(f"dimx.phases: need {self.legs} finite phases")
-            self.phases = [float(p) for p in phases]
+            self.phases = check_phases([0.0] * self.legs if self.phases is None else self.phases, self.legs)
         if not self.weights or len(self.weights) != len(self.biases):
             raise FspgenError("network.layers: need at least one layer, each with a weight and a bias")
         width = self.input_dim
@@ -144,13 +141,14 @@ class NNPolicy(spec.PolicyShape):
         if unknown:
             raise FspgenError(f"{sorted(unknown)[0]}: unknown field")
         legs, period, torque_cost = read_env_fields(doc)
-        dimx = doc.get("dimx")
-        if not isinstance(dimx, dict) or not isinstance(dimx.get("enabled"), bool):
-            raise FspgenError("dimx.enabled: must be true or false")
+        dimx, phases = read_dimx(doc, legs)
         net = doc.get("network")
         if not isinstance(net, dict) or not isinstance(net.get("layers"), list):
             raise FspgenError("network.layers: must be a list of layers")
-        if net.get("input") != ("leg" if dimx["enabled"] else "global"):
+        unknown = set(net) - {"input", "hidden_activation", "output_activation", "layers"}
+        if unknown:
+            raise FspgenError(f"network.{sorted(unknown)[0]}: unknown field")
+        if net.get("input") != ("leg" if dimx else "global"):
             raise FspgenError("network.input: must be 'leg' with Dim-X, 'global' without")
         if net.get("hidden_activation", "relu") != "relu" or net.get("output_activation", "tanh") != "tanh":
             raise FspgenError("network: only relu hidden layers and a tanh output are supported")
@@ -159,6 +157,9 @@ class NNPolicy(spec.PolicyShape):
             where = f"network.layers[{k}]"
             if not isinstance(layer, dict):
                 raise FspgenError(f"{where}: must be an object")
+            unknown = set(layer) - {"in", "out", "weight", "bias"}
+            if unknown:
+                raise FspgenError(f"{where}.{sorted(unknown)[0]}: unknown field")
             n_in, n_out = layer.get("in"), layer.get("out")
             if not all(isinstance(v, int) and not isinstance(v, bool) and 1 <= v <= MAX_WIDTH for v in (n_in, n_out)):
                 raise FspgenError(f"{where}: in/out must be whole numbers from 1 to {MAX_WIDTH}")
@@ -167,6 +168,6 @@ class NNPolicy(spec.PolicyShape):
         meta = doc.get("meta", {})
         if not isinstance(meta, dict):
             raise FspgenError("meta: must be an object")
-        return cls(legs=legs, weights=weights, biases=biases, dimx=dimx["enabled"],
-                   phases=dimx.get("phases") if dimx["enabled"] else None, period=period, torque_cost=torque_cost,
+        return cls(legs=legs, weights=weights, biases=biases, dimx=dimx, phases=phases, period=period,
+                   torque_cost=torque_cost,
                    meta=meta)

@@ -17,7 +17,7 @@ import numpy as np
 
 from . import spec
 from .dimx import DimX
-from .envelope import read_env_fields
+from .envelope import check_phases, read_dimx, read_env_fields
 from .errors import FspgenError
 from .reading import load_json_file
 from .spec import DEFAULT_PERIOD, ENV_ID, check_legs
@@ -29,7 +29,6 @@ if TYPE_CHECKING:
 FORMAT = "fspgen-policy"
 VERSION = 1
 _FIELDS = {"format", "version", "env", "dimx", "expressions", "meta"}
-MAX_PHASE = 1000.0
 
 
 @dataclass
@@ -47,15 +46,7 @@ class Policy(spec.PolicyShape):
     def __post_init__(self) -> None:
         self.legs = check_legs(self.legs)
         if self.dimx:
-            phases = np.zeros(self.legs) if self.phases is None else np.asarray(self.phases, dtype=float)
-            if phases.shape != (self.legs,):
-                raise FspgenError(f"dimx.phases: {phases.size} phases for {self.legs} legs, need one per leg")
-            if not np.all(np.isfinite(phases)):
-                raise FspgenError("dimx.phases: every phase must be a finite number")
-            if np.any(np.abs(phases) > MAX_PHASE):
-                raise FspgenError(f"dimx.phases: every phase must lie within ±{MAX_PHASE:g} rad (reduce it modulo "
-                                  "2*pi): a larger one swamps the clock's angle in floating point")
-            self.phases = [float(p) for p in phases]
+            self.phases = check_phases([0.0] * self.legs if self.phases is None else self.phases, self.legs)
         n_in, n_out = self.input_dim, self.output_dim
         if len(self.expressions) != n_out:
             what = "leg-level actions (hip, knee)" if self.dimx else f"actions of the {self.legs}-leg walker"
@@ -115,21 +106,14 @@ class Policy(spec.PolicyShape):
         if unknown:
             raise FspgenError(f"{sorted(unknown)[0]}: unknown field")
         legs, period, torque_cost = read_env_fields(doc)
-        dimx = doc["dimx"]
-        if not isinstance(dimx, dict) or not isinstance(dimx.get("enabled"), bool):
-            raise FspgenError("dimx.enabled: must be true or false")
-        phases = dimx.get("phases")
-        if dimx["enabled"]:
-            if not isinstance(phases, list) or not all(isinstance(p, (int, float)) and not isinstance(p, bool)
-                                                       for p in phases):
-                raise FspgenError("dimx.phases: must be a list of numbers (radians), one per leg")
+        dimx, phases = read_dimx(doc, legs)
         meta = doc.get("meta", {})
         if not isinstance(meta, dict):
             raise FspgenError("meta: must be an object")
         exprs = doc["expressions"]
         if not isinstance(exprs, list) or not all(isinstance(e, list) for e in exprs):
             raise FspgenError("expressions: must be a list of token lists")
-        return cls(legs=legs, expressions=exprs, dimx=dimx["enabled"], phases=phases if dimx["enabled"] else None,
+        return cls(legs=legs, expressions=exprs, dimx=dimx, phases=phases,
                    period=period, torque_cost=torque_cost, meta=meta)
 
     @classmethod

@@ -379,3 +379,77 @@ def test_a_render_replaces_a_planted_link_instead_of_writing_through_it(tmp_path
     assert r.returncode == 0, r.stderr
     assert not target.exists() and not (tmp_path / "out.gif").is_symlink()
     assert (tmp_path / "out.gif").stat().st_mode & 0o044  # readable like any file the user writes
+
+
+def test_a_network_whose_activations_exceed_the_ram_is_refused_before_the_project(tmp_path, cli):
+    """Its 2,520 weights fit the ATmega328P's flash; its two 500-wide activation buffers (4 KB) do not fit 2 KB."""
+    import numpy as np
+
+    from fspgen.nn_policy import NNPolicy
+    from fspgen.spec import LEG_ACT_DIM, LEG_OBS_DIM
+
+    widths = [LEG_OBS_DIM, 1, 500, LEG_ACT_DIM]
+    rng = np.random.default_rng(0)
+    NNPolicy(legs=2, weights=[rng.normal(size=(o, i)) for i, o in zip(widths, widths[1:])],
+             biases=[np.zeros(o) for o in widths[1:]], dimx=True, phases=[0.0, 3.14159]).save(tmp_path / "wide.json")
+    r = cli("mcu", str(tmp_path / "wide.json"), "--target", "atmega328p", "-o", str(tmp_path / "proj"))
+    _one_line_error(r, "B of RAM", "activation buffers", "atmega328p")
+    assert not (tmp_path / "proj").exists()
+
+
+@pytest.mark.parametrize("hidden", [0, 1, 2])
+def test_the_network_c_export_compiles_warning_free_at_any_depth(hidden, tmp_path, cli):
+    import shutil
+
+    import numpy as np
+
+    from fspgen.nn_policy import NNPolicy
+    from fspgen.spec import LEG_ACT_DIM, LEG_OBS_DIM
+
+    widths = [LEG_OBS_DIM, *[8] * hidden, LEG_ACT_DIM]
+    rng = np.random.default_rng(hidden)
+    NNPolicy(legs=2, weights=[rng.normal(size=(o, i)) for i, o in zip(widths, widths[1:])],
+             biases=[np.zeros(o) for o in widths[1:]], dimx=True, phases=[0.0, 3.14159]).save(tmp_path / "net.json")
+    assert cli("export", "--lang", "c", str(tmp_path / "net.json"), "-o", str(tmp_path / "c")).returncode == 0
+    gcc = subprocess.run([shutil.which("gcc"), "-std=c99", "-Wall", "-Wextra", "-Werror", "-c",
+                          str(tmp_path / "c" / "fsp_policy.c"), "-o", str(tmp_path / "p.o")], capture_output=True, text=True)
+    assert gcc.returncode == 0, gcc.stderr
+    assert cli("verify", str(tmp_path / "net.json"), "--seeds", "1").returncode == 0
+
+
+def _with(doc: dict, path: str, value):
+    import copy
+
+    doc = copy.deepcopy(doc)
+    *parents, last = path.split(".")
+    node = doc
+    for key in parents:
+        node = node[int(key)] if isinstance(node, list) else node[key]
+    node[int(last) if isinstance(node, list) else last] = value
+    return doc
+
+
+@pytest.mark.parametrize("kind", ["symbolic", "nn"])
+@pytest.mark.parametrize("path, value, why", [
+    ("dimx.phases", [1e20, 0.0], "within ±1000 rad"),
+    ("dimx.phases", "ab", "must be a list of 2 numbers"),
+    ("dimx.phases", {}, "must be a list of 2 numbers"),
+    ("dimx.phases", ["0", "1"], "every phase must be a number"),
+    ("dimx.phases", [True, False], "every phase must be a number"),
+    ("dimx.phases", [0.0], "1 phases for 2 legs"),
+    ("dimx.pattern", "wave", "dimx.pattern: unknown field"),
+])
+def test_both_policy_kinds_check_phases_by_one_rule(kind, path, value, why, tmp_path, cli):
+    doc = json.loads(open("exports/hand_gait_2/policy.json").read()) if kind == "symbolic" else \
+        _tiny_network(True).to_dict()
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(_with(doc, path, value)))
+    _one_line_error(cli("eval", str(bad), "--episodes", "1"), why)
+
+
+@pytest.mark.parametrize("path, why", [("network.precision", "network.precision: unknown field"),
+                                       ("network.layers.0.dropout", "network.layers[0].dropout: unknown field")])
+def test_unknown_network_fields_are_refused(path, why, tmp_path, cli):
+    bad = tmp_path / "bad.json"
+    bad.write_text(json.dumps(_with(_tiny_network(True).to_dict(), path, 0.5)))
+    _one_line_error(cli("show", str(bad)), why)

@@ -20,6 +20,19 @@ from .target import ExportTarget
 NN_TEMPLATES = {"c": (("policy.h.j2", ".h"), ("nn_policy.c.j2", ".c")), "python": (("nn_policy.py.j2", ".py"),)}
 
 
+def activation_buffers(policy: NNPolicy) -> list[str]:
+    """The forward pass's ping-pong activation buffers: the first layer reads the input row, the last writes the
+    output row, the hidden ones alternate ``a``/``b``; one hidden layer needs ``a`` alone, none needs none
+    (a buffer declared and never used fails ``-Werror``)."""
+    return ["a", "b"][: min(2, len(policy.weights) - 1)]
+
+
+def stack_bytes(policy: NNPolicy) -> int:
+    """RAM the C step keeps on the stack: its input and output rows and the activation buffers."""
+    width = max(w.shape[0] for w in policy.weights)
+    return 4 * (policy.input_dim + policy.output_dim + width * len(activation_buffers(policy)))
+
+
 def context(policy: NNPolicy, target: ExportTarget, prefix: str, source: str) -> dict:
     number = target.syntax.number
     layers = []
@@ -38,6 +51,7 @@ def context(policy: NNPolicy, target: ExportTarget, prefix: str, source: str) ->
         "action_low": number(spec.ACTION_LOW), "action_high": number(spec.ACTION_HIGH),
         "sizes": [policy.input_dim] + [w.shape[0] for w in policy.weights], "parameters": policy.parameters,
         "weight_bytes": 4 * policy.parameters, "max_width": max(w.shape[0] for w in policy.weights),
+        "buffers": activation_buffers(policy),
         "layers": layers, "input_dim": policy.input_dim, "output_dim": policy.output_dim,
         "phase_rows": table_rows([number(p) for p in phases]),
         "phase_cos_rows": table_rows([number(math.cos(p)) for p in phases]),

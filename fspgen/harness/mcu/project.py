@@ -36,6 +36,22 @@ def check_fits(policy: Policy, tgt: Target) -> None:
                           f"the {tgt.name} has {tgt.ram_bytes} B ({STACK_RESERVE} B kept for the stack)")
 
 
+def check_network_fits(policy, tgt: Target) -> None:
+    """Refuse a network whose weights cannot fit the part's flash, or whose step (I/O buffers, input and
+    output rows, activation buffers: ``export.nn.stack_bytes``) cannot fit its RAM."""
+    from ...export.nn import stack_bytes
+
+    need = 4 * policy.parameters
+    if need > tgt.nn_flash_bytes:
+        raise FspgenError(f"the network's {policy.parameters} float32 weights need {need} B of flash; the "
+                          f"{tgt.name} holds at most {tgt.nn_flash_bytes} B of constant tables")
+    need = _io_bytes(policy) + stack_bytes(policy)
+    if tgt.ram_bytes - STACK_RESERVE < need:
+        raise FspgenError(f"the network's step needs {need} B of RAM (I/O buffers, its input and output rows "
+                          f"and activation buffers); the {tgt.name} has {tgt.ram_bytes} B ({STACK_RESERVE} B "
+                          "kept for the stack)")
+
+
 def check_simd_fits(policy: Policy, tgt: Target, columns: int) -> None:
     """Refuse --math simd where it cannot help or its stack cannot fit: an AVR has no vector unit (its
     selects cost more than --math fast's tables save), and the simd step keeps ``columns`` bytes of per-leg
@@ -85,11 +101,8 @@ def project(policy: Policy, target_name: str, out_dir: Path, source: str = "poli
     """Write the complete project for ``target_name`` into ``out_dir``; returns the files written."""
     tgt = target(target_name)
     check_fits(policy, tgt)
-    if hasattr(policy, "weights"):  # a neural network: its weights must fit the part's flash budget
-        need = 4 * policy.parameters
-        if need > tgt.nn_flash_bytes:
-            raise FspgenError(f"the network's {policy.parameters} float32 weights need {need} B of flash; the "
-                              f"{tgt.name} holds at most {tgt.nn_flash_bytes} B of constant tables")
+    if hasattr(policy, "weights"):  # a neural network: its weights in flash, its activations in RAM
+        check_network_fits(policy, tgt)
         low = None
         digest = policy.digest()
     else:
