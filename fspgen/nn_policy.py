@@ -92,10 +92,15 @@ class NNPolicy(spec.PolicyShape):
 
     # -- behaviour --------------------------------------------------------------------------------
     def forward(self, x: np.ndarray) -> np.ndarray:
-        """(rows, input_dim) -> (rows, output_dim): ReLU hidden layers, tanh output."""
+        """(rows, input_dim) -> (rows, output_dim): ReLU hidden layers, tanh output.
+
+        The rule for a non-finite sensor, the same in the C and Python exports: ReLU passes only values above 0
+        (NaN gives 0, as the exports' ``v > 0 ? v : 0`` does), tanh keeps NaN, and the action finish maps a
+        non-finite action to 0."""
         for k, (w, b) in enumerate(zip(self.weights, self.biases)):
-            x = x @ w.T + b
-            x = np.tanh(x) if k == len(self.weights) - 1 else np.maximum(x, 0.0)
+            with np.errstate(invalid="ignore", over="ignore"):
+                x = x @ w.T + b
+                x = np.tanh(x) if k == len(self.weights) - 1 else np.where(x > 0.0, x, 0.0)
         return x
 
     def act(self, obs: np.ndarray, t: int) -> np.ndarray:

@@ -453,3 +453,39 @@ def test_unknown_network_fields_are_refused(path, why, tmp_path, cli):
     bad = tmp_path / "bad.json"
     bad.write_text(json.dumps(_with(_tiny_network(True).to_dict(), path, 0.5)))
     _one_line_error(cli("show", str(bad)), why)
+
+
+@pytest.mark.parametrize("dimx", [True, False], ids=["nn-dimx", "nn"])
+def test_network_exports_follow_the_reference_on_non_finite_sensors(dimx, tmp_path):
+    """NaN and ±inf in any sensor: the reference, the C and the Python export give the same actions."""
+    import numpy as np
+
+    from fspgen.export import export
+    from fspgen.harness.recording import build_controller
+    from fspgen.harness.toolchain import HostController, build_shared
+
+    policy = _tiny_network(dimx)
+    export(policy, "c", tmp_path)
+    c = HostController(build_shared(tmp_path / "fsp_policy.c", tmp_path / "lib.so"), "fsp_policy", policy.act_dim)
+    py = build_controller(policy, "python", tmp_path / "py")
+    rng = np.random.default_rng(0)
+    for k in range(270):
+        obs = rng.uniform(-1, 1, policy.obs_dim)
+        bad = rng.choice(policy.obs_dim, size=1 + k % 3, replace=False)
+        obs[bad] = rng.choice([np.nan, np.inf, -np.inf], size=bad.size)
+        ref = policy.act(obs, k)
+        np.testing.assert_allclose(py(obs, k), ref, atol=1e-9, err_msg=str(obs))
+        np.testing.assert_allclose(c(obs, k), ref, atol=2e-4, err_msg=str(obs))
+
+
+@pytest.mark.parametrize("scale, why", [(1e39, "holds a non-finite weight"), (1e38, "too large for float32")])
+def test_a_network_outside_float32_is_refused_by_the_c_export(scale, why, tmp_path, cli):
+    from fspgen.nn_policy import NNPolicy
+
+    net = _tiny_network(True)
+    NNPolicy(legs=2, weights=[net.weights[0] * scale, net.weights[1]], biases=net.biases, dimx=True,
+             phases=net.phases).save(tmp_path / "big.json")
+    _one_line_error(cli("export", "--lang", "c", str(tmp_path / "big.json"), "-o", str(tmp_path / "c")), why)
+    assert not (tmp_path / "c").exists()
+    if scale < 3.4e38:  # a float32-finite file: the float64 Python export keeps it
+        assert cli("export", "--lang", "python", str(tmp_path / "big.json"), "-o", str(tmp_path / "py")).returncode == 0

@@ -56,6 +56,8 @@ def _finish(v):
 
 def step(t, obs):
     """One control step: t = steps since reset, obs = raw observation -> list of ACT_DIM actions."""
+    if len(obs) != OBS_DIM:
+        raise ValueError("observation must have %d values, got %d" % (OBS_DIM, len(obs)))
     theta = OMEGA * (t % PERIOD)
     s1 = obs[1]
     s2 = obs[2]

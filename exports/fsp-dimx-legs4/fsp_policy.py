@@ -50,6 +50,8 @@ def _finish(v):
 
 def step(t, obs):
     """One control step: t = steps since reset, obs = raw observation -> list of ACT_DIM actions."""
+    if len(obs) != OBS_DIM:
+        raise ValueError("observation must have %d values, got %d" % (OBS_DIM, len(obs)))
     theta = OMEGA * (t % PERIOD)
     s11 = obs[26]
     s17 = obs[32]

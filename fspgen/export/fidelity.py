@@ -68,12 +68,11 @@ def _worst(low: Lowered, X: np.ndarray) -> tuple[float, int, int]:
     return float(err.max()), int(row), int(j)
 
 
-def recorded_inputs(low: Lowered, seeds: int = RECORDED_SEEDS) -> np.ndarray:
-    """Policy inputs along reference rollouts (leg-centric rows with Dim-X), as float32."""
+def recorded_inputs(policy, seeds: int = RECORDED_SEEDS) -> np.ndarray:
+    """Policy inputs along reference rollouts (leg-centric rows with Dim-X), as float32 (either policy kind)."""
     from ..dimx import DimX
     from ..rollout import rollout
 
-    policy = low.policy
     env = policy.make_env()
     rows = []
     for seed in range(seeds):
@@ -93,7 +92,7 @@ def check_float32(low: Lowered) -> str | None:
     if worst <= TOLERANCE:
         return None
     where = ", ".join(f"s{i}={X[row, i]:.4g}" for i in sorted(low.inputs))[:160]
-    R = recorded_inputs(low)
+    R = recorded_inputs(policy)
     on_path, prow, pj = _worst(low, R)
     if on_path <= TOLERANCE:
         return (f"float32 matches the policy within {on_path:.1e} on the states of {RECORDED_SEEDS} recorded "
@@ -102,3 +101,41 @@ def check_float32(low: Lowered) -> str | None:
     raise FspgenError(f"the float32 C form of {names[pj]} = {low.simplified_equations[pj][:80]} differs from the "
                       f"float64 policy by {on_path:.3g} (tolerance {TOLERANCE:g}) on a state it reaches ({inputs}); "
                       "the expression is too ill-conditioned for float32 (export --lang python keeps float64)")
+
+
+def network_float32_actions(policy, X: np.ndarray) -> np.ndarray:
+    """(rows, outputs) finished actions of a network computed in float32, as its C export computes them."""
+    x = X.astype(np.float32)
+    with np.errstate(all="ignore"):
+        for k, (w, b) in enumerate(zip(policy.weights, policy.biases)):
+            x = x @ w.astype(np.float32).T + b.astype(np.float32)
+            x = np.tanh(x) if k == len(policy.weights) - 1 else np.where(x > 0, x, np.float32(0))
+    return spec.finish(x.astype(np.float64))
+
+
+def check_network_float32(policy) -> str | None:
+    """``check_float32`` for a network (``NNPolicy``): its float32 forward pass against the float64 one on the
+    sensor box, then on recorded states; None, a note, or a FspgenError naming the output and the size."""
+    names = spec.action_names(policy.dimx, policy.legs)
+    big = max(float(np.max(np.abs(np.concatenate([w.ravel(), b.ravel()]))))
+              for w, b in zip(policy.weights, policy.biases))
+    if big > float(np.finfo(np.float32).max):
+        raise FspgenError(f"the network has a weight of magnitude {big:.3g}, beyond float32 (3.4e38): its C form "
+                          "cannot hold it (export --lang python keeps float64)")
+
+    def worst(X: np.ndarray) -> tuple[float, int]:
+        with np.errstate(all="ignore"):
+            ref = spec.finish(policy.forward(X.astype(np.float64)))
+        err = np.abs(network_float32_actions(policy, X) - ref)
+        return float(err.max()), int(np.unravel_index(int(err.argmax()), err.shape)[1])
+
+    box, _ = worst(sample_inputs(policy.dimx, policy.legs))
+    if box <= TOLERANCE:
+        return None
+    on_path, j = worst(recorded_inputs(policy))
+    if on_path <= TOLERANCE:
+        return (f"float32 matches the network within {on_path:.1e} on the states of {RECORDED_SEEDS} recorded "
+                f"episodes, but differs by up to {box:.2g} elsewhere in the sensor box")
+    raise FspgenError(f"the float32 C form of the network's {names[j]} differs from the float64 network by "
+                      f"{on_path:.3g} (tolerance {TOLERANCE:g}) on a state it reaches; its weights are too large "
+                      "for float32 (export --lang python keeps float64)")

@@ -69,6 +69,11 @@ def render_nn(policy: NNPolicy, target: ExportTarget, prefix: str, source: str, 
     packaging = target.layout(layout)
     target.check_prefix(prefix)
     ctx = context(policy, target, prefix, source)
+    if target.name == "c":  # float32: the same fidelity check as the symbolic C export
+        from .fidelity import check_network_float32
+
+        note = check_network_float32(policy)
+        ctx["notes"] = [] if note is None else [note]  # our own words and numbers, like the symbolic notes
     env = template_environment(target.template_dir)
     out = {prefix + suffix: env.get_template(tpl).render(**ctx) for tpl, suffix in files}
     return packaged(packaging, out, env, ctx | target.extra_context(policy, prefix))
