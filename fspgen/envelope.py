@@ -2,18 +2,25 @@
 and the ``dimx`` object (Dim-X on or off, one phase per leg).
 
 policy.json (``policy.py``) and NN policy files (``nn_policy.py``) are two formats with one envelope; the
-envelope's reader lives here so that neither format module imports the other.
+envelope (``PolicyFile``: its reader, its writer, the env it names) and the format registry live here, so
+that neither format module imports the other and a reader needs no list of them.
 """
 
 from __future__ import annotations
 
+import json
 import math
-from typing import Any
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
 from .errors import FspgenError
+from . import spec
 from .spec import ENV_ID, FILE_TORQUE_COST, MAX_PERIOD, TORQUE_COSTS, check_legs, period_from_omega
+
+if TYPE_CHECKING:
+    from .envs import MultiLegWalker
 
 
 def read_env_fields(doc: dict) -> tuple[int, int, str]:
@@ -81,3 +88,53 @@ def read_dimx(doc: dict, legs: int) -> tuple[bool, list[float] | None]:
             raise FspgenError("dimx.phases: a policy without Dim-X has no phases")
         return False, None
     return True, check_phases(dimx.get("phases"), legs)
+
+
+class PolicyFile(spec.PolicyShape):
+    """What both policy kinds are as files: the env and dimx blocks, the walker they name, and a whole-or-nothing
+    save. A kind adds its ``FORMAT``, its body (``body``) and ``from_dict``, and registers itself (``register``)."""
+
+    FORMAT: ClassVar[str]
+    JSON_INDENT: ClassVar[int | None] = 2
+    torque_cost: str
+    phases: Any
+
+    def envelope(self) -> dict[str, Any]:
+        return {"env": {"id": ENV_ID, "legs": self.legs, "omega": self.omega, "period": self.period,
+                        "torque_cost": self.torque_cost},
+                "dimx": {"enabled": self.dimx, "phases": list(self.phases) if self.dimx else []}}
+
+    def make_env(self, **kwargs) -> "MultiLegWalker":
+        from .envs import MultiLegWalker
+
+        return MultiLegWalker(legs=self.legs, period=self.period, torque_cost=self.torque_cost, **kwargs)
+
+    def save(self, path: str | Path) -> None:
+        from .writing import replace_atomically
+
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        replace_atomically(path, json.dumps(self.to_dict(), indent=self.JSON_INDENT) + "\n")
+
+    def to_dict(self) -> dict[str, Any]:  # pragma: no cover - each kind's
+        raise NotImplementedError
+
+
+FORMATS: dict[str, type] = {}
+"""``format`` field -> the policy kind that reads it (filled by ``register``)."""
+
+
+def register(cls: type) -> type:
+    """A class decorator: files whose ``format`` is ``cls.FORMAT`` are read by ``cls.from_dict``."""
+    FORMATS[cls.FORMAT] = cls
+    return cls
+
+
+def policy_from_dict(doc: Any):
+    """The policy of a parsed policy file, of whichever registered kind its ``format`` names."""
+    if not isinstance(doc, dict):
+        raise FspgenError("policy: top level must be a JSON object")
+    kind = FORMATS.get(doc.get("format"))
+    if kind is None:
+        raise FspgenError(f"format: expected one of {sorted(FORMATS)!r}, got {doc.get('format')!r}")
+    return kind.from_dict(doc)

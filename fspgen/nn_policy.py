@@ -18,19 +18,15 @@ import base64
 import hashlib
 import json
 from dataclasses import dataclass, field
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from . import spec
 from .dimx import DimX
-from .envelope import check_phases, read_dimx, read_env_fields
+from .envelope import PolicyFile, check_phases, read_dimx, read_env_fields, register
 from .errors import FspgenError
-from .spec import DEFAULT_PERIOD, ENV_ID, check_legs
-
-if TYPE_CHECKING:
-    from .envs import MultiLegWalker
+from .spec import DEFAULT_PERIOD, check_legs
 
 FORMAT = "fspgen-nn-policy"
 VERSION = 1
@@ -57,8 +53,9 @@ def _decode(text: Any, count: int, where: str) -> np.ndarray:
     return values
 
 
+@register
 @dataclass
-class NNPolicy(spec.PolicyShape):
+class NNPolicy(PolicyFile):
     """An MLP actor for one walker, on the global observation or (Dim-X) on every leg."""
 
     legs: int
@@ -69,6 +66,10 @@ class NNPolicy(spec.PolicyShape):
     period: int = DEFAULT_PERIOD
     torque_cost: str = spec.TRAINING_TORQUE_COST
     meta: dict[str, Any] = field(default_factory=dict)
+
+    FORMAT = FORMAT
+    MAX_BYTES = MAX_NN_BYTES
+    JSON_INDENT = None  # base64 weight tables: indentation would only add bytes
 
     def __post_init__(self) -> None:
         self.legs = check_legs(self.legs)
@@ -111,17 +112,9 @@ class NNPolicy(spec.PolicyShape):
             return spec.finish(self.forward(obs[None, :])[0])
         return spec.finish(DimX.global_action(self.forward(self._dimx.leg_obs(obs, t))))
 
-    def make_env(self, **kwargs) -> "MultiLegWalker":
-        from .envs import MultiLegWalker
-
-        return MultiLegWalker(legs=self.legs, period=self.period, torque_cost=self.torque_cost, **kwargs)
-
     # -- the file ---------------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
-        return {"format": FORMAT, "version": VERSION,
-                "env": {"id": ENV_ID, "legs": self.legs, "omega": self.omega, "period": self.period,
-                        "torque_cost": self.torque_cost},
-                "dimx": {"enabled": self.dimx, "phases": list(self.phases) if self.dimx else []},
+        return {"format": FORMAT, "version": VERSION, **self.envelope(),
                 "network": {"input": "leg" if self.dimx else "global", "hidden_activation": "relu",
                             "output_activation": "tanh",
                             "layers": [{"in": int(w.shape[1]), "out": int(w.shape[0]), "weight": _encode(w),
@@ -130,13 +123,6 @@ class NNPolicy(spec.PolicyShape):
 
     def digest(self) -> str:
         return hashlib.sha256(json.dumps(self.to_dict(), sort_keys=True, separators=(",", ":")).encode()).hexdigest()
-
-    def save(self, path: str | Path) -> None:
-        from .writing import replace_atomically
-
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        replace_atomically(path, json.dumps(self.to_dict()) + "\n")
 
     @classmethod
     def from_dict(cls, doc: dict) -> "NNPolicy":

@@ -7,32 +7,28 @@ field and the reason.
 
 from __future__ import annotations
 
-import json
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
-from . import spec
 from .dimx import DimX
-from .envelope import check_phases, read_dimx, read_env_fields
+from .envelope import PolicyFile, check_phases, policy_from_dict, read_dimx, read_env_fields, register
 from .errors import FspgenError
-from .reading import load_json_file
-from .spec import DEFAULT_PERIOD, ENV_ID, check_legs
+from .reading import MAX_POLICY_BYTES, decode_utf8, load_json_file, parse_json, read_bounded
+from .spec import DEFAULT_PERIOD, check_legs
 from .symbolic import Program, compile_program
-
-if TYPE_CHECKING:
-    from .envs import MultiLegWalker
 
 FORMAT = "fspgen-policy"
 VERSION = 1
 _FIELDS = {"format", "version", "env", "dimx", "expressions", "meta"}
 
 
+@register
 @dataclass
-class Policy(spec.PolicyShape):
+class Policy(PolicyFile):
     """A multi-expression symbolic policy for one walker, with or without Dim-X."""
 
     legs: int
@@ -42,6 +38,9 @@ class Policy(spec.PolicyShape):
     period: int = DEFAULT_PERIOD
     torque_cost: str = "sum"
     meta: dict[str, Any] = field(default_factory=dict)
+
+    FORMAT = FORMAT
+    MAX_BYTES = MAX_POLICY_BYTES
 
     def __post_init__(self) -> None:
         self.legs = check_legs(self.legs)
@@ -67,29 +66,10 @@ class Policy(spec.PolicyShape):
             return self._vector(obs[None, :])[0]
         return DimX.global_action(self._vector(self._dimx.leg_obs(obs, t)))
 
-    def make_env(self, **kwargs) -> "MultiLegWalker":
-        """The environment this policy was trained for (imports Box2D only when called)."""
-        from .envs import MultiLegWalker
-
-        return MultiLegWalker(legs=self.legs, period=self.period, torque_cost=self.torque_cost, **kwargs)
-
     # -- policy.json ------------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
-        return {
-            "format": FORMAT, "version": VERSION,
-            "env": {"id": ENV_ID, "legs": self.legs, "omega": self.omega, "period": self.period,
-                    "torque_cost": self.torque_cost},
-            "dimx": {"enabled": self.dimx, "phases": list(self.phases) if self.dimx else []},
-            "expressions": self.expressions,
-            "meta": self.meta,
-        }
-
-    def save(self, path: str | Path) -> None:
-        from .writing import replace_atomically
-
-        path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        replace_atomically(path, json.dumps(self.to_dict(), indent=2) + "\n")
+        return {"format": FORMAT, "version": VERSION, **self.envelope(), "expressions": self.expressions,
+                "meta": self.meta}
 
     @classmethod
     def from_dict(cls, doc: Any) -> "Policy":
@@ -117,7 +97,7 @@ class Policy(spec.PolicyShape):
                    period=period, torque_cost=torque_cost, meta=meta)
 
     @classmethod
-    def load(cls, path: str | Path) -> "Policy":
+    def load(cls, path: str | Path) -> "Policy":  # a policy.json only (``load_policy``: any kind)
         """Read and validate a policy.json (bounded, strict UTF-8 JSON: see ``reading.py``)."""
         doc = load_json_file(path)
         try:
@@ -125,15 +105,22 @@ class Policy(spec.PolicyShape):
         except FspgenError as err:
             raise FspgenError(f"{path}: {err}") from None
 
-def load_policy(path: str | Path):
-    """A policy.json (``Policy``) or a neural-network policy file (``NNPolicy``), by its ``format``."""
-    from .nn_policy import FORMAT as NN_FORMAT, MAX_NN_BYTES, NNPolicy
 
-    doc = load_json_file(path, limit=MAX_NN_BYTES)
-    kind = doc.get("format") if isinstance(doc, dict) else None
+def load_policy(path: str | Path):
+    """A policy file of any registered kind (``envelope.FORMATS``: policy.json's ``Policy``, a network's
+    ``NNPolicy``), by its ``format``; each kind's own size bound (``MAX_BYTES``) holds."""
+    import importlib
+
+    from .envelope import FORMATS
+
+    importlib.import_module(".nn_policy", __package__)  # registers the network format
+
+    data = read_bounded(path, max(k.MAX_BYTES for k in FORMATS.values()), "policy file")
+    doc = parse_json(decode_utf8(data, str(path)), str(path))
+    kind = FORMATS.get(doc.get("format")) if isinstance(doc, dict) else None
     try:
-        if kind == NN_FORMAT:
-            return NNPolicy.from_dict(doc)
-        return Policy.from_dict(doc)
+        if kind is not None and len(data) > kind.MAX_BYTES:
+            raise FspgenError(f"{len(data)} bytes; a {kind.FORMAT} file may have at most {kind.MAX_BYTES}")
+        return policy_from_dict(doc)
     except FspgenError as err:
         raise FspgenError(f"{path}: {err}") from None

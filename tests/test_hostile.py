@@ -489,3 +489,19 @@ def test_a_network_outside_float32_is_refused_by_the_c_export(scale, why, tmp_pa
     assert not (tmp_path / "c").exists()
     if scale < 3.4e38:  # a float32-finite file: the float64 Python export keeps it
         assert cli("export", "--lang", "python", str(tmp_path / "big.json"), "-o", str(tmp_path / "py")).returncode == 0
+
+
+def test_every_command_holds_policy_json_to_its_own_size_bound(tmp_path, cli):
+    """The CLI reads either kind through one registry; a 5 MB policy.json is refused at once (its bound is
+    4 MB), though a network file may be larger."""
+    doc = json.loads(open("exports/hand_gait_2/policy.json").read())
+    doc["meta"] = {"padding": "x" * (5 << 20)}
+    big = tmp_path / "big.json"
+    big.write_text(json.dumps(doc))
+    t0 = time.perf_counter()
+    _one_line_error(cli("show", str(big)), "a fspgen-policy file may have at most 4194304")
+    assert time.perf_counter() - t0 < 30
+    net = _tiny_network(True)
+    net.meta = {"padding": "x" * (5 << 20)}
+    net.save(tmp_path / "net.json")
+    assert cli("show", str(tmp_path / "net.json")).returncode == 0
