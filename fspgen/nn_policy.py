@@ -96,8 +96,8 @@ class NNPolicy(PolicyFile):
         """(rows, input_dim) -> (rows, output_dim): ReLU hidden layers, tanh output.
 
         The rule for a non-finite sensor, the same in the C and Python exports: ReLU passes only values above 0
-        (NaN gives 0, as the exports' ``v > 0 ? v : 0`` does), tanh keeps NaN, and the action finish maps a
-        non-finite action to 0."""
+        (NaN gives 0, as the exports' ``v > 0 ? v : 0`` does), tanh keeps NaN, and the action finish maps NaN
+        to 0 (an infinity saturates)."""
         for k, (w, b) in enumerate(zip(self.weights, self.biases)):
             with np.errstate(invalid="ignore", over="ignore"):
                 x = x @ w.T + b

@@ -28,8 +28,11 @@ exact for every t (a float counter would lose the phase after a few hours of wal
 
 Finish rule
 -----------
-Every backend ends an action the same way: a non-finite value becomes 0, then it is clipped to
-``[ACTION_LOW, ACTION_HIGH]``.
+Every backend ends an action the same way: NaN becomes 0, then the value is clipped to
+``[ACTION_LOW, ACTION_HIGH]`` (so +inf is full torque forward, -inf full torque back). An infinity is an
+action that overflowed in one direction: float32 overflows where float64 does not (a product of five
+``exp``: 2.7e43), and the clip makes both forms give the same saturated action; mapping it to 0 made the
+C and the float64 reference differ by the whole range.
 """
 
 from __future__ import annotations
@@ -228,13 +231,13 @@ ACTION_LOW, ACTION_HIGH = -1.0, 1.0
 
 
 def finish(values: np.ndarray) -> np.ndarray:
-    """The last step in every backend: non-finite -> 0, then clip to [-1, 1]."""
-    values = np.where(np.isfinite(values), values, 0.0)
+    """The last step in every backend: NaN -> 0, then clip to [-1, 1] (the infinities saturate)."""
+    values = np.where(np.isnan(values), 0.0, values)
     return np.clip(values, ACTION_LOW, ACTION_HIGH)
 
 
 def finish_scalar(v: float) -> float:
-    if not math.isfinite(v):
+    if v != v:  # NaN
         return 0.0
     return ACTION_LOW if v < ACTION_LOW else ACTION_HIGH if v > ACTION_HIGH else v
 

@@ -505,3 +505,27 @@ def test_every_command_holds_policy_json_to_its_own_size_bound(tmp_path, cli):
     net.meta = {"padding": "x" * (5 << 20)}
     net.save(tmp_path / "net.json")
     assert cli("show", str(tmp_path / "net.json")).returncode == 0
+
+
+@pytest.mark.parametrize("math", ["libm", "fast", "simd"])
+def test_an_action_that_overflows_float32_saturates_like_the_reference(math, tmp_path):
+    """A hip of five exp(s1) reaches 2.7e43 at s1 = 20: float32 overflows to inf where float64 does not. The
+    finish rule (NaN -> 0, then clip) gives both forms the same full-torque action, on sensors far outside the
+    sensor box as well (|s| up to 40: a hull speed after a fall, a corrupted sensor)."""
+    import numpy as np
+
+    from fspgen.export import export
+    from fspgen.harness.recording import build_controller
+    from fspgen.harness.toolchain import HostController, build_shared
+
+    five = ["mul"] * 4 + ["exp", "s1"] * 5
+    policy = Policy(legs=2, expressions=[five, ["sub", "s2"] + five], phases=[0.0, 3.14159])
+    export(policy, "c", tmp_path, math=math)
+    c = HostController(build_shared(tmp_path / "fsp_policy.c", tmp_path / "lib.so"), "fsp_policy", policy.act_dim)
+    py = build_controller(policy, "python", tmp_path / "py")
+    rng = np.random.default_rng(1)
+    for k in range(200):
+        obs = rng.uniform(-40, 40, policy.obs_dim)
+        ref = policy.act(obs, k)
+        np.testing.assert_allclose(py(obs, k), ref, atol=1e-9)
+        np.testing.assert_allclose(c(obs, k), ref, atol=2e-4, err_msg=str(obs[:4]))

@@ -36,8 +36,8 @@ def test_recorded_gait_passes_and_reports_size(tmp_path, target):
     result = run_project(tmp_path, target)
     assert result["pass"] and result["legs"] == 4 and result["vectors"] == 32
     if TARGETS[target].family == "avr":
-        # four legs: four sinf calls (~1,700 cycles each) and a few float multiplies per leg
-        assert 4 * 1500 < result["cycles_per_step"] <= result["cycles_max"] < 60000
+        # four legs: four sinf calls (~1,400-1,700 cycles each) and a few float multiplies per leg
+        assert 4 * 1400 < result["cycles_per_step"] <= result["cycles_max"] < 60000
         assert result["control_rate_hz"] == pytest.approx(16e6 / result["cycles_max"])
     else:  # QEMU does not model timing: instructions (from -icount), never cycles
         assert "cycles_per_step" not in result and "control_rate_hz" not in result

@@ -145,7 +145,7 @@ def test_protected_branches_exactly():
     assert raw[3, 2] == pytest.approx(math.exp(EXP_MAX))     # at the bound -> exp
     assert raw[4, 2] == math.exp(EXP_MAX) != math.exp(EXP_MAX + 5.0)  # past it -> saturated, not exp
     assert raw[5].tolist() == [1.0, 0.0, math.exp(EXP_MAX)]  # NaN fails every guard
-    assert finish(np.array([np.inf, -np.nan, 3.0, -0.5])).tolist() == [0.0, 0.0, 1.0, -0.5]
+    assert finish(np.array([np.inf, -np.nan, 3.0, -0.5, -np.inf])).tolist() == [1.0, 0.0, 1.0, -0.5, -1.0]  # inf saturates
 
 
 def test_simplification_folds_and_reports_tokens():

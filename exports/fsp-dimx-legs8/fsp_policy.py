@@ -45,7 +45,7 @@ def _log(a):
 
 
 def _finish(v):
-    if not math.isfinite(v):
+    if v != v:  # NaN; an infinity saturates
         return 0.0
     return -1.0 if v < -1.0 else (1.0 if v > 1.0 else v)
 

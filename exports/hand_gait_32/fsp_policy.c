@@ -49,11 +49,11 @@ static inline float fsp_policy_div(float a, float b) { return ((f32_abs(b) > 0.0
 static inline float fsp_policy_exp(float a) { return ((a <= 20.0F) ? (f32_exp(a)) : 4.851652e+08F); }
 static inline float fsp_policy_log(float a) { return ((f32_abs(a) > 0.0009765625F) ? (f32_log(f32_abs(a))) : 0.0F); }
 
-/* Contract: a non-finite value becomes 0, then the action is clipped to [-1, 1].
- * (v - v == 0) is false exactly for NaN and the infinities; the selects have no branches. */
+/* Contract: NaN becomes 0, then the action is clipped to [-1, 1] (an infinity saturates, as float64's huge
+ * value does where float32 overflowed). (v == v) is false exactly for NaN; the selects have no branches. */
 static inline float fsp_policy_finish(float v)
 {
-    v = (v - v == 0.0F) ? v : 0.0F;
+    v = (v == v) ? v : 0.0F;
     v = v < -1.0F ? -1.0F : v;
     return v > 1.0F ? 1.0F : v;
 }

@@ -8,7 +8,7 @@
 * ``interpret`` is the naive recursive per-row interpreter, kept as the
   benchmark baseline and as an independent check in the property tests.
 
-Every path ends with ``spec.finish``: non-finite values become 0, then clip to [-1, 1].
+Every path ends with ``spec.finish``: NaN becomes 0, then clip to [-1, 1] (an infinity saturates).
 """
 
 from __future__ import annotations
