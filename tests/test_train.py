@@ -340,3 +340,36 @@ def test_start_from_polishes_a_given_policy_under_its_own_objective(tmp_path, cl
     r = cli("train", *BASE, "--start-from", "exports/hand_gait_8/policy.json", "-o", str(tmp_path / "other"))
     assert r.returncode == 2 and "a Dim-X policy for 8 legs; this run trains 2 legs" in r.stderr, r.stderr
     assert not (tmp_path / "other").exists()  # refused before any file is written
+
+
+def test_max_tokens_keeps_every_stored_expression_within_the_limit(tmp_path, cli):
+    """--max-tokens 24: the search samples at most 20 tokens, the polish prunes its 20-term feedback law halfway
+    to the terms that fit, and nothing longer is ever kept: policy.json, its finalists and the checkpoint's fit."""
+    import torch
+
+    from fspgen.train.fsp import compact
+    from fspgen.train.fitting import Feedback
+
+    out = tmp_path / "run"
+    r = cli("train", *BASE, "--max-tokens", "24", "--polish-steps", "4", "--validate-every", "1",
+            "--polish-confirm-episodes", "1", "--audit-episodes", "1", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    policy = Policy.load(out / "policy.json")
+    assert max(len(e) for e in policy.expressions) <= 24 and policy.meta["tokens"] == [len(e) for e in policy.expressions]
+    state = torch.load(out / "checkpoint.pt", weights_only=True)
+    (run,) = state["polish"]["runs"]
+    assert run["pruned"] and all(len(e) <= 24 for e in run["fitter"]["template"])
+    kept = Feedback.from_state(run["feedback"])
+    assert 0 < len(kept.inputs) < 20 and all(len(e) <= 24 for f in state["polish"]["finalists"] for e in f["expressions"])
+    # the pruning keeps the largest normalised weights
+    tpl, theta = compact.template([["sin", "s0"], ["s5"]], 24)
+    from fspgen.train.fitting import with_feedback
+
+    tpl, theta, fb = with_feedback(tpl, theta, [f"s{i}" for i in range(20)])
+    theta[[w[7] for w in fb.weights]] = 3.0   # s7 matters most, then s2
+    theta[fb.weights[1][2]] = -2.0
+    pruned, kept, idle = compact.prune(tpl, theta, fb, 24)
+    assert kept.inputs[:2] == (2, 7) or set(kept.inputs) >= {2, 7}
+    assert all(len(e) <= 24 for e in pruned) and len(idle) == 2 * (20 - len(kept.inputs))
+    r = cli("train", *BASE, "--max-tokens", "5", "-o", str(tmp_path / "x"))
+    assert r.returncode == 2 and "--max-tokens 5: leaves no room" in r.stderr

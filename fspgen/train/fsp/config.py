@@ -26,6 +26,10 @@ and 10-minute polishes elsewhere (steps from each leg count's measured steps per
 about a tenth of the run. With one worker per core a default run takes about half as long."""
 
 
+COMPACT_ROOM = 4
+"""``--max-tokens N``: the search samples at most N - 4 tokens, so an output gain and a feedback bias fit."""
+
+
 @dataclass
 class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     """FSP: an RNN samples all expressions jointly; risk-seeking policy gradient with entropy bonus."""
@@ -62,6 +66,11 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     start_from: str = option("", "no search: polish the expressions of this policy.json (an FSP w/ Dim-X or FSP "
                              "policy for the same legs; its phases kept), e.g. to retune a zoo policy for "
                              "another objective", fixed=True, metavar="POLICY")
+    max_tokens: int | None = option(None, "a compact policy: every expression, as policy.json stores it, has at "
+                                    "most this many tokens. The search samples no longer ones; the polish fits "
+                                    "the structure's own numbers (its gains where they fit) and, halfway, keeps "
+                                    "only the feedback law's largest terms that fit (train/fsp/compact.py)",
+                                    fixed=True)
     validate_top: int = option(2, "batch leaders validated per iteration", fixed=True)
     epsilon: float = option(0.1, "risk-seeking quantile")
     entropy_weight: float = option(0.01, "beta")
@@ -153,8 +162,16 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                 raise FspgenError(f"--constants: {tok.strip()!r} is not a finite decimal number")
         if self.start_from:
             self.start_policy()
+        if self.max_tokens is not None and self.max_tokens < self.min_len + COMPACT_ROOM:
+            raise FspgenError(f"--max-tokens {self.max_tokens}: leaves no room for the search's shortest expression "
+                              f"(--min-len {self.min_len}) with an output gain and a feedback bias "
+                              f"({COMPACT_ROOM} tokens)")
         if self.min_len > self.max_len:
             raise FspgenError(f"--min-len {self.min_len} exceeds --max-len {self.max_len}")
+
+    def search_max_len(self) -> int:
+        """The longest expression the search samples: ``--max-len``, or less under ``--max-tokens``."""
+        return self.max_len if self.max_tokens is None else min(self.max_len, self.max_tokens - COMPACT_ROOM)
 
     def start_policy(self) -> Policy:
         """The policy of ``--start-from``, read and checked against the run (its legs, Dim-X and clock)."""

@@ -19,6 +19,7 @@ import numpy as np
 from ..fitting import ARSFitter, Feedback, RunningMoments, parametrize, with_feedback
 from ..objectives import selection_score
 from ..selection import Finalist, keep_finalist
+from . import compact
 from .records import Best, Row, policy_key
 from .shared import RunContext
 
@@ -61,15 +62,22 @@ class PolishPhase:
         trials = [{"expressions": best.expressions, "phases": best.phases, "pattern": best.pattern, "fit": best.fit}]
         trials += [c for c in contenders if policy_key(c["expressions"], c["phases"]) != best.key()]
         self.runs = []
+        limit = ctx.config.max_tokens
         for t in trials[: ctx.config.polish_structures]:
             fit = t.get("fit")
-            template, theta = parametrize(t["expressions"]) if fit is None else (fit["template"], np.array(fit["theta"]))
+            if fit is not None:
+                template, theta = fit["template"], np.array(fit["theta"])
+            elif limit:
+                template, theta = compact.template(t["expressions"], limit)
+            else:
+                template, theta = parametrize(t["expressions"])
             feedback = None
             if ctx.feedback_inputs:
                 template, theta, feedback = with_feedback(template, theta, ctx.feedback_inputs)
             fitter = ctx.new_fitter(template, theta)
             run = {"fitter": fitter, "id": ctx.fits, "phases": t["phases"], "pattern": t["pattern"], "score": -np.inf,
-                   "feedback": None if feedback is None else feedback.state()}
+                   "feedback": None if feedback is None else feedback.state(),
+                   "pruned": not (limit and feedback is not None)}  # a compact polish prunes its law halfway
             if feedback is not None:
                 fitter.scale[feedback.slots()] = FEEDBACK_SCALE
             self._attach_feedback(run)
@@ -88,6 +96,18 @@ class PolishPhase:
             return
         h = best.held_out
         h.score = float(selection_score([h.result()], ctx.held_out.kind, c.fall_cost)[0])
+
+    def _prune(self, run: dict) -> None:
+        """``--max-tokens``: keep the feedback terms that fit, by the size of their normalised weights
+        (``compact.prune``); the dropped weights are frozen at 0 effect."""
+        fitter = run["fitter"]
+        feedback = Feedback.from_state(run["feedback"])
+        template, kept, idle = compact.prune(fitter.template, fitter.theta, feedback, self.ctx.config.max_tokens)
+        fitter.template = template
+        fitter.theta[idle] = 0.0
+        fitter.scale[idle] = 0.0
+        run["feedback"], run["pruned"] = kept.state(), True
+        self._attach_feedback(run)
 
     def _attach_feedback(self, run: dict) -> None:
         """Search the run's feedback terms on inputs normalised by the polish's running moments."""
@@ -117,8 +137,10 @@ class PolishPhase:
         moments = self.moments if run.get("feedback") is not None else None
         stats = fitter.step(ctx.fit_score(run["id"], run["phases"], moments))
         self.steps += 1
+        if not run.get("pruned", True) and self.steps >= max(1, a.polish_steps // 2):
+            self._prune(run)
         validated, distance = 0, ""
-        if self.steps % a.validate_every == 0:
+        if self.steps % a.validate_every == 0 and run.get("pruned", True):
             policy = fitter.policy()
             val_score, held_out, confirmed = ctx.held_out.judge_one(policy, run["phases"], ctx.bar())
             run["score"] = max(run["score"], float(val_score))

@@ -54,7 +54,7 @@ class SearchPhase:
         """A fresh generator of ``n`` expressions, its optimiser and its (empty) priority queue."""
         ctx, c = self.ctx, self.ctx.config
         self.generator = PolicyGenerator(ctx.library, n, GeneratorConfig(
-            hidden=c.hidden, cell=c.cell, min_len=c.min_len, max_len=c.max_len, soft_len=c.soft_len,
+            hidden=c.hidden, cell=c.cell, min_len=c.min_len, max_len=c.search_max_len(), soft_len=c.soft_len,
             token_log_prior=input_prior(ctx.library, input_names(ctx.dimx, c.legs), c.input_prior)))
         params = list(self.generator.parameters()) + ([self.phase_logits] if ctx.phases_mode == "learn" else [])
         self.optim = torch.optim.Adam(params, lr=c.lr)
