@@ -33,7 +33,7 @@ def test_experiment_writes_tables_figures_and_skips_finished_cells(tmp_path, cli
         assert title in tables
     assert "(21.4)" in tables and "(193.9)" in tables and "(19.1)" in tables  # the paper beside ours
     assert "| — (22.5) |" in tables  # NN not run at 4 legs: ours "—", the paper's value still shown
-    for name in ("fig4_distance.png", "fig5_train_time.png", "fig6_inference.png", "fig7_learning_curves.png",
+    for name in ("fig4_distance.png", "fig5_train_time.png", "fig6_inference.png", "fig7_learning_curves.png", "fig8_size_distance.png",
                  "fsp-dimx_legs2.gif"):
         assert (out / name).stat().st_size > 1000
     result = out / "fsp-dimx" / "legs2" / "seed0" / "result.json"

@@ -128,7 +128,6 @@ def test_the_evaluator_returns_the_moments_of_every_row_a_policy_read():
 def test_flags_a_method_does_not_use_are_refused_before_any_work_and_hidden_from_its_help(tmp_path, cli):
     for args, why in ((["--method", "dsp", "--polish-steps", "3"], "--polish-steps does not apply to --method dsp"),
                       (["--method", "dsp-dimx", "--audit-episodes", "3"], "--audit-episodes does not apply"),
-                      (["--method", "dsp", "--backend", "ray"], "does not run on --backend ray"),
                       (["--method", "dsp", "--fit", "ars"], "--fit does not apply to --method dsp")):
         out = tmp_path / "x"
         r = cli("train", *args, "--legs", "2", "-o", str(out))

@@ -31,3 +31,22 @@ def test_without_ray_the_error_says_how_to_install_it(tmp_path):
             f"sys.exit(main(['train', *{RUN!r}, '--backend', 'ray', '-o', {str(tmp_path / 'x')!r}]))")
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert r.returncode == 2 and 'pip install "fspgen[ray]"' in r.stderr and "Traceback" not in r.stderr
+
+
+def test_dsp_runs_on_ray_with_its_anchor_sent_to_the_actors(tmp_path, cli):
+    """DSP's anchor network travels to every worker through the backend (``Backend.share``: a pool's workers
+    inherit it, Ray's actors read it from the object store), so dsp-dimx on Ray is dsp-dimx on the pool."""
+    from test_dsp import DSP
+
+    anchor = tmp_path / "anchor"
+    assert cli("train", "--method", "nn-dimx", "--legs", "4", "--timesteps", "1000", "--net", "16",
+               "--validate-every", "1", "--validate-episodes", "1", "-o", str(anchor)).returncode == 0
+    args = ["--method", "dsp-dimx", *[a if a != "1" or i != DSP.index("--workers") + 1 else "2"
+                                     for i, a in enumerate(DSP)], "--anchor", str(anchor), "--seed", "3"]
+    pool, ray = tmp_path / "pool", tmp_path / "ray"
+    assert cli("train", *args, "-o", str(pool)).returncode == 0
+    r = cli("train", *args, "--backend", "ray", "-o", str(ray))
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert _rows(ray) == _rows(pool)
+    a, b = (json.loads((d / "policy.json").read_text()) for d in (pool, ray))
+    assert a["expressions"] == b["expressions"] and a["meta"]["dimensions_fixed"] == 2

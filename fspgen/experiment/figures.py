@@ -1,5 +1,6 @@
 """Figures 4–6 of the paper from an experiment's results (ours solid, the paper's dashed), the learning
-curves of every cell (held-out distance over wall time: what a budget buys), and GIFs."""
+curves of every cell (held-out distance over wall time: what a budget buys), size against distance (fig 8),
+and GIFs."""
 
 from __future__ import annotations
 
@@ -16,6 +17,47 @@ FIGURES = (("fig4_distance.png", "distance_mean", paper.TABLE_I, "distance in 10
 
 
 CURVES = "fig7_learning_curves.png"
+SIZE = "fig8_size_distance.png"
+
+
+def policy_size(result: dict) -> float | None:
+    """A cell's size: tokens of its longest expression (symbolic), or its weights (a network)."""
+    tokens = result.get("tokens")
+    if isinstance(tokens, str):
+        tokens = [int(t) for t in tokens.split("+") if t.strip().isdigit()]
+    if tokens:
+        return float(max(tokens))
+    weights = result.get("weights")
+    return float(weights) if weights not in (None, "") else None
+
+
+def draw_size(points: list[dict], out: Path, name: str = SIZE) -> Path:
+    """Size against distance, one point per cell (``label``, ``legs``, ``size``, ``distance``), each labelled
+    with its leg count: how much controller each metre costs."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    labels = sorted({p["label"] for p in points})
+    colors = _colors(plt, labels)
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for label in labels:
+        mine = [p for p in points if p["label"] == label and p["size"] is not None]
+        ax.scatter([p["size"] for p in mine], [p["distance"] for p in mine], color=colors[label],
+                   label=paper.NAMES.get(label, label))
+        for p in mine:
+            ax.annotate(str(p["legs"]), (p["size"], p["distance"]), fontsize=7, xytext=(3, 3),
+                        textcoords="offset points")
+    ax.set_xscale("log")
+    ax.set_xlabel("size: tokens of the longest expression (networks: weights)")
+    ax.set_ylabel("distance in 1000 steps (m)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(out / name, dpi=110)
+    plt.close(fig)
+    return out / name
 
 
 def _colors(plt, methods: list[str]) -> dict:
@@ -88,7 +130,9 @@ def draw(results: list[dict], out: Path) -> list[Path]:
         fig.savefig(out / name, dpi=110)
         plt.close(fig)
         paths.append(out / name)
-    return paths + [draw_curves(results, out, out)]
+    sizes = [{"label": r["method"], "legs": r["legs"], "size": policy_size(r), "distance": r["distance_mean"]}
+             for r in results]
+    return paths + [draw_curves(results, out, out), draw_size(sizes, out)]
 
 
 def gifs(results: list[dict], root: Path, out: Path, steps: int = 200) -> list[Path]:

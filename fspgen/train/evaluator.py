@@ -62,7 +62,16 @@ class Result:
 
 _ENVS: dict[EnvSpec, MultiLegWalker] = {}
 ANCHORS: dict[str, object] = {}
-"""DSP's anchor networks (NNPolicy) by key, registered before the worker pool forks (workers inherit it)."""
+"""DSP's anchor networks (NNPolicy) by key, in every worker: ``Backend.share`` puts them there (a pool's
+workers inherit them at fork, a Ray actor reads them from the object store); a task names its anchor by key."""
+
+
+def share_anchor(key: str, text: str) -> None:
+    """Register the network in ``text`` (an NN policy file's JSON) as anchor ``key`` in this process."""
+    from ..nn_policy import NNPolicy
+    from ..reading import parse_json
+
+    ANCHORS[key] = NNPolicy.from_dict(parse_json(text, key))
 MATH_ROWS = 16
 
 
@@ -139,6 +148,7 @@ def _anchored(fn, anchor, slots: list[int], dimx: DimX | None):
 
 class Backend(Protocol):
     def map(self, tasks: Sequence[Task]) -> list[Result]: ...
+    def share(self, key: str, text: str) -> None: ...  # an anchor network every worker's tasks may name
     def close(self) -> None: ...
 
 
@@ -147,6 +157,9 @@ class InlineBackend:
 
     def map(self, tasks: Sequence[Task]) -> list[Result]:
         return [run_task(t) for t in tasks]
+
+    def share(self, key: str, text: str) -> None:
+        share_anchor(key, text)
 
     def close(self) -> None:
         pass
@@ -162,15 +175,23 @@ class ProcessBackend:
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
-        self._pool = mp.get_context("fork").Pool(workers, initializer=_worker_signals)
+        self._pool = None  # forked at the first map, so that the workers inherit every shared anchor
 
     def map(self, tasks: Sequence[Task]) -> list[Result]:
+        if self._pool is None:
+            self._pool = mp.get_context("fork").Pool(self.workers, initializer=_worker_signals)
         chunk = max(1, len(tasks) // (self.workers * 8))
         return self._pool.map(run_task, tasks, chunksize=chunk)
 
+    def share(self, key: str, text: str) -> None:
+        share_anchor(key, text)
+        self.close()  # workers forked before it lack it; the next map forks new ones
+
     def close(self) -> None:
-        self._pool.terminate()
-        self._pool.join()
+        if self._pool is not None:
+            self._pool.terminate()
+            self._pool.join()
+            self._pool = None
 
 
 BACKENDS = ("pool", "ray")

@@ -12,7 +12,7 @@ from collections.abc import Sequence
 from functools import lru_cache
 
 from ..errors import FspgenError
-from .evaluator import Result, Task, run_task
+from .evaluator import Result, Task, run_task, share_anchor
 
 
 def _ray():
@@ -33,6 +33,10 @@ def _actor_class():
             return [run_task(t) for t in tasks]
 
         def ping(self) -> bool:
+            return True
+
+        def share(self, key: str, text: str) -> bool:
+            share_anchor(key, text)
             return True
 
     return EvalActor
@@ -73,6 +77,12 @@ class RayBackend:
         chunks = [tasks[k:k + size] for k in range(0, len(tasks), size)]
         futures = [self.actors[i % self.workers].run.remote(chunk) for i, chunk in enumerate(chunks)]
         return [r for part in ray.get(futures) for r in part]
+
+    def share(self, key: str, text: str) -> None:
+        """The anchor goes into the object store once; every actor reads it from there."""
+        ray = _ray()
+        ref = ray.put(text)
+        ray.get([a.share.remote(key, ref) for a in self.actors])
 
     def close(self) -> None:
         ray = _ray()

@@ -7,7 +7,6 @@ from typing import Any
 
 from ...spec import LEG_ACT_DIM, act_dim
 from ..budgets import for_legs
-from ...errors import FspgenError
 from ..config import at_least, option
 from ..fsp.config import FSP_BUDGETS, FSPConfig
 from ..nn.config import parse_widths
@@ -42,7 +41,4 @@ class DSPConfig(FSPConfig):
     def check(self) -> None:
         super().check()
         at_least(self, 1, "anchor_timesteps")
-        if self.backend == "ray":  # before the anchor trains: its network lives in the local workers
-            raise FspgenError(f"--method {self.method} does not run on --backend ray (the anchor network lives in "
-                              "the local process pool's workers); use --backend pool")
         parse_widths(self.anchor_net, "--anchor-net")

@@ -12,6 +12,7 @@ DSP as published.
 
 from __future__ import annotations
 
+import json
 from dataclasses import asdict
 from pathlib import Path
 
@@ -23,7 +24,6 @@ from ...spec import LEG_ACT_DIM, act_dim
 from ...symbolic.program import canonical_tokens
 from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
 from ..backends import make_backend
-from ..evaluator import ANCHORS
 from ..fsp.checkpoint import CHECKPOINT_VERSION, upgrade
 from ..fsp.records import METRICS
 from ..fsp.search import SearchPhase
@@ -87,14 +87,14 @@ class DSPTrainer(ContextIteration, Trainer):
     # -- the run loop's hooks ---------------------------------------------------------------------
     def start(self) -> None:
         self.anchor = self._anchor()
-        key = str(self.dir.resolve())
-        ANCHORS[key] = self.anchor            # before the pool forks: the workers inherit it
+        key = f"{self.dir.resolve()}#{self.anchor.digest()[:16]}"
         for ev in self._evaluators():
             ev.anchor = key
         self._set_prefix()
         c = self.config
-        self.ctx.backend = self.search.evaluator.backend = self.ctx.held_out.backend = \
-            make_backend(c.workers, c.backend, c.address or None)
+        backend = make_backend(c.workers, c.backend, c.address or None)
+        backend.share(key, json.dumps(self.anchor.to_dict()))  # the anchor travels to every worker, local or not
+        self.ctx.backend = self.search.evaluator.backend = self.ctx.held_out.backend = backend
 
     def close(self) -> None:
         self.search.evaluator.backend.close()
