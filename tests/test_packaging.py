@@ -46,8 +46,8 @@ def installed(tmp_path_factory):
 
 def test_wheel_holds_the_templates(installed):
     _, _, site = installed
-    assert (site / "fspgen/export/targets/c/templates/policy.c.j2").is_file()
-    assert (site / "fspgen/harness/mcu/templates/cortex-m/startup.c").is_file()
+    assert (site / "fspgen/templates/c/policy.c.j2").is_file()   # the top-level templates/, mapped in
+    assert (site / "fspgen/templates/mcu/cortex-m/startup.c").is_file()
 
 
 def test_installed_wheel_trains_exports_verifies_and_builds(installed):

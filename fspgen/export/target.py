@@ -4,7 +4,7 @@ how to build, load and time what it wrote.
 ``render`` (``export/emit.py``) does the language-neutral work once: lowering, the split into
 per-step and per-leg lines, the helper list, the common template context. A target supplies only
 what differs between languages, as methods of one ``ExportTarget`` subclass in
-``export/targets/<name>/__init__.py`` beside its ``templates/`` folder (m2cgen's shape: one
+``export/targets/<name>/__init__.py`` with its templates in ``templates/<name>/`` (m2cgen's shape: one
 interpreter per language over a shared AST). The harness never asks which language it holds:
 ``verify`` loads every target's output with ``load``, ``bench`` times it with ``time_per_step``.
 """

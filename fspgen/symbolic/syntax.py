@@ -103,7 +103,7 @@ C99 = Syntax(
     select_fmt="(({c}) ? ({a}) : {b})",
     number=float32_literal,
 )
-"""C99 float32. The f32_* math wrappers are defined in the generated file (export/targets/c/templates/policy.c.j2):
+"""C99 float32. The f32_* math wrappers are defined in the generated file (templates/c/policy.c.j2):
 sinf & co. everywhere, explicit casts on avr-libc where the *f names are macros for double functions."""
 
 C_MATH_FUNCTIONS = ("sin", "cos", "exp", "log", "abs")

@@ -1,7 +1,8 @@
 """The registry of export targets: ``--lang`` name -> the module that defines its ``TARGET``.
 
 A new language is a folder ``export/targets/<name>/`` (``__init__.py`` with an ``ExportTarget``
-subclass instance named ``TARGET``, and its ``templates/``) plus one line here. The CLI's
+subclass instance named ``TARGET``), its templates in ``templates/<name>/`` at the top of the repository,
+plus one line here. The CLI's
 ``--lang`` choices, ``fspgen verify``, ``fspgen bench`` and the shipped exports all iterate
 over this table, so nothing else changes. Modules are imported on first use, so listing the
 names costs nothing (``fspgen --help`` does not import jinja2 or sympy).

@@ -10,6 +10,7 @@ import numpy as np
 
 from ... import __version__
 from ...errors import FspgenError
+from ...resources import templates
 from ...export import render
 from ...export.lowering import Lowered, lower
 from ...export import targets as export_targets
@@ -21,7 +22,7 @@ from ..recording import OPEN_LOOP_TOLERANCE, PREFIX, T_MAX, record
 from ..toolchain import STRICT_FLAGS, require, run
 from .targets import RUN_TIMEOUT_S, STACK_RESERVE, Target, target
 
-MCU_DIR = Path(__file__).parent / "templates"
+MCU_DIR = templates("mcu")
 
 
 def _io_bytes(policy: Policy) -> int:

@@ -1,7 +1,7 @@
 """The microcontrollers ``fspgen mcu`` can build for: one ``Target`` record per part.
 
 A new part of an existing family (Cortex-M, AVR) is one entry here; a new family adds a
-``templates/<family>/`` folder with its Makefile, start-up and console. Importing this module
+``templates/mcu/<family>/`` folder with its Makefile, start-up and console. Importing this module
 costs nothing (the CLI lists the names for ``--target``).
 """
 

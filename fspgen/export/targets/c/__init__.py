@@ -17,6 +17,7 @@ import numpy as np
 from .... import spec
 
 from ....errors import FspgenError
+from ....resources import templates
 from ....harness.toolchain import STRICT_FLAGS, HostController, build_shared, require, run
 from ....symbolic.syntax import C99
 from ...target import Controller, ExportTarget, Layout
@@ -45,7 +46,7 @@ class CTarget(ExportTarget):
     description = "C99 float32 (gcc, arm-none-eabi-gcc, avr-gcc)"
     syntax = C99
     files = (("policy.h.j2", ".h"), ("policy.c.j2", ".c"))
-    template_dir = Path(__file__).parent / "templates"
+    template_dir = templates("c")
     bench_label = "C (gcc -O2)"
     bench_key = "c_host_O2"
     maths = ("libm", "fast", "simd")

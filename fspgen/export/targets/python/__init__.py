@@ -15,6 +15,7 @@ from pathlib import Path
 import numpy as np
 
 from ....errors import FspgenError
+from ....resources import templates
 from ....symbolic.syntax import MATH, MATH_PRELUDE
 from ...target import Controller, ExportTarget
 
@@ -32,7 +33,7 @@ class PythonTarget(ExportTarget):
     description = "Python 3, standard library only"
     syntax = MATH
     files = (("policy.py.j2", ".py"),)
-    template_dir = Path(__file__).parent / "templates"
+    template_dir = templates("python")
     bench_label = "Python export"
     bench_key = "python_export"
 
