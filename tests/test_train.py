@@ -169,14 +169,15 @@ def test_work_budget_search_then_polish_then_audit(tmp_path, cli):
 
 
 def test_a_time_budget_is_a_cap_that_says_it_cut_the_run(tmp_path, cli):
-    """A run of 1000 iterations under a 0.05-minute cap: no iteration starts past the cap (it is honoured within
-    one iteration), and the summary and meta.timing say where it was cut."""
+    """A run of 1000 iterations under a 0.05-minute cap: no iteration starts that the last one's duration says
+    would end past the cap (it is honoured within one iteration), and the summary and meta.timing say where."""
     out = tmp_path / "run"
     r = cli("train", *TINY, "--iterations", "1000", "--time-budget", "0.05", "-o", str(out))
     assert r.returncode == 0, r.stderr
     rows = list(csv.DictReader((out / "metrics.csv").open()))
-    starts = [float(x["wall_seconds"]) - float(x["seconds"]) for x in rows]
-    assert all(s < 0.05 * 60 for s in starts) and float(rows[-1]["wall_seconds"]) >= 0.05 * 60
+    ends, took = [float(x["wall_seconds"]) for x in rows], [float(x["seconds"]) for x in rows]
+    assert all(end - t + before <= 0.05 * 60 for end, t, before in zip(ends[1:], took[1:], took))  # forecast held
+    assert ends[-1] + took[-1] > 0.05 * 60  # it stopped because the next would have crossed
     cut = f"cut by the time budget of 0.05 min after {len(rows)} of 1000 search iterations"
     assert cut in r.stdout
     meta = Policy.load(out / "policy.json").meta

@@ -52,6 +52,7 @@ class Trainer(ABC):
         self.config = config
         self.dir = Path(config.output)
         self.wall = 0.0
+        self.last_seconds = 0.0    # the last iteration's duration: the cap's forecast of the next
         self.walked_at = None
         self.walked_at_steps = None
         self.work_steps = 0
@@ -103,9 +104,10 @@ class Trainer(ABC):
         return f"{self.iteration} iterations"
 
     def out_of_time(self) -> bool:
-        """Whether the time budget (a cap; none by default) is spent."""
+        """Whether the time budget (a cap; none by default) is spent, or would be by the next iteration if it
+        takes as long as the last one did: a run never starts an iteration it expects to end past the cap."""
         cap = self.config.time_budget
-        return cap is not None and self.wall >= cap * 60
+        return cap is not None and self.wall + self.last_seconds > cap * 60
 
     def timing_meta(self) -> dict[str, Any]:
         """policy.json's ``meta.timing``: what the clock says of this run, and nothing else does."""
@@ -251,6 +253,7 @@ def _open(trainer: Trainer, out: Path) -> None:
 def _record(trainer: Trainer, row: dict[str, Any], out: Path, walk: float, bar: tqdm) -> None:
     """Count a finished iteration's row into the run and write it to metrics.csv."""
     trainer.wall += row["seconds"]
+    trainer.last_seconds = float(row["seconds"])
     trainer.work_steps += int(row.get("env_steps", 0) or 0)
     row["wall_seconds"] = trainer.wall
     held_out = row.get("best_validation_distance", "")

@@ -54,8 +54,9 @@ class TrainConfig:
     seed: int = option(0, "random seed of the run", fixed=True)
     time_budget: float | None = option(None, "a cap on the run's wall time in minutes (default: none). The run's "
                                        "size is its work budget (iterations, steps), so that it finds the same "
-                                       "policy on any machine; the cap ends it after the iteration that crosses "
-                                       "the cap, and the summary and policy.json's meta say it was cut",
+                                       "policy on any machine; the cap ends it before an iteration that would "
+                                       "end past it (forecast from the last one: the cap holds within one "
+                                       "iteration's duration), and the summary and policy.json's meta say it was cut",
                                        metavar="MINUTES")
     workers: int = option(0, "evaluator processes, or Ray actors with --backend ray (0: one per core)")
     backend: str = option("pool", "where policies are evaluated: pool (local processes) or ray (a Ray cluster; "
