@@ -87,3 +87,23 @@ def test_malformed_nn_files_get_one_line(trained, cli, tmp_path):
     big.save(tmp_path / "big.json")
     r = cli("mcu", str(tmp_path / "big.json"), "--target", "atmega328p", "-o", str(tmp_path / "y"))
     assert r.returncode == 2 and "B of flash" in r.stderr and r.stderr.count("\n") == 1, r.stderr
+
+
+def test_td3_defaults_are_rl_zoo_s_own_bipedalwalker_settings():
+    """The one pinned table (``RL_ZOO_TD3``) equals rl_zoo3's hyperparams/td3.yml entry for BipedalWalker-v3, and
+    every default of --method nn comes from it."""
+    import re
+    from importlib.resources import files
+
+    import yaml
+
+    from fspgen.train import config_from_argv
+    from fspgen.train.nn.config import RL_ZOO_TD3
+
+    zoo = yaml.safe_load(files("rl_zoo3").joinpath("hyperparams", "td3.yml").read_text())["BipedalWalker-v3"]
+    arch = [int(w) for w in re.search(r"net_arch=\[([\d, ]+)\]", zoo.pop("policy_kwargs")).group(1).split(",")]
+    assert zoo.pop("policy") == "MlpPolicy"
+    assert {**zoo, "n_timesteps": int(zoo["n_timesteps"]), "net_arch": arch} == RL_ZOO_TD3
+    c = config_from_argv(["--method", "nn", "--legs", "2", "--budget", "paper"]).resolved()
+    assert (c.timesteps, c.gamma, c.buffer_size, c.learning_starts, c.action_noise, c.train_freq, c.gradient_steps,
+            c.learning_rate, c.widths()) == (1_000_000, 0.98, 200_000, 10_000, 0.1, 1, 1, 1e-3, [400, 300])

@@ -3,12 +3,12 @@
 (``fspgen/nn_policy.py``) that eval, bench, verify, export and mcu accept."""
 
 from ..registry import MethodInfo
-from .config import NNConfig
+from .config import RL_ZOO_TD3, NNConfig
 
 _TRAINER = "fspgen.train.nn.trainer:NNTrainer"
 BUDGETS = {"demo": {"timesteps": 5000, "validate_episodes": 2}, "smoke": {"timesteps": 3000, "validate_every": 1000,
                                                                       "validate_episodes": 2},
-           "default": {}, "paper": {"timesteps": 1000000}}
+           "default": {}, "paper": {"timesteps": RL_ZOO_TD3["n_timesteps"]}}
 METHODS = {
     "nn": MethodInfo("nn", "TD3 (SB3, rl-zoo's BipedalWalker-v3 settings) on the global observation", NNConfig,
                      _TRAINER, {"dimx": False}, BUDGETS),

@@ -9,6 +9,13 @@ from ..config import TrainConfig, at_least, option
 from ..options import HeldOutConfig, WalkerConfig
 
 
+RL_ZOO_TD3: dict = {"n_timesteps": 1_000_000, "gamma": 0.98, "buffer_size": 200_000, "learning_starts": 10_000,
+                    "noise_type": "normal", "noise_std": 0.1, "gradient_steps": 1, "train_freq": 1,
+                    "learning_rate": 1e-3, "net_arch": [400, 300]}
+"""rl-zoo's TD3 hyper-parameters for BipedalWalker-v3, in rl-zoo's own names: the one table the defaults below
+come from, pinned here (rl_zoo3 is not a dependency) and compared with ``rl_zoo3/hyperparams/td3.yml`` by
+``tests/test_nn.py``. SB3's TD3 batch size (256) is rl-zoo's too: its entry names none."""
+
 DEFAULT_TIMESTEPS = 75_000
 """What the former 20-minute wall-clock default did on a 2-core x86-64 VM (SB3's TD3 at ~64 steps per second
 after learning starts, one thread: bench/td3_speed.py). A first look, not a baseline: TD3 walks after a few
@@ -24,15 +31,17 @@ class NNConfig(WalkerConfig, HeldOutConfig, TrainConfig):
 
     dimx: bool = option(True, "one actor shared by every leg (set by --method)", cli=False, fixed=True)
     timesteps: int = option(DEFAULT_TIMESTEPS, "environment steps to train for (rl-zoo: 1M, --budget paper)")
-    net: str = option("400,300", "hidden layer widths of actor and critic", fixed=True)
-    learning_rate: float = option(1e-3, "Adam learning rate (actor and critic)", fixed=True)
-    gamma: float = option(0.98, "discount", fixed=True)
-    buffer_size: int = option(200000, "replay buffer transitions", fixed=True)
-    learning_starts: int = option(10000, "random-action steps before the first update", fixed=True)
-    action_noise: float = option(0.1, "std of the Gaussian exploration noise", fixed=True)
+    net: str = option(",".join(map(str, RL_ZOO_TD3["net_arch"])), "hidden layer widths of actor and critic",
+                      fixed=True)
+    learning_rate: float = option(RL_ZOO_TD3["learning_rate"], "Adam learning rate (actor and critic)", fixed=True)
+    gamma: float = option(RL_ZOO_TD3["gamma"], "discount", fixed=True)
+    buffer_size: int = option(RL_ZOO_TD3["buffer_size"], "replay buffer transitions", fixed=True)
+    learning_starts: int = option(RL_ZOO_TD3["learning_starts"], "random-action steps before the first update",
+                                  fixed=True)
+    action_noise: float = option(RL_ZOO_TD3["noise_std"], "std of the Gaussian exploration noise", fixed=True)
     nn_batch_size: int = option(256, "minibatch of each gradient step", fixed=True)
-    train_freq: int = option(1, "environment steps between updates", fixed=True)
-    gradient_steps: int = option(1, "gradient steps per update", fixed=True)
+    train_freq: int = option(RL_ZOO_TD3["train_freq"], "environment steps between updates", fixed=True)
+    gradient_steps: int = option(RL_ZOO_TD3["gradient_steps"], "gradient steps per update", fixed=True)
     chunk: int = option(1000, "environment steps per metrics row and checkpoint", fixed=True)
     validate_every: int = option(5, "validate the actor on held-out episodes every this many chunks", fixed=True)
 
