@@ -24,6 +24,8 @@ import numpy as np
 from fspgen.spec import EVAL_SEED
 
 SOLVED = 300.0
+STOCK_HELP = ("gymnasium's `BipedalWalker-v3` (its return with the torque charge, 1600 steps; "
+              "`python bench/stock_bipedal.py EXPORT_DIR`, 100 episodes from seed 1000)")
 
 
 def load_controller(folder: Path):
@@ -60,20 +62,33 @@ def main() -> None:
     args = ap.parse_args()
     if args.episodes < 1:
         raise SystemExit("--episodes must be at least 1")
-    controller = load_controller(args.export_dir)
-    env = gym.make("BipedalWalker-v3")
-    rows = [episode(env, controller, args.seed + k) for k in range(args.episodes)]
-    returns = np.array([r[0] for r in rows])
-    falls = sum(r[1] for r in rows)
-    finished = [r[3] for r in rows if r[2]]
+    m = measure(args.export_dir, args.episodes, args.seed)
     print(f"{args.export_dir} on BipedalWalker-v3, {args.episodes} episodes from seed {args.seed}:")
-    print(f"  return {returns.mean():.1f} ± {returns.std():.1f} (solved: mean >= {SOLVED:g}; "
-          f"{'solved' if returns.mean() >= SOLVED else 'not solved'})")
-    print(f"  falls {falls}/{args.episodes}; finished {len(finished)}/{args.episodes}"
-          + (f" in {np.mean(finished):.0f} steps on average" if finished else "")
-          + f"; mean episode {np.mean([r[3] for r in rows]):.0f} steps")
-    if not math.isfinite(returns.mean()):
+    print(f"  {summary(m)}")
+    if not math.isfinite(m["return_mean"]):
         sys.exit(1)
+
+
+def measure(export_dir: Path, episodes: int = 100, seed: int = EVAL_SEED) -> dict:
+    """The benchmark's figures of the Python export in ``export_dir``: return, falls, finishes, steps."""
+    controller = load_controller(export_dir)
+    env = gym.make("BipedalWalker-v3")
+    rows = [episode(env, controller, seed + k) for k in range(episodes)]
+    returns = np.array([r[0] for r in rows])
+    finished = [r[3] for r in rows if r[2]]
+    return {"episodes": episodes, "return_mean": float(returns.mean()), "return_std": float(returns.std()),
+            "falls": int(sum(r[1] for r in rows)), "finished": len(finished),
+            "finish_steps": float(np.mean(finished)) if finished else None,
+            "mean_steps": float(np.mean([r[3] for r in rows]))}
+
+
+def summary(m: dict) -> str:
+    """One line: return (and whether that solves it), falls, finishes."""
+    verdict = "solved" if m["return_mean"] >= SOLVED else "not solved"
+    return (f"return {m['return_mean']:.1f} ± {m['return_std']:.1f} (solved: mean >= {SOLVED:g}; {verdict}); "
+            f"falls {m['falls']}/{m['episodes']}; finished {m['finished']}/{m['episodes']}"
+            + (f" in {m['finish_steps']:.0f} steps on average" if m["finish_steps"] else "")
+            + f"; mean episode {m['mean_steps']:.0f} steps")
 
 
 if __name__ == "__main__":

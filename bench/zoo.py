@@ -57,7 +57,17 @@ def verify(policy_path: Path, legs: int) -> dict:
     return json.loads(r.stdout)
 
 
-def readme(legs: int, cell: dict, report: dict, policy: Policy, machine: str) -> str:
+STOCK_EPISODES = 100
+
+
+def stock_line(folder: Path) -> str:
+    """The 2-leg entry's row for gymnasium's own BipedalWalker-v3 (``bench/stock_bipedal.py``)."""
+    from stock_bipedal import STOCK_HELP, measure, summary
+
+    return f"| {STOCK_HELP} | {summary(measure(folder, STOCK_EPISODES))} |\n"
+
+
+def readme(legs: int, cell: dict, report: dict, policy: Policy, machine: str, stock: str = "") -> str:
     checks = report["checks"]
     chip = avr_target(legs)
     avr = checks.get(f"mcu:{chip}", {}).get("on_target")
@@ -86,7 +96,7 @@ Trained on this project's 2-core development machine ({machine}) by:
 | paper, Table I | {TABLE_I_FSP_DIMX[legs]} m |
 | `fspgen verify` | {'PASS' if report['pass'] else 'FAIL'} ({', '.join(sorted(checks))}) |
 | AVR | {avr_line} |
-
+{stock}
 Files: `policy.json` (the trained policy), `fsp_policy.h` / `fsp_policy.c` (C99 float32,
 `fspgen export --lang c policy.json`), `fsp_policy.py` (stdlib Python,
 `fspgen export --lang python policy.json`).
@@ -148,7 +158,8 @@ def main() -> None:
         if ev.returncode != 0:
             raise SystemExit(f"eval failed for {legs} legs: {ev.stderr.strip()}")
         cell = cell | json.loads(ev.stdout)
-        (folder / "README.md").write_text(readme(legs, cell, report, policy, args.machine))
+        stock = stock_line(folder) if legs == 2 else ""
+        (folder / "README.md").write_text(readme(legs, cell, report, policy, args.machine, stock))
         print(f"{legs} legs: seed {cell['seed']}, {cell['distance_mean']:.2f} m, falls {cell['falls']}, "
               f"verify {'PASS' if report['pass'] else 'FAIL'} -> {folder.relative_to(ROOT)}")
 
