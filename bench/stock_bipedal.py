@@ -40,18 +40,24 @@ def load_controller(folder: Path):
     return module
 
 
-def episode(env, controller, seed: int) -> tuple[float, bool, bool, int]:
-    """(return, fell, finished, steps) of one episode."""
+TORQUE_CHARGE = 0.00035 * 80.0
+"""BipedalWalker-v3's charge per unit of |action| per motor per step (0.00035 * MOTORS_TORQUE)."""
+
+
+def episode(env, controller, seed: int) -> tuple[float, bool, bool, int, float, float]:
+    """(return, fell, finished, steps, mean |action|, fraction of saturated actions) of one episode."""
     obs, _ = env.reset(seed=seed)
-    total, steps = 0.0, 0
+    total, steps, effort, saturated = 0.0, 0, 0.0, 0
     while True:
         action = np.asarray(controller.step(steps, [0.0, *map(float, obs)]), dtype=np.float32)
+        effort += float(np.abs(action).mean())
+        saturated += int(np.sum(np.abs(action) >= 0.99))
         obs, reward, terminated, truncated, _ = env.step(action)
         total += float(reward)
         steps += 1
         if terminated or truncated:
             fell = terminated and reward == -100.0
-            return total, fell, terminated and not fell, steps
+            return total, fell, terminated and not fell, steps, effort / steps, saturated / (4 * steps)
 
 
 def main() -> None:
@@ -79,7 +85,9 @@ def measure(export_dir: Path, episodes: int = 100, seed: int = EVAL_SEED) -> dic
     return {"episodes": episodes, "return_mean": float(returns.mean()), "return_std": float(returns.std()),
             "falls": int(sum(r[1] for r in rows)), "finished": len(finished),
             "finish_steps": float(np.mean(finished)) if finished else None,
-            "mean_steps": float(np.mean([r[3] for r in rows]))}
+            "mean_steps": float(np.mean([r[3] for r in rows])), "effort": float(np.mean([r[4] for r in rows])),
+            "saturated": float(np.mean([r[5] for r in rows])),
+            "torque_charge": float(np.mean([TORQUE_CHARGE * 4 * r[4] * r[3] for r in rows]))}
 
 
 def summary(m: dict) -> str:
@@ -88,7 +96,8 @@ def summary(m: dict) -> str:
     return (f"return {m['return_mean']:.1f} ± {m['return_std']:.1f} (solved: mean >= {SOLVED:g}; {verdict}); "
             f"falls {m['falls']}/{m['episodes']}; finished {m['finished']}/{m['episodes']}"
             + (f" in {m['finish_steps']:.0f} steps on average" if m["finish_steps"] else "")
-            + f"; mean episode {m['mean_steps']:.0f} steps")
+            + f"; mean episode {m['mean_steps']:.0f} steps; mean |action| {m['effort']:.2f}, "
+            f"{m['saturated']:.0%} of actions saturated, torque charge {m['torque_charge']:.0f} an episode")
 
 
 if __name__ == "__main__":

@@ -1,0 +1,25 @@
+"""The bench scripts the README names run and print what they claim (their figures are measured elsewhere)."""
+
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _bench(*args):
+    r = subprocess.run([sys.executable, *args], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr[-2000:]
+    return r.stdout
+
+
+def test_stock_bipedal_scores_an_export_on_gymnasium_s_own_walker():
+    out = _bench("bench/stock_bipedal.py", "exports/fsp-dimx-legs2", "--episodes", "1")
+    assert "on BipedalWalker-v3, 1 episodes from seed 1000" in out
+    assert "falls" in out and "of actions saturated" in out and "torque charge" in out
+
+
+def test_zoo_size_draws_figure_8_from_the_shipped_zoo(tmp_path):
+    out = _bench("bench/zoo_size.py", "--out", str(tmp_path))
+    assert "| fsp-dimx-legs2 | 2 | 96+95 |" in out
+    assert (tmp_path / "fig8_size_distance.png").stat().st_size > 1000
