@@ -54,6 +54,8 @@ class Policy(PolicyFile):
         self.expressions = [list(e) for e in self.program.expressions]
         self._dimx = DimX(self.legs, self.period, self.phases) if self.dimx else None
         self._vector = compile_program(self.program, "numpy")
+        # a global policy reads one row a step: scalar Python beats numpy's per-call overhead ~50x at 64 outputs
+        self._row = None if self.dimx else compile_program(self.program, "math")
 
     # -- shape ------------------------------------------------------------------------------------
     # -- behaviour --------------------------------------------------------------------------------
@@ -63,7 +65,7 @@ class Policy(PolicyFile):
         if obs.shape != (self.obs_dim,):
             raise FspgenError(f"observation must have shape ({self.obs_dim},), got {obs.shape}")
         if self._dimx is None:
-            return self._vector(obs[None, :])[0]
+            return np.array(self._row(obs.tolist()), dtype=np.float64)
         return DimX.global_action(self._vector(self._dimx.leg_obs(obs, t)))
 
     # -- policy.json ------------------------------------------------------------------------------

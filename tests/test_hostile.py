@@ -529,3 +529,25 @@ def test_an_action_that_overflows_float32_saturates_like_the_reference(math, tmp
         ref = policy.act(obs, k)
         np.testing.assert_allclose(py(obs, k), ref, atol=1e-9)
         np.testing.assert_allclose(c(obs, k), ref, atol=2e-4, err_msg=str(obs[:4]))
+
+
+def test_a_large_global_policy_exports_without_the_full_rewrite(tmp_path, cli):
+    """A legal global policy of 128 expressions (64 legs, ~3,800 tokens) is folded but not simplified (its size is
+    past SIMPLIFY_POLICY_OPS), so export and verify do not take minutes (128 legs: 7,700 tokens); it says so."""
+    import numpy as np
+
+    from fspgen.spec import act_dim, obs_dim
+
+    rng = np.random.default_rng(0)
+    exprs = []
+    for _ in range(act_dim(64)):
+        e = []
+        for k in range(8):
+            e += ["add", "mul", f"{rng.normal():.4f}", f"s{rng.integers(obs_dim(64))}"] if k < 7 else \
+                ["sin", f"s{rng.integers(obs_dim(64))}"]
+        exprs.append(e)
+    Policy(legs=64, expressions=exprs, dimx=False).save(tmp_path / "big.json")
+    t0 = time.perf_counter()
+    assert cli("export", "--lang", "python", str(tmp_path / "big.json"), "-o", str(tmp_path / "py")).returncode == 0
+    assert time.perf_counter() - t0 < 120
+    assert "folded (factor_terms, expand) but not simplified" in (tmp_path / "py" / "fsp_policy.py").read_text()

@@ -70,7 +70,9 @@ def _file_context(policy: Policy, target: ExportTarget, prefix: str, source: str
         "raw_equations": low.raw_equations, "simplified_equations": low.simplified_equations,
         "tokens_before": low.tokens_before, "tokens_after": low.tokens_after,
         "notes": [f"a{', a'.join(map(str, low.by_terms))}: simplified one additive term at a time (the whole is "
-                  "past the rewrite's size bound, fspgen/symbolic/sympy_bridge.py)"] if low.by_terms else [],
+                  "past the rewrite's size bound, fspgen/symbolic/sympy_bridge.py)"] if low.by_terms else []
+                 + ([] if low.rewritten else ["folded (factor_terms, expand) but not simplified: the policy is past "
+                                              "the rewrite's size bound, SIMPLIFY_POLICY_OPS in fspgen/symbolic/sympy_bridge.py"]),
         "helpers": _helpers(target, prefix),
     }
 

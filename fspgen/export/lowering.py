@@ -42,6 +42,7 @@ class Lowered:
     digest: str
     by_terms: list[int]                       # outputs too large to simplify whole: simplified term by term
     phase: list[tuple[sp.Symbol, sp.Expr]] = field(default_factory=list)  # per distinct phase (hoist_phases)
+    rewritten: bool = True                    # False: past SIMPLIFY_POLICY_OPS, folded but not simplified
 
 
 def policy_digest(policy: Policy) -> str:
@@ -70,7 +71,7 @@ def lower(policy: Policy) -> Lowered:
         policy=policy, inputs=used, shared=shared, local=local, outputs=list(reduced),
         raw_equations=policy.program.infix(), simplified_equations=[sp.sstr(e) for e in simp.simplified],
         tokens_before=simp.tokens_before, tokens_after=simp.tokens_after, digest=policy_digest(policy),
-        by_terms=[j for j, partial in enumerate(simp.by_terms) if partial])
+        by_terms=[j for j, partial in enumerate(simp.by_terms) if partial], rewritten=simp.rewritten)
 
 
 

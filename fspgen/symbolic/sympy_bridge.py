@@ -124,6 +124,11 @@ def count_tokens(expr: sp.Expr) -> int:
 SIMPLIFY_MAX_OPS = 32
 """sympy's ``simplify`` runs on an expression (or, past this, on each additive term) of at most 32 operations
 (``sympy.count_ops``) ..."""
+SIMPLIFY_POLICY_OPS = 512
+"""A policy of more operations than this in all (a global 128-leg law of 256 expressions: ~4,000; any Dim-X policy
+of the zoo: under 120) gets the cheap
+candidates only (``factor_terms``, ``expand``), no ``simplify``: at ~0.8 s an expression the rewrite of 256 would
+take minutes, and a big linear law has little to fold. Counted, not timed, so the result is the same everywhere."""
 SIMPLIFY_MAX_NESTING = 10
 """... and at most 10 nested function calls: ``simplify`` of 14 nested sin/exp takes a second, each 4 more
 levels about 15 times longer. The bounds are sizes, not seconds, so one policy.json gives the same export on
@@ -142,6 +147,7 @@ class Simplified:
     tokens_before: list[int]
     tokens_after: list[int]
     by_terms: list[bool]     # past the size bound as a whole: simplified one additive term at a time
+    rewritten: bool = True   # False: the policy is past SIMPLIFY_POLICY_OPS, only the cheap candidates were tried
 
 
 def _nesting(expr: sp.Expr) -> int:
@@ -178,7 +184,7 @@ def _try(rewrite, expr: sp.Expr) -> sp.Expr | None:
         return None
 
 
-def _simplify_one(expr: sp.Expr) -> tuple[sp.Expr, bool]:
+def _simplify_one(expr: sp.Expr, rewrite: bool = True) -> tuple[sp.Expr, bool]:
     """(the smallest candidate, whether ``simplify`` ran term by term). Candidates: the expression, its
     ``factor_terms``, its ``expand`` (within ``EXPAND_MAX_TERMS``), and ``simplify`` of the whole (within the
     size bounds) or else of each additive term of the expanded form that is within them; the first smallest
@@ -187,7 +193,9 @@ def _simplify_one(expr: sp.Expr) -> tuple[sp.Expr, bool]:
     expanded = _try(sp.expand, expr) if _expanded_terms(expr) <= EXPAND_MAX_TERMS else None
     candidates.append(expanded)
     by_terms = not _affordable(expr)
-    if not by_terms:
+    if not rewrite:
+        pass
+    elif not by_terms:
         candidates.append(_try(lambda e: sp.simplify(e, ratio=1.0), expr))
     else:
         terms = sp.Add.make_args(expanded if expanded is not None else expr)
@@ -203,14 +211,15 @@ def simplify_program(program: Program, probes: int = 2000, tolerance: float = 1e
     X = probe_points(program.n_inputs, probes)
     reference = evaluate(program, X)
     simplified, accepted, by_terms = [], [], []
+    rewrite = sum(sp.count_ops(e) for e in original) <= SIMPLIFY_POLICY_OPS
     for j, expr in enumerate(original):
-        cand, partial = _simplify_one(expr)
+        cand, partial = _simplify_one(expr, rewrite)
         ok = np.allclose(numeric([cand], program.n_inputs)(X)[:, 0], reference[:, j], rtol=tolerance, atol=tolerance)
         simplified.append(cand if ok else expr)
         accepted.append(bool(ok))
         by_terms.append(partial)
-    return Simplified(original, simplified, accepted,
-                      [len(e) for e in program.expressions], [count_tokens(e) for e in simplified], by_terms)
+    return Simplified(original, simplified, accepted, [len(e) for e in program.expressions],
+                      [count_tokens(e) for e in simplified], [b and rewrite for b in by_terms], rewrite)
 
 
 def to_latex(expr: sp.Expr) -> str:
