@@ -551,3 +551,14 @@ def test_a_large_global_policy_exports_without_the_full_rewrite(tmp_path, cli):
     assert cli("export", "--lang", "python", str(tmp_path / "big.json"), "-o", str(tmp_path / "py")).returncode == 0
     assert time.perf_counter() - t0 < 120
     assert "folded (factor_terms, expand) but not simplified" in (tmp_path / "py" / "fsp_policy.py").read_text()
+
+
+@pytest.mark.parametrize("where", ["/proc/fspgen-experiment", "{tmp}/a-file/sub"])
+def test_an_unwritable_experiment_folder_is_refused_in_one_line(where, tmp_path, capsys):
+    from fspgen.cli import main
+
+    (tmp_path / "a-file").write_text("")
+    assert main(["experiment", "--methods", "linear-dimx", "--legs", "2", "--budget", "smoke",
+                 "-o", where.replace("{tmp}", str(tmp_path))]) == 2
+    err = capsys.readouterr().err
+    assert "cannot write the experiment folder" in err and err.count("\n") == 1, err

@@ -58,7 +58,13 @@ def experiment(methods: str, legs: str, seeds: str, budget: str, out: Path, over
         raise FspgenError(f"--episodes must be at least 1, got {episodes}")
     if out.exists() and not out.is_dir():
         raise FspgenError(f"-o {out}: exists and is not a directory")
-    out.mkdir(parents=True, exist_ok=True)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        probe = out / ".fspgen-write-test"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as err:
+        raise FspgenError(f"-o {out}: cannot write the experiment folder ({err.strerror or err})") from None
     if backend == "ray":
         _run_on_ray(cells, out.resolve(), budget, extra, episodes, address)
     results = []
