@@ -36,13 +36,13 @@ def test_without_ray_the_error_says_how_to_install_it(tmp_path):
 def test_dsp_runs_on_ray_with_its_anchor_sent_to_the_actors(tmp_path, cli):
     """DSP's anchor network travels to every worker through the backend (``Backend.share``: a pool's workers
     inherit it, Ray's actors read it from the object store), so dsp-dimx on Ray is dsp-dimx on the pool."""
-    from test_dsp import DSP
-
     anchor = tmp_path / "anchor"
-    assert cli("train", "--method", "nn-dimx", "--legs", "4", "--timesteps", "1000", "--net", "16",
-               "--validate-every", "1", "--validate-episodes", "1", "-o", str(anchor)).returncode == 0
-    args = ["--method", "dsp-dimx", *[a if a != "1" or i != DSP.index("--workers") + 1 else "2"
-                                     for i, a in enumerate(DSP)], "--anchor", str(anchor), "--seed", "3"]
+    assert cli("train", "--method", "nn-dimx", "--legs", "2", "--timesteps", "600", "--net", "8",
+               "--learning-starts", "300", "--validate-every", "1", "--validate-episodes", "1",
+               "-o", str(anchor)).returncode == 0
+    args = ["--method", "dsp-dimx", "--legs", "2", "--iterations", "1", "--batch-size", "4", "--episodes", "1",
+            "--episode-steps", "30", "--validate-episodes", "1", "--stall-steps", "20", "--max-len", "6",
+            "--workers", "2", "--anchor", str(anchor), "--seed", "3"]
     pool, ray = tmp_path / "pool", tmp_path / "ray"
     assert cli("train", *args, "-o", str(pool)).returncode == 0
     r = cli("train", *args, "--backend", "ray", "-o", str(ray))
