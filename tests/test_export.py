@@ -125,7 +125,9 @@ def test_trained_zoo_is_complete_and_documented():
     zoo = zoo_policies(ROOT)
     assert zoo, "exports/fsp-dimx-legs<N>/ is empty: run bench/train_quality.py and bench/zoo.py"
     for folder, policy in zoo.items():
-        assert folder.endswith(f"legs{policy.legs}") and policy.dimx
+        compact = folder.endswith("-compact")  # the compact zoo: every expression within 32 tokens as stored
+        assert folder.removesuffix("-compact").endswith(f"legs{policy.legs}") and policy.dimx
+        assert not compact or max(len(e) for e in policy.expressions) <= 32
         assert policy.meta["method"] == "fsp-dimx" and policy.meta["wall_seconds"] > 0
         text = (ROOT / folder / "README.md").read_text()
         assert "fspgen eval --episodes" in text and "fspgen verify" in text and "fspgen train" in text
