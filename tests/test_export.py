@@ -120,6 +120,7 @@ def test_shipped_exports_have_not_drifted():
 
 def test_trained_zoo_is_complete_and_documented():
     """Every zoo entry holds a trained policy of its own leg count, its exports and a README with its numbers."""
+    from fspgen.experiment.grid import timing_of
     from fspgen.shipped import zoo_policies
 
     zoo = zoo_policies(ROOT)
@@ -128,7 +129,7 @@ def test_trained_zoo_is_complete_and_documented():
         compact = folder.endswith("-compact")  # the compact zoo: every expression within 32 tokens as stored
         assert folder.removesuffix("-compact").endswith(f"legs{policy.legs}") and policy.dimx
         assert not compact or max(len(e) for e in policy.expressions) <= 32
-        assert policy.meta["method"] == "fsp-dimx" and policy.meta["wall_seconds"] > 0
+        assert policy.meta["method"] == "fsp-dimx" and timing_of(policy.meta)["wall_seconds"] > 0
         text = (ROOT / folder / "README.md").read_text()
         assert "fspgen eval --episodes" in text and "fspgen verify" in text and "fspgen train" in text
         for name in ("fsp_policy.h", "fsp_policy.c", "fsp_policy.py"):
