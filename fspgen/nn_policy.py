@@ -92,16 +92,19 @@ class NNPolicy(PolicyFile):
         return sum(w.size + b.size for w, b in zip(self.weights, self.biases))
 
     # -- behaviour --------------------------------------------------------------------------------
-    def forward(self, x: np.ndarray) -> np.ndarray:
-        """(rows, input_dim) -> (rows, output_dim): ReLU hidden layers, tanh output.
+    def forward(self, x: np.ndarray, dtype: type = np.float64) -> np.ndarray:
+        """(rows, input_dim) -> (rows, output_dim): ReLU hidden layers, tanh output, computed in ``dtype``
+        (float32: what the C export computes, for its fidelity check).
 
         The rule for a non-finite sensor, the same in the C and Python exports: ReLU passes only values above 0
         (NaN gives 0, as the exports' ``v > 0 ? v : 0`` does), tanh keeps NaN, and the action finish maps NaN
         to 0 (an infinity saturates)."""
-        for k, (w, b) in enumerate(zip(self.weights, self.biases)):
-            with np.errstate(invalid="ignore", over="ignore"):
-                x = x @ w.T + b
-                x = np.tanh(x) if k == len(self.weights) - 1 else np.where(x > 0.0, x, 0.0)
+        x = np.asarray(x, dtype=dtype)
+        zero = dtype(0)
+        with np.errstate(invalid="ignore", over="ignore"):
+            for k, (w, b) in enumerate(zip(self.weights, self.biases)):
+                x = x @ w.astype(dtype, copy=False).T + b.astype(dtype, copy=False)
+                x = np.tanh(x) if k == len(self.weights) - 1 else np.where(x > zero, x, zero)
         return x
 
     def act(self, obs: np.ndarray, t: int) -> np.ndarray:

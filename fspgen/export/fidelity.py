@@ -105,12 +105,7 @@ def check_float32(low: Lowered) -> str | None:
 
 def network_float32_actions(policy, X: np.ndarray) -> np.ndarray:
     """(rows, outputs) finished actions of a network computed in float32, as its C export computes them."""
-    x = X.astype(np.float32)
-    with np.errstate(all="ignore"):
-        for k, (w, b) in enumerate(zip(policy.weights, policy.biases)):
-            x = x @ w.astype(np.float32).T + b.astype(np.float32)
-            x = np.tanh(x) if k == len(policy.weights) - 1 else np.where(x > 0, x, np.float32(0))
-    return spec.finish(x.astype(np.float64))
+    return spec.finish(policy.forward(X, np.float32).astype(np.float64))
 
 
 def check_network_float32(policy) -> str | None:
@@ -124,8 +119,7 @@ def check_network_float32(policy) -> str | None:
                           "cannot hold it (export --lang python keeps float64)")
 
     def worst(X: np.ndarray) -> tuple[float, int]:
-        with np.errstate(all="ignore"):
-            ref = spec.finish(policy.forward(X.astype(np.float64)))
+        ref = spec.finish(policy.forward(X))
         err = np.abs(network_float32_actions(policy, X) - ref)
         return float(err.max()), int(np.unravel_index(int(err.argmax()), err.shape)[1])
 
