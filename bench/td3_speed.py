@@ -1,57 +1,36 @@
-"""Environment steps per second of TD3 after learning starts: Stable-Baselines3 (torch) against SBX (JAX).
+"""Environment steps per second of TD3 after learning starts: SBX (JAX) against Stable-Baselines3 (torch).
 
-Both run rl-zoo's BipedalWalker-v3 settings (``fspgen.train.nn.config.NNConfig``'s defaults: 400-300 MLPs,
-batch 256, one gradient step per environment step) on fspgen's 2-leg walker, in this process, one thread.
-Each engine first fills ``--warmup`` random steps (not timed), then learns ``--steps`` steps (timed): the
-rate a long run holds, since past learning_starts every step is one gradient step.
+Both run as ``fspgen train --method nn`` runs them (``fspgen.train.nn.engines``: rl-zoo's BipedalWalker-v3
+settings, 400-300 MLPs, batch 256, one gradient step per environment step) on fspgen's walker, in this process.
+Each engine first fills ``--warmup`` random steps (not timed), then learns ``--steps`` steps (timed): the rate a
+long run holds, since past learning_starts every step is one gradient step. Two rates per engine: per second of
+wall time, and per CPU second of this process with all its threads counted; the second is the one that holds
+on a machine whose cores are all busy (XLA may use a second core when one is idle).
 Usage:
-    OMP_NUM_THREADS=1 python bench/td3_speed.py [--steps 3000] [--warmup 1000] [--legs 2]
+    OMP_NUM_THREADS=1 python bench/td3_speed.py [--steps 3000] [--warmup 1000] [--legs 2] [--dimx]
 """
 
 from __future__ import annotations
 
 import argparse
-import os
+import dataclasses
 import time
 
-import numpy as np
 
-os.environ.setdefault("XLA_FLAGS", "--xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads=1")
-os.environ.setdefault("JAX_PLATFORMS", "cpu")
-
-
-def make_env(legs: int):
+def time_engine(name: str, legs: int, dimx: bool, warmup: int, steps: int) -> tuple[float, float]:
+    """(environment steps per wall second, per CPU second of this process)."""
     from fspgen.envs import MultiLegWalker
     from fspgen.train.nn.config import NNConfig
-    from fspgen.train.nn.trainer import _Walker
+    from fspgen.train.nn.engines import engine_class
+    from fspgen.train.nn.trainer import _phases, _Walker
 
-    c = NNConfig(legs=legs)
-    return _Walker(MultiLegWalker(legs=legs, period=c.period, torque_cost=c.torque_cost), c.period, with_cos=False), c
-
-
-def time_engine(name: str, legs: int, warmup: int, steps: int) -> float:
-    env, c = make_env(legs)
-    n_act = env.action_space.shape[0]
-    if name == "sb3":
-        import torch
-        from stable_baselines3 import TD3
-        from stable_baselines3.common.noise import NormalActionNoise
-
-        torch.set_num_threads(1)
-        extra = {"device": "cpu"}
-    else:
-        from sbx import TD3
-        from stable_baselines3.common.noise import NormalActionNoise
-
-        extra = {}
-    model = TD3("MlpPolicy", env, learning_rate=c.learning_rate, buffer_size=c.buffer_size, learning_starts=warmup,
-                batch_size=c.nn_batch_size, gamma=c.gamma, train_freq=c.train_freq, gradient_steps=c.gradient_steps,
-                action_noise=NormalActionNoise(np.zeros(n_act), c.action_noise * np.ones(n_act)),
-                policy_kwargs={"net_arch": c.widths()}, seed=0, verbose=0, **extra)
-    model.learn(total_timesteps=warmup + 200, progress_bar=False)  # random steps, then the first (jit) updates
-    t0 = time.perf_counter()
-    model.learn(total_timesteps=steps, reset_num_timesteps=False, progress_bar=False)
-    return steps / (time.perf_counter() - t0)
+    c = dataclasses.replace(NNConfig(legs=legs, dimx=dimx, engine=name), learning_starts=warmup)
+    walker = _Walker(MultiLegWalker(legs=legs, period=c.period, torque_cost=c.torque_cost), c.period, with_cos=dimx)
+    engine = engine_class(name)(c, walker, _phases(c.phases, legs) if dimx else None)
+    engine.learn(warmup + 200)  # random steps, then the first (jit-compiled) updates
+    t0, c0 = time.perf_counter(), time.process_time()
+    engine.learn(steps)
+    return steps / (time.perf_counter() - t0), steps / (time.process_time() - c0)
 
 
 def main() -> None:
@@ -59,15 +38,17 @@ def main() -> None:
     ap.add_argument("--steps", type=int, default=3000)
     ap.add_argument("--warmup", type=int, default=1000)
     ap.add_argument("--legs", type=int, default=2)
+    ap.add_argument("--dimx", action="store_true", help="the shared leg actor (nn-dimx)")
     ap.add_argument("--engines", default="sb3,sbx")
     args = ap.parse_args()
     rates = {}
     for name in args.engines.split(","):
-        rates[name] = time_engine(name, args.legs, args.warmup, args.steps)
-        print(f"{name:4s} TD3, {args.legs} legs: {rates[name]:7.1f} env steps/s after learning starts "
-              f"({1e6 / rates[name] / 3600:.2f} h per 1M steps)", flush=True)
+        wall, cpu = rates[name] = time_engine(name, args.legs, args.dimx, args.warmup, args.steps)
+        print(f"{name:4s} TD3, {args.legs} legs{' dimx' if args.dimx else ''}: {wall:7.1f} env steps/s of wall "
+              f"time ({1e6 / wall / 3600:.2f} h per 1M steps), {cpu:7.1f} per CPU second", flush=True)
     if {"sb3", "sbx"} <= set(rates):
-        print(f"sbx / sb3: {rates['sbx'] / rates['sb3']:.2f}x")
+        print(f"sbx / sb3: {rates['sbx'][0] / rates['sb3'][0]:.2f}x of wall time, "
+              f"{rates['sbx'][1] / rates['sb3'][1]:.2f}x per CPU second")
 
 
 if __name__ == "__main__":

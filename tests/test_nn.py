@@ -107,3 +107,44 @@ def test_td3_defaults_are_rl_zoo_s_own_bipedalwalker_settings():
     c = config_from_argv(["--method", "nn", "--legs", "2", "--budget", "paper"]).resolved()
     assert (c.timesteps, c.gamma, c.buffer_size, c.learning_starts, c.action_noise, c.train_freq, c.gradient_steps,
             c.learning_rate, c.widths()) == (1_000_000, 0.98, 200_000, 10_000, 0.1, 1, 1, 1e-3, [400, 300])
+
+
+@pytest.mark.parametrize("engine,dimx", [("sb3", True), ("sbx", True), ("sbx", False)])
+def test_the_policy_file_acts_as_the_engine_s_own_actor(engine, dimx):
+    """Whichever library trained it, the policy file's network is the actor the library ran: the same action on
+    the walker's own observations (the clock and, with Dim-X, each leg's phase-shifted copy included)."""
+    from fspgen.envs import MultiLegWalker
+    from fspgen.train.nn.config import NNConfig
+    from fspgen.train.nn.engines import engine_class
+    from fspgen.train.nn.trainer import _phases, _Walker
+
+    c = NNConfig(legs=4, dimx=dimx, engine=engine, net="16,8", seed=3)
+    walker = _Walker(MultiLegWalker(legs=4, period=c.period, torque_cost=c.torque_cost), c.period, with_cos=dimx)
+    phases = _phases("wave", 4) if dimx else None
+    eng = engine_class(engine)(c, walker, phases)
+    weights, biases = eng.layers()
+    policy = NNPolicy(legs=4, weights=weights, biases=biases, dimx=dimx, phases=phases, period=c.period)
+    obs, _ = walker.reset(seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(40):
+        t = walker.env.unwrapped.t
+        library, _ = eng.model.predict(obs[None], deterministic=True)
+        mine = policy.act(obs[:-1] if dimx else obs, t)
+        np.testing.assert_allclose(np.clip(library[0], -1, 1), mine, atol=1e-5)
+        obs, *_ = walker.step(rng.uniform(-1, 1, size=8).astype(np.float32))
+
+
+def test_sbx_engine_trains_resumes_and_refuses_another_engine(tmp_path, cli):
+    out = tmp_path / "run"
+    args = ["--method", "nn-dimx", "--engine", "sbx", *NN, "-o", str(out)]
+    first = [("1000" if a == "2000" else a) for a in args]
+    assert cli("train", *first).returncode == 0
+    r = cli("train", *args, "--resume")
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert [row["timesteps"] for row in csv.DictReader((out / "metrics.csv").open())] == ["1000", "2000"]
+    policy = load_policy(out / "policy.json")
+    assert isinstance(policy, NNPolicy) and policy.dimx and policy.meta["args"]["engine"] == "sbx"
+    r = cli("verify", str(out / "policy.json"), "--seeds", "1", "--lang", "python")
+    assert r.returncode == 0 and "all checks passed" in r.stdout
+    r = cli("train", "--method", "nn-dimx", "--engine", "sb3", *NN, "--resume", "-o", str(out))
+    assert r.returncode == 2 and "--engine" in r.stderr and r.stderr.count("\n") == 1, r.stderr

@@ -7,6 +7,7 @@ from dataclasses import dataclass
 from ...errors import FspgenError
 from ..config import TrainConfig, at_least, option
 from ..options import HeldOutConfig, WalkerConfig
+from .engine import ENGINES
 
 
 RL_ZOO_TD3: dict = {"n_timesteps": 1_000_000, "gamma": 0.98, "buffer_size": 200_000, "learning_starts": 10_000,
@@ -24,12 +25,15 @@ hundred thousand steps (rl-zoo trains 1M, ``--budget paper``)."""
 
 @dataclass
 class NNConfig(WalkerConfig, HeldOutConfig, TrainConfig):
-    """NN: TD3 from Stable-Baselines3 (rl-zoo's BipedalWalker-v3 hyper-parameters by default)."""
+    """NN: TD3 on SBX or Stable-Baselines3 (rl-zoo's BipedalWalker-v3 hyper-parameters by default)."""
 
     NOT_APPLICABLE = frozenset({"confirm_episodes", "stall_steps"})
     """TD3 validates its actor on --validate-episodes alone and trains on full episodes."""
 
     dimx: bool = option(True, "one actor shared by every leg (set by --method)", cli=False, fixed=True)
+    engine: str = option("sb3", "the TD3 implementation: sb3 (Stable-Baselines3, torch) or sbx (SBX, JAX, "
+                         "jit-compiled updates; as fast per CPU second here, bench/td3_speed.py); the same "
+                         "algorithm, settings and policy file", choices=ENGINES, fixed=True)
     timesteps: int = option(DEFAULT_TIMESTEPS, "environment steps to train for (rl-zoo: 1M, --budget paper)")
     net: str = option(",".join(map(str, RL_ZOO_TD3["net_arch"])), "hidden layer widths of actor and critic",
                       fixed=True)

@@ -1,8 +1,8 @@
-"""TD3 (Stable-Baselines3) on the walker, globally or with one actor shared by every leg.
+"""TD3 on the walker, globally or with one actor shared by every leg.
 
-``nn``: SB3's TD3 with its MLP policy on the global observation, rl-zoo's BipedalWalker-v3
-hyper-parameters. ``nn-dimx``: the critic still sees the global observation and action, the actor
-is one MLP applied to every leg's 20-value leg-centric row, built inside the actor from the global
+``nn``: TD3 with an MLP policy on the global observation, rl-zoo's BipedalWalker-v3 hyper-parameters,
+on Stable-Baselines3 (torch) or SBX (JAX): ``--engine``, ``engines.py``. ``nn-dimx``: the critic still sees
+the global observation and action, the actor is one MLP applied to every leg's 20-value leg-centric row, built inside the actor from the global
 observation (so the replay buffer stores each transition once, not once per leg); the env gets a
 ``cos(theta)`` channel so that the actor can form each leg's phase-shifted clock
 ``sin(theta + phi_i) = sin(theta) cos(phi_i) + cos(theta) sin(phi_i)``.
@@ -11,7 +11,7 @@ The run loop is the common one (``train/base.py``): one iteration is ``--chunk``
 steps; every ``--validate-every`` chunks the actor is exported to an NN policy and walked on the
 held-out seeds, and the best by held-out score is policy.json. The checkpoint is torch tensors
 only (weights, optimiser states, the filled part of the replay buffer, RNG states), loaded with
-``weights_only=True``; SB3's own zip format is not used because loading it unpickles. A resumed
+``weights_only=True``; the libraries' own zip formats are not used because loading them unpickles. A resumed
 run continues from the checkpoint but restarts the episode it was in (Box2D's state is not saved),
 so it is not bit-identical to an uninterrupted one.
 """
@@ -26,9 +26,6 @@ from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
-import torch
-from torch import nn
-
 from ... import __version__, spec
 from ...dimx import PATTERNS, phase_pattern
 from ...errors import FspgenError
@@ -38,18 +35,11 @@ from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
 from ..objectives import selection_score
 from ..streams import Stream
 from .config import NNConfig
+from .engines import engine_class
 
 METRICS = ["iteration", "timesteps", "episode_return", "episode_distance", "episodes", "best_validation_return",
            "best_validation_distance", "best_validation_score", "validated", "seconds", "env_steps",
            "wall_seconds"]
-
-
-def _sb3():
-    try:
-        import stable_baselines3
-    except ImportError:
-        raise FspgenError('--method nn needs Stable-Baselines3: pip install "fspgen[baselines]"') from None
-    return stable_baselines3
 
 
 class _Walker(gym.Wrapper):
@@ -90,37 +80,6 @@ class _Walker(gym.Wrapper):
         return self._obs(obs), reward, terminated, truncated, info
 
 
-def _leg_policy_class():
-    """An SB3 TD3 policy whose actor is one MLP over every leg's leg-centric row (Dim-X)."""
-    from stable_baselines3.common.torch_layers import create_mlp
-    from stable_baselines3.td3.policies import Actor, TD3Policy
-
-    class LegActor(Actor):
-        def __init__(self, *args, legs: int, phases: list[float], **kwargs) -> None:
-            super().__init__(*args, **kwargs)
-            self.mu = nn.Sequential(*create_mlp(spec.LEG_OBS_DIM, spec.LEG_ACT_DIM, self.net_arch,
-                                                self.activation_fn, squash_output=True))
-            self.register_buffer("index", torch.from_numpy(spec.leg_gather_index(legs)).long())
-            self.register_buffer("cos_phi", torch.tensor(np.cos(phases), dtype=torch.float32))
-            self.register_buffer("sin_phi", torch.tensor(np.sin(phases), dtype=torch.float32))
-
-        def forward(self, obs: torch.Tensor) -> torch.Tensor:
-            rows = obs[:, self.index]                                  # (B, legs, 20) from the global obs
-            rows[..., spec.CLOCK] = obs[:, :1] * self.cos_phi + obs[:, -1:] * self.sin_phi
-            return self.mu(rows).reshape(obs.shape[0], -1)
-
-    class LegTD3Policy(TD3Policy):
-        def __init__(self, *args, legs: int, phases: list[float], **kwargs) -> None:
-            self._legs, self._phases = legs, phases
-            super().__init__(*args, **kwargs)
-
-        def make_actor(self, features_extractor=None):
-            kwargs = self._update_features_extractor(self.actor_kwargs, features_extractor)
-            return LegActor(**kwargs, legs=self._legs, phases=self._phases).to(self.device)
-
-    return LegTD3Policy
-
-
 def _phases(text: str, legs: int) -> list[float]:
     if text in PATTERNS:
         return phase_pattern(text, legs).tolist()
@@ -130,15 +89,6 @@ def _phases(text: str, legs: int) -> list[float]:
         raise FspgenError(f"--phases: {text!r} is neither a pattern nor a list of numbers") from None
 
 
-def _np_state(state: tuple) -> dict:
-    return {"key": torch.from_numpy(state[1].astype(np.int64)), "pos": int(state[2]), "gauss": int(state[3]),
-            "cached": float(state[4])}
-
-
-def _np_restore(d: dict) -> tuple:
-    return ("MT19937", d["key"].numpy().astype(np.uint32), d["pos"], d["gauss"], d["cached"])
-
-
 class NNTrainer(Trainer):
     """One TD3 run in one run directory."""
 
@@ -146,26 +96,14 @@ class NNTrainer(Trainer):
 
     def __init__(self, config: NNConfig) -> None:
         super().__init__(config)
-        sb3 = _sb3()
-        from stable_baselines3.common.noise import NormalActionNoise
-
         from ...envs import MultiLegWalker
 
         c = self.config
+        engine = engine_class(c.engine)
         self.phases = _phases(c.phases, c.legs) if c.dimx else None
         env = MultiLegWalker(legs=c.legs, period=c.period, torque_cost=c.torque_cost)
         self.walker = _Walker(env, c.period, with_cos=c.dimx)
-        n_act = spec.act_dim(c.legs)
-        kwargs = {"net_arch": c.widths()}
-        policy = "MlpPolicy"
-        if c.dimx:
-            policy = _leg_policy_class()
-            kwargs |= {"legs": c.legs, "phases": self.phases}
-        self.model = sb3.TD3(policy, self.walker, learning_rate=c.learning_rate, buffer_size=c.buffer_size,
-                             learning_starts=c.learning_starts, batch_size=c.nn_batch_size, gamma=c.gamma,
-                             train_freq=c.train_freq, gradient_steps=c.gradient_steps,
-                             action_noise=NormalActionNoise(np.zeros(n_act), c.action_noise * np.ones(n_act)),
-                             policy_kwargs=kwargs, seed=c.seed, device="cpu", verbose=0)
+        self.engine = engine(c, self.walker, self.phases)
         self.held_out = [int(s) for s in np.random.SeedSequence([c.seed, int(Stream.SCREEN)]).generate_state(c.validate_episodes)
                          % (2 ** 31)]
         self.best: dict | None = None
@@ -173,11 +111,10 @@ class NNTrainer(Trainer):
 
     # -- the actor as a policy file ----------------------------------------------------------------
     def actor_policy(self) -> NNPolicy:
-        linears = [m for m in self.model.actor.mu if isinstance(m, nn.Linear)]
         c = self.config
-        return NNPolicy(legs=c.legs, weights=[m.weight.detach().numpy().astype(np.float64) for m in linears],
-                        biases=[m.bias.detach().numpy().astype(np.float64) for m in linears], dimx=c.dimx,
-                        phases=self.phases, period=c.period, torque_cost=c.torque_cost)
+        weights, biases = self.engine.layers()
+        return NNPolicy(legs=c.legs, weights=weights, biases=biases, dimx=c.dimx, phases=self.phases,
+                        period=c.period, torque_cost=c.torque_cost)
 
     def _validate(self) -> dict:
         policy = self.actor_policy()
@@ -194,8 +131,7 @@ class NNTrainer(Trainer):
         c = self.config
         t0 = time.perf_counter()
         steps = min(c.chunk, c.timesteps - self.timesteps)
-        self.model.learn(total_timesteps=steps, reset_num_timesteps=False, progress_bar=False)
-        self.timesteps = int(self.model.num_timesteps)
+        self.timesteps = self.engine.learn(steps)
         self.iteration += 1
         validated = 0
         if self.iteration % c.validate_every == 0 or self.timesteps >= c.timesteps or self.best is None:
@@ -241,16 +177,8 @@ class NNTrainer(Trainer):
     def save_checkpoint(self) -> None:
         if self.best is not None:
             self.save_policy()
-        m, rb = self.model, self.model.replay_buffer
-        filled = rb.buffer_size if rb.full else rb.pos
-        buffer = {k: torch.from_numpy(np.ascontiguousarray(getattr(rb, k)[:filled]))
-                  for k in ("observations", "next_observations", "actions", "rewards", "dones", "timeouts")}
         state = {"format": "fspgen-nn-checkpoint", "config": asdict(self.config), "iteration": self.iteration,
-                 "timesteps": self.timesteps, "n_updates": int(m._n_updates), "episode_num": int(m._episode_num),
-                 "policy": m.policy.state_dict(), "actor_optim": m.actor.optimizer.state_dict(),
-                 "critic_optim": m.critic.optimizer.state_dict(), "buffer": buffer, "buffer_pos": int(rb.pos),
-                 "buffer_full": bool(rb.full), "torch_rng": torch.get_rng_state(),
-                 "numpy_rng": _np_state(np.random.get_state()), "best": self.best, "run": self.run_state(),
+                 "timesteps": self.timesteps, **self.engine.state(), "best": self.best, "run": self.run_state(),
                  "episodes": self.walker.episodes}
         self.write_checkpoint(state)
 
@@ -265,17 +193,8 @@ class NNTrainer(Trainer):
         path = self.dir / CHECKPOINT
         state = self.read_checkpoint(path)
         try:
-            m, rb = self.model, self.model.replay_buffer
-            m.policy.load_state_dict(state["policy"])
-            m.actor.optimizer.load_state_dict(state["actor_optim"])
-            m.critic.optimizer.load_state_dict(state["critic_optim"])
-            for key, value in state["buffer"].items():
-                getattr(rb, key)[: len(value)] = value.numpy()
-            rb.pos, rb.full = state["buffer_pos"], state["buffer_full"]
-            m.num_timesteps = self.timesteps = int(state["timesteps"])
-            m._n_updates, m._episode_num = state["n_updates"], state["episode_num"]
-            torch.set_rng_state(state["torch_rng"])
-            np.random.set_state(_np_restore(state["numpy_rng"]))
+            self.timesteps = int(state["timesteps"])
+            self.engine.restore(state, self.timesteps)
             self.iteration, self.best = state["iteration"], state["best"]
             self.restore_run_state(state["run"] if "run" in state else state)  # before "run": its fields at the top
             self.walker.episodes = state["episodes"]
