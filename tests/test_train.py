@@ -374,3 +374,15 @@ def test_max_tokens_keeps_every_stored_expression_within_the_limit(tmp_path, cli
     assert all(len(e) <= 24 for e in pruned) and len(idle) == 2 * (20 - len(kept.inputs))
     r = cli("train", *BASE, "--max-tokens", "5", "-o", str(tmp_path / "x"))
     assert r.returncode == 2 and "--max-tokens 5: leaves no room" in r.stderr
+    rows = [r for r in csv.DictReader((out / "metrics.csv").open()) if r["phase"] == "polish"]
+    early = tmp_path / "early"  # pruned after the first of 4 steps: every step from then on can be the policy
+    r = cli("train", *BASE, "--max-tokens", "24", "--prune-at", "0.25", "--polish-steps", "4", "--validate-every",
+            "1", "--polish-confirm-episodes", "1", "--audit-episodes", "1", "-o", str(early))
+    assert r.returncode == 0, r.stderr
+    early_rows = [r for r in csv.DictReader((early / "metrics.csv").open()) if r["phase"] == "polish"]
+    assert [r["validated"] for r in rows] == ["0", "1", "1", "1"]
+    assert [r["validated"] for r in early_rows] == ["1", "1", "1", "1"]
+    r = cli("train", *BASE, "--prune-at", "0.25", "-o", str(tmp_path / "x"))
+    assert r.returncode == 2 and "--prune-at prunes a compact polish" in r.stderr
+    r = cli("train", *BASE, "--max-tokens", "24", "--prune-at", "1", "-o", str(tmp_path / "x"))
+    assert r.returncode == 2 and "--prune-at must be between 0 and 1" in r.stderr

@@ -5,7 +5,7 @@ output gain, then adds a linear feedback law over all 20 leg-centric inputs: ~10
 law a person reads as a table and an 8-bit MCU runs as 20 multiply-adds. A compact polish keeps what fits:
 
 1. the structure's own numbers (its constants, then its input and output gains where they fit: ``template``);
-2. the feedback law over every input for the first half of the polish, then only its largest terms
+2. the feedback law over every input for the first half of the polish (``--prune-at``), then only its largest terms
    (``prune``): ARS V2 searches the weights on inputs normalised by their running spread, so a weight's size
    is its term's effect on the action, comparable across inputs of any unit. The rest of the polish
    retunes the kept terms.

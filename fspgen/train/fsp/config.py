@@ -68,9 +68,12 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                              "another objective", fixed=True, metavar="POLICY")
     max_tokens: int | None = option(None, "a compact policy: every expression, as policy.json stores it, has at "
                                     "most this many tokens. The search samples no longer ones; the polish fits "
-                                    "the structure's own numbers (its gains where they fit) and, halfway, keeps "
+                                    "the structure's own numbers (its gains where they fit) and, at --prune-at, keeps "
                                     "only the feedback law's largest terms that fit (train/fsp/compact.py)",
                                     fixed=True)
+    prune_at: float = option(0.5, "with --max-tokens: the fraction of the polish steps after which the feedback "
+                             "law is pruned to the terms that fit; the rest retunes them, and only those iterates "
+                             "can be the policy", fixed=True, metavar="FRACTION")
     validate_top: int = option(2, "batch leaders validated per iteration", fixed=True)
     epsilon: float = option(0.1, "risk-seeking quantile")
     entropy_weight: float = option(0.01, "beta")
@@ -166,6 +169,10 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
             raise FspgenError(f"--max-tokens {self.max_tokens}: leaves no room for the search's shortest expression "
                               f"(--min-len {self.min_len}) with an output gain and a feedback bias "
                               f"({COMPACT_ROOM} tokens)")
+        if not 0 < self.prune_at < 1:
+            raise FspgenError(f"--prune-at must be between 0 and 1 (a fraction of the polish), got {self.prune_at}")
+        if self.prune_at != 0.5 and self.max_tokens is None:
+            raise FspgenError("--prune-at prunes a compact polish's feedback law: it needs --max-tokens")
         if self.min_len > self.max_len:
             raise FspgenError(f"--min-len {self.min_len} exceeds --max-len {self.max_len}")
 

@@ -77,7 +77,7 @@ class PolishPhase:
             fitter = ctx.new_fitter(template, theta)
             run = {"fitter": fitter, "id": ctx.fits, "phases": t["phases"], "pattern": t["pattern"], "score": -np.inf,
                    "feedback": None if feedback is None else feedback.state(),
-                   "pruned": not (limit and feedback is not None)}  # a compact polish prunes its law halfway
+                   "pruned": not (limit and feedback is not None)}  # a compact polish prunes its law at --prune-at
             if feedback is not None:
                 fitter.scale[feedback.slots()] = FEEDBACK_SCALE
             self._attach_feedback(run)
@@ -137,7 +137,7 @@ class PolishPhase:
         moments = self.moments if run.get("feedback") is not None else None
         stats = fitter.step(ctx.fit_score(run["id"], run["phases"], moments))
         self.steps += 1
-        if not run.get("pruned", True) and self.steps >= max(1, a.polish_steps // 2):
+        if not run.get("pruned", True) and self.steps >= max(1, int(a.polish_steps * a.prune_at)):
             self._prune(run)
         validated, distance = 0, ""
         if self.steps % a.validate_every == 0 and run.get("pruned", True):
