@@ -6,8 +6,10 @@ with its torque charge and its 1600-step limit. This drives the stdlib Python ex
 controller gets ``[0.0] + obs`` (fspgen's clock slot, which a Dim-X controller ignores: it keeps its own
 clock from ``t``) and ``t`` = steps since reset. A fall is an episode the env ends with its -100 reward;
 a finish is one that ends past the course's end.
+``--torque-scale 1,0.8,0.6`` measures how much torque the gait needs: each action times the factor (the
+env's motors take |action| as the torque fraction), one row per factor.
 Usage:
-    python bench/stock_bipedal.py exports/fsp-dimx-legs2 [--episodes 100] [--seed 1000]
+    python bench/stock_bipedal.py exports/fsp-dimx-legs2 [--episodes 100] [--seed 1000] [--torque-scale 1,0.8]
 """
 
 from __future__ import annotations
@@ -65,19 +67,37 @@ def main() -> None:
     ap.add_argument("export_dir", type=Path)
     ap.add_argument("--episodes", type=int, default=100)
     ap.add_argument("--seed", type=int, default=EVAL_SEED, help="first episode seed")
+    ap.add_argument("--torque-scale", default="1", help="comma-separated factors on every action (default 1)")
     args = ap.parse_args()
     if args.episodes < 1:
         raise SystemExit("--episodes must be at least 1")
-    m = measure(args.export_dir, args.episodes, args.seed)
+    try:
+        scales = [float(v) for v in args.torque_scale.split(",")]
+    except ValueError:
+        raise SystemExit(f"--torque-scale: {args.torque_scale!r} is not a list of numbers") from None
     print(f"{args.export_dir} on BipedalWalker-v3, {args.episodes} episodes from seed {args.seed}:")
-    print(f"  {summary(m)}")
-    if not math.isfinite(m["return_mean"]):
-        sys.exit(1)
+    for scale in scales:
+        m = measure(args.export_dir, args.episodes, args.seed, scale)
+        print(f"  {'' if scales == [1.0] else f'actions x {scale:g}: '}{summary(m)}", flush=True)
+        if not math.isfinite(m["return_mean"]):
+            sys.exit(1)
 
 
-def measure(export_dir: Path, episodes: int = 100, seed: int = EVAL_SEED) -> dict:
+class Scaled:
+    """A controller whose every action is multiplied by ``scale``."""
+
+    def __init__(self, controller, scale: float) -> None:
+        self.controller, self.scale = controller, scale
+
+    def step(self, t: int, obs: list[float]) -> list[float]:
+        return [self.scale * a for a in self.controller.step(t, obs)]
+
+
+def measure(export_dir: Path, episodes: int = 100, seed: int = EVAL_SEED, scale: float = 1.0) -> dict:
     """The benchmark's figures of the Python export in ``export_dir``: return, falls, finishes, steps."""
     controller = load_controller(export_dir)
+    if scale != 1.0:
+        controller = Scaled(controller, scale)
     env = gym.make("BipedalWalker-v3")
     rows = [episode(env, controller, seed + k) for k in range(episodes)]
     returns = np.array([r[0] for r in rows])

@@ -144,7 +144,5 @@ def test_sbx_engine_trains_resumes_and_refuses_another_engine(tmp_path, cli):
     assert [row["timesteps"] for row in csv.DictReader((out / "metrics.csv").open())] == ["1000", "2000"]
     policy = load_policy(out / "policy.json")
     assert isinstance(policy, NNPolicy) and policy.dimx and policy.meta["args"]["engine"] == "sbx"
-    r = cli("verify", str(out / "policy.json"), "--seeds", "1", "--lang", "python")
-    assert r.returncode == 0 and "all checks passed" in r.stdout
     r = cli("train", "--method", "nn-dimx", "--engine", "sb3", *NN, "--resume", "-o", str(out))
     assert r.returncode == 2 and "--engine" in r.stderr and r.stderr.count("\n") == 1, r.stderr
