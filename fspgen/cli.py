@@ -63,7 +63,8 @@ def _cmd_eval(args: argparse.Namespace) -> int:
         print(f"distance in {result['steps']} steps over {result['episodes']} episodes: "
               f"{result['distance_mean']:.2f} ± {result['distance_std']:.2f} m "
               f"(return {result['return_mean']:.1f} ± {result['return_std']:.1f}, falls {result['falls']}; "
-              f"{size_text(result)})")
+              f"{size_text(result)}; torque {result['effort_mean']:.0%} of full on average, "
+              f"{result['saturated']:.0%} of motor-steps saturated)")
     return 0
 
 

@@ -13,7 +13,9 @@ from .spec import EVAL_SEED
 
 def evaluate_policy(policy: Policy, episodes: int = 100, seed: int = EVAL_SEED, steps: int = MAX_EPISODE_STEPS,
                     progress: bool = True, fresh_world: bool | None = None) -> dict:
-    """Mean ± std of distance and return over ``episodes`` seeded episodes.
+    """Mean ± std of distance and return over ``episodes`` seeded episodes, and the effort it costs the motors
+    (the mean torque fraction and the share of saturated motor-steps: a gait that walks far at full torque
+    burns its motors and, at 2 legs, loses BipedalWalker-v3's return to the torque charge).
 
     ``fresh_world`` (default: the env's, which reuses one Box2D world at 2 legs as BipedalWalker-v3 does):
     with True every episode gets a new world, so its outcome depends on (policy, seed) alone and equals what
@@ -24,15 +26,18 @@ def evaluate_policy(policy: Policy, episodes: int = 100, seed: int = EVAL_SEED, 
     if episodes < 1:
         raise FspgenError(f"--episodes must be at least 1, got {episodes}")
     env = policy.make_env(fresh_world=fresh_world)
-    dist, rets, falls = [], [], 0
+    dist, rets, falls, effort, saturated = [], [], 0, [], []
     for k in tqdm(range(episodes), desc="eval", disable=not progress, leave=False):
         ep = rollout(env, policy.act, seed=seed + k, steps=steps)
         dist.append(ep.distance)
         rets.append(ep.ret)
         falls += ep.fell
+        effort.append(ep.effort)
+        saturated.append(ep.saturated)
     d, r = np.array(dist), np.array(rets)
     return {"episodes": episodes, "steps": steps, "fresh_world": env.fresh_world, "distance_mean": float(d.mean()), "distance_std": float(d.std()),
-            "return_mean": float(r.mean()), "return_std": float(r.std()), "falls": falls, **policy_size(policy)}
+            "return_mean": float(r.mean()), "return_std": float(r.std()), "falls": falls,
+            "effort_mean": float(np.mean(effort)), "saturated": float(np.mean(saturated)), **policy_size(policy)}
 
 
 def policy_size(policy) -> dict:

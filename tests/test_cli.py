@@ -20,7 +20,8 @@ def test_env_render_show_eval_verify_bench(tmp_path, cli):
     r = cli("show", str(p), "--latex")
     assert r.returncode == 0 and "hip" in r.stdout and "LaTeX" in r.stdout and "leg   3" in r.stdout
     r = cli("eval", str(p), "--episodes", "2", "--json")
-    assert r.returncode == 0 and json.loads(r.stdout)["distance_mean"] > 3
+    ev = json.loads(r.stdout)
+    assert r.returncode == 0 and ev["distance_mean"] > 3 and 0 < ev["effort_mean"] <= 1 and 0 <= ev["saturated"] <= 1
     r = cli("verify", str(p), "--seeds", "1")
     assert r.returncode == 0 and "all checks passed" in r.stdout
     r = cli("bench", str(p), "--repeats", "3", "--json")

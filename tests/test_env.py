@@ -108,3 +108,19 @@ def test_runway_outlasts_a_fast_walker_and_keeps_the_stock_course():
     assert long.x[:len(short.x)] == short.x and long.y[:len(short.y)] == short.y
     assert len(long.x) == len(short.x) + 400 and long.x[-1] == pytest.approx((len(long.x) - 1) * T.TERRAIN_STEP)
     assert MultiLegWalker(legs=2).runway_extension == 0  # the stock course at 2 legs
+
+
+def test_rollout_reports_the_torque_the_motors_spend():
+    """Effort is min(|a|, 1) averaged over motors and steps (what the env's motors apply and the return charges);
+    saturated counts motor-steps at full torque. A NaN action is refused by the env in one line."""
+    from fspgen.envs import MultiLegWalker
+    from fspgen.rollout import rollout
+
+    env = MultiLegWalker(legs=2)
+    half = rollout(env, lambda obs, t: np.full(4, -0.5), seed=0, steps=20)
+    assert half.effort == pytest.approx(0.5) and half.saturated == 0
+    mixed = rollout(env, lambda obs, t: np.array([3.0, -2.0, 0.25, 0.0]), seed=0, steps=20)
+    assert mixed.effort == pytest.approx(2.25 / 4) and mixed.saturated == pytest.approx(0.5)
+    env.reset(seed=0)
+    with pytest.raises(FspgenError, match=r"action has NaN at \[2\]"):
+        env.step(np.array([0.0, 0.0, np.nan, 0.0]))

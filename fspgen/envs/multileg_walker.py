@@ -201,6 +201,9 @@ class MultiLegWalker(gym.Env):
             raise FspgenError(f"action must have shape ({self.act_dim},), got {a.shape}")
         if a.dtype not in (np.float32, np.float64):
             a = a.astype(np.float64)
+        if np.isnan(a).any():  # Box2D would integrate it into every body's position; inf saturates, NaN has no sign
+            raise FspgenError(f"action has NaN at {np.flatnonzero(np.isnan(a)).tolist()}: a controller must give "
+                              "numbers (fspgen's policies map NaN to 0)")
         magnitude = np.clip(np.abs(a), 0, 1)
         speeds = (self._speed_scale * np.sign(a)).tolist()
         torques = (MOTORS_TORQUE * magnitude).tolist()

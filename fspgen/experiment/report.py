@@ -11,7 +11,7 @@ import numpy as np
 from .. import paper
 
 COLUMNS = ["method", "legs", "seed", "budget", "wall_s", "iterations", "env_steps", "s_per_iteration", "distance_mean",
-           "distance_std", "falls", "episodes", "tokens", "weights", "ns_per_step_c", "command"]
+           "distance_std", "falls", "episodes", "effort_mean", "saturated", "tokens", "weights", "ns_per_step_c", "command"]
 
 
 def write_csv(results: list[dict], path: Path) -> None:
