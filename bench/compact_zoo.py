@@ -39,11 +39,18 @@ def cli_json(*args: str) -> dict:
     return json.loads(r.stdout)
 
 
+def default_entry(path: Path) -> bool:
+    """Whether ``path`` is a policy.json of the default zoo (``exports/fsp-dimx-legs<N>/``)."""
+    return path.parent.parent == ROOT / "exports" and not path.parent.name.endswith("-compact")
+
+
 def command_of(policy: Policy, source: Path) -> str:
     """The command that trained the policy, from the settings its meta records."""
     a = policy.meta.get("args", {})
-    if "exports" in source.parts:
-        return f"the command in {source.parent.relative_to(ROOT)}/README.md"
+    if default_entry(source):  # the command its README records (trained under the former wall-clock budgets)
+        for line in (source.parent / "README.md").read_text().splitlines():
+            if line.strip().startswith("fspgen train"):
+                return line.strip() + f"    # from {source.parent.relative_to(ROOT)}/README.md"
     flags = [f"--method {a.get('method', 'fsp-dimx')}", f"--legs {policy.legs}", f"--seed {a.get('seed', 0)}"]
     if a.get("max_tokens"):
         flags.append(f"--max-tokens {a['max_tokens']}")
@@ -63,7 +70,7 @@ def readme(policy: Policy, source: Path, ev: dict, report: dict, ns: dict, machi
     timing = meta.get("timing", {})
     wall = timing.get("wall_seconds", meta.get("wall_seconds"))
     walked = timing.get("time_to_walk_seconds", meta.get("time_to_walk_seconds"))
-    same = "exports" in source.parts
+    same = default_entry(source)
     origin = ("The default zoo's entry, shipped again as the compact one: its expressions are already within "
               "the limit." if same else "A compact run: the search samples at most 28 tokens, the polish fits "
               "the structure's own numbers and prunes its feedback law to the terms that fit "
