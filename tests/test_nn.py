@@ -112,7 +112,18 @@ def test_td3_defaults_are_rl_zoo_s_own_bipedalwalker_settings():
 @pytest.mark.parametrize("engine,dimx", [("sb3", True), ("sbx", True), ("sbx", False)])
 def test_the_policy_file_acts_as_the_engine_s_own_actor(engine, dimx):
     """Whichever library trained it, the policy file's network is the actor the library ran: the same action on
-    the walker's own observations (the clock and, with Dim-X, each leg's phase-shifted copy included)."""
+    the walker's own observations (the clock and, with Dim-X, each leg's phase-shifted copy included). In a child
+    process: JAX starts threads, and this worker forks evaluator processes in later tests."""
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    code = f"from test_nn import actor_matches_policy_file; actor_matches_policy_file({engine!r}, {dimx!r})"
+    r = subprocess.run([sys.executable, "-c", code], cwd=Path(__file__).parent, capture_output=True, text=True)
+    assert r.returncode == 0, r.stderr[-3000:]
+
+
+def actor_matches_policy_file(engine: str, dimx: bool) -> None:
     from fspgen.envs import MultiLegWalker
     from fspgen.train.nn.config import NNConfig
     from fspgen.train.nn.engines import engine_class

@@ -195,15 +195,21 @@ class MultiLegWalker(gym.Env):
         obs, reward, terminated = self._advance(action)
         return obs, reward, terminated, False, {"distance": self.distance}
 
-    def _advance(self, action) -> tuple[np.ndarray, float, bool]:
+    def _checked_action(self, action) -> np.ndarray:
+        """The action as a float array of the right shape; NaN refused (Box2D would integrate it into every
+        body's position; an infinity saturates, a NaN has no sign)."""
         a = np.asarray(action)
         if a.shape != (self.act_dim,):
             raise FspgenError(f"action must have shape ({self.act_dim},), got {a.shape}")
         if a.dtype not in (np.float32, np.float64):
             a = a.astype(np.float64)
-        if np.isnan(a).any():  # Box2D would integrate it into every body's position; inf saturates, NaN has no sign
+        if np.isnan(a).any():
             raise FspgenError(f"action has NaN at {np.flatnonzero(np.isnan(a)).tolist()}: a controller must give "
                               "numbers (fspgen's policies map NaN to 0)")
+        return a
+
+    def _advance(self, action) -> tuple[np.ndarray, float, bool]:
+        a = self._checked_action(action)
         magnitude = np.clip(np.abs(a), 0, 1)
         speeds = (self._speed_scale * np.sign(a)).tolist()
         torques = (MOTORS_TORQUE * magnitude).tolist()
