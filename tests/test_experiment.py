@@ -24,6 +24,8 @@ def test_experiment_writes_tables_figures_and_skips_finished_cells(tmp_path, cli
     assert not (out / "dsp" / "legs2" / "seed0" / "anchor").exists()
     nn_row = next(ln for ln in (out / "tables.md").read_text().splitlines() if ln.startswith("| NN (baseline) |"))
     assert not nn_row.startswith("| NN (baseline) | — (21.5)")  # NN ran: ours shown at 2 legs
+    fsp_row = next(ln for ln in (out / "tables.md").read_text().splitlines() if ln.startswith("| FSP w/ Dim-X |"))
+    assert " weights (21.5)" in nn_row and " tokens (21.4)" in fsp_row  # Table I: the size beside the distance
     assert all(float(r["distance_mean"]) == float(r["distance_mean"]) and int(r["episodes"]) == 2 for r in rows)
     size = {r["method"]: (r["tokens"], r["weights"]) for r in rows}  # the size beside every distance
     assert size["nn"][0] == "" and int(size["nn"][1]) > 1000

@@ -60,7 +60,19 @@ def _distance(rs: list[dict]) -> str:
     falls = sum(r["falls"] for r in rs)
     eps = sum(r["episodes"] for r in rs)
     spread = f" ± {np.mean([r['distance_std'] for r in rs]):.1f}" if len(rs) == 1 else f" ± {d.std():.1f} (seeds)"
-    return f"{d.mean():.1f}{spread}, {falls}/{eps} falls"
+    return f"{d.mean():.1f}{spread}, {falls}/{eps} falls, {_size(rs)}"
+
+
+def _size(rs: list[dict]) -> str:
+    """The cell's size beside its distance: tokens of the longest expression, or the network's weights (the
+    largest over the seeds)."""
+    from .figures import policy_size
+
+    sizes = [s for r in rs if (s := policy_size(r)) is not None]
+    if not sizes:
+        return "size unknown"
+    unit = "tokens" if any(r.get("tokens") for r in rs) else "weights"
+    return f"{int(max(sizes)):,} {unit}"
 
 
 def _mean_of(key: str, digits: int):
@@ -72,7 +84,8 @@ def _mean_of(key: str, digits: int):
 
 def tables(results: list[dict], command: str) -> str:
     lines = ["# fspgen experiment", "", f"Produced by `{command}`.", ""]
-    lines += _table("Table I: distance traversed in 1000 steps (m)", results, _distance, paper.TABLE_I)
+    lines += _table("Table I: distance traversed in 1000 steps (m), falls, and size (tokens of the longest "
+                    "expression, or a network's weights)", results, _distance, paper.TABLE_I)
     lines += _table("Table II: seconds per training iteration (batch 1000 where the method has a batch)",
                     results, _mean_of("s_per_iteration", 1), paper.TABLE_II)
     lines[-1:] = ["Ours: the mean of the run's search iterations, measured at the cell's batch and scaled "
