@@ -23,3 +23,17 @@ def test_zoo_size_draws_figure_8_from_the_shipped_zoo(tmp_path):
     out = _bench("bench/zoo_size.py", "--out", str(tmp_path))
     assert "| fsp-dimx-legs2 | 2 | 96+95 |" in out
     assert (tmp_path / "fig8_size_distance.png").stat().st_size > 1000
+
+
+def test_learning_curves_count_environment_steps(tmp_path):
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "metrics.csv").write_text("iteration,env_steps,best_validation_distance\n1,1000,\n2,1000,3.5\n3,2000,7.25\n")
+    out = _bench("bench/learning_curves.py", str(run), "-o", str(tmp_path / "c.png"), "--bar", "21.4")
+    assert "4,000 environment steps, best held-out 7.25 m" in out and (tmp_path / "c.png").stat().st_size > 1000
+
+
+def test_compact_zoo_refuses_a_policy_over_the_limit(tmp_path):
+    r = subprocess.run([sys.executable, "bench/compact_zoo.py", "exports/fsp-dimx-legs2"], cwd=ROOT,
+                       capture_output=True, text=True, timeout=600)
+    assert r.returncode != 0 and "over --max-tokens 32" in r.stderr
