@@ -3,8 +3,10 @@
 BipedalWalker-v3 counts as solved at a mean return of 300 over 100 episodes (its ``reward_threshold``),
 with its torque charge and its 1600-step limit. This drives the stdlib Python export in EXPORT_DIR
 (``fsp_policy.py``, as ``fspgen export --lang python`` writes it) on the stock env, unchanged: the
-controller gets ``[0.0] + obs`` (fspgen's clock slot, which a Dim-X controller ignores: it keeps its own
-clock from ``t``) and ``t`` = steps since reset. A fall is an episode the env ends with its -100 reward;
+controller gets ``[clock] + obs`` with the clock fspgen's walker puts in that slot (sin(omega * t), the
+export's ``PERIOD``; a Dim-X controller ignores it and keeps its own per-leg clocks from ``t``, a global
+policy or network reads it) and ``t`` = steps since reset. The export may be a symbolic policy's or a
+network's. A fall is an episode the env ends with its -100 reward;
 a finish is one that ends past the course's end.
 ``--torque-scale 1,0.8,0.6`` measures how much torque the gait needs: each action times the factor (the
 env's motors take |action| as the torque fraction), one row per factor.
@@ -23,7 +25,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
-from fspgen.spec import EVAL_SEED
+from fspgen.spec import EVAL_SEED, clock
 
 SOLVED = 300.0
 STOCK_HELP = ("gymnasium's `BipedalWalker-v3` (its return with the torque charge, 1600 steps; "
@@ -51,7 +53,8 @@ def episode(env, controller, seed: int) -> tuple[float, bool, bool, int, float, 
     obs, _ = env.reset(seed=seed)
     total, steps, effort, saturated = 0.0, 0, 0.0, 0
     while True:
-        action = np.asarray(controller.step(steps, [0.0, *map(float, obs)]), dtype=np.float32)
+        action = np.asarray(controller.step(steps, [clock(steps, controller.PERIOD), *map(float, obs)]),
+                            dtype=np.float32)
         effort += float(np.abs(action).mean())
         saturated += int(np.sum(np.abs(action) >= 0.99))
         obs, reward, terminated, truncated, _ = env.step(action)
@@ -88,6 +91,7 @@ class Scaled:
 
     def __init__(self, controller, scale: float) -> None:
         self.controller, self.scale = controller, scale
+        self.PERIOD = controller.PERIOD
 
     def step(self, t: int, obs: list[float]) -> list[float]:
         return [self.scale * a for a in self.controller.step(t, obs)]
