@@ -21,7 +21,7 @@ import subprocess
 import sys
 from pathlib import Path
 
-from zoo import CHIP_NAMES, ROOT, avr_target, cpu_name, verify
+from zoo import ROOT, avr_text, cpu_name, verify
 
 from fspgen.paper import TABLE_I_FSP_DIMX
 from fspgen.policy import Policy
@@ -62,11 +62,7 @@ def command_of(policy: Policy, source: Path) -> str:
 def readme(policy: Policy, source: Path, ev: dict, report: dict, ns: dict, machine: str) -> str:
     legs, meta = policy.legs, policy.meta
     checks = report["checks"]
-    chip = avr_target(legs)
-    avr = checks.get(f"mcu:{chip}", {}).get("on_target")
-    avr_line = (f"{avr['cycles_per_step']:,} cycles per step on the {CHIP_NAMES[chip]} at 16 MHz "
-                f"({avr['control_rate_hz']:.0f} Hz, libm), controller {avr['controller_flash']} B flash"
-                if avr and "cycles_per_step" in avr else f"did not run on the {chip}")
+    avr_line = avr_text(report, legs)
     timing = meta.get("timing", {})
     wall = timing.get("wall_seconds", meta.get("wall_seconds"))
     walked = timing.get("time_to_walk_seconds", meta.get("time_to_walk_seconds"))

@@ -67,12 +67,19 @@ def stock_line(folder: Path) -> str:
     return f"| {STOCK_HELP} | {summary(measure(folder, STOCK_EPISODES))} |\n"
 
 
+def avr_text(report: dict, legs: int) -> str:
+    """The README's AVR row: cycles per step on the chip the walker fits, from ``fspgen verify``'s report."""
+    chip = avr_target(legs)
+    avr = report["checks"].get(f"mcu:{chip}", {}).get("on_target")
+    if not avr or "cycles_per_step" not in avr:
+        return f"did not run on the {chip}"
+    return (f"{avr['cycles_per_step']:,} cycles per step on the {CHIP_NAMES[chip]} at 16 MHz "
+            f"({avr['control_rate_hz']:.0f} Hz, libm), controller {avr['controller_flash']} B flash")
+
+
 def readme(legs: int, cell: dict, report: dict, policy: Policy, machine: str, stock: str = "") -> str:
     checks = report["checks"]
-    chip = avr_target(legs)
-    avr = checks.get(f"mcu:{chip}", {}).get("on_target")
-    avr_line = (f"{avr['cycles_per_step']:,} cycles per step on the {CHIP_NAMES[chip]} at 16 MHz ({avr['control_rate_hz']:.0f} Hz, libm), controller "
-                f"{avr['controller_flash']} B flash" if avr and "cycles_per_step" in avr else f"did not run on the {chip}")
+    avr_line = avr_text(report, legs)
     walked = cell.get("time_to_walk_s", timing_of(policy.meta).get("time_to_walk_seconds"))
     ttw = (f"{walked / 60:.1f} min" if walked is not None
            else f"never (held-out distance stayed below {TABLE_I_FSP_DIMX[legs]} m)")
