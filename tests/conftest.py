@@ -15,9 +15,10 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def run_cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess:
-    """Run the real ``fspgen`` console entry point in a subprocess."""
-    return subprocess.run([sys.executable, "-m", "fspgen.cli", *args], capture_output=True, text=True,
-                          cwd=cwd or ROOT, timeout=600)
+    """Run the ``fspgen`` command line in a process of its own (a fork of a pre-imported server: cli_child.py)."""
+    import cli_child
+
+    return cli_child.run(list(args), cwd or ROOT, timeout=600)
 
 
 def spawn(cmd: list[str], **kwargs) -> subprocess.Popen:

@@ -47,7 +47,10 @@ def actor_matches_policy_file(engine: str, dimx: bool) -> None:
         obs, *_ = walker.step(rng.uniform(-1, 1, size=8).astype(np.float32))
 
 
-def test_sbx_engine_trains_resumes_and_refuses_another_engine(tmp_path, cli):
+def test_sbx_engine_trains_resumes_and_refuses_another_engine(tmp_path, cli, monkeypatch):
+    # the resume reuses the first run's compiled updates (JAX's persistent cache): 9 s less of compiling
+    monkeypatch.setenv("JAX_COMPILATION_CACHE_DIR", str(tmp_path / "jax-cache"))
+    monkeypatch.setenv("JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS", "0")
     out = tmp_path / "run"
     args = ["--method", "nn-dimx", "--engine", "sbx", *NN, "-o", str(out)]
     first = [("1000" if a == "2000" else a) for a in args]

@@ -67,7 +67,9 @@ def test_a_slow_clock_trains_the_same_policy(tmp_path):
 
 
 def test_a_slow_clock_gives_the_same_experiment_cells(tmp_path):
-    grid = ["experiment", "--methods", "fsp-dimx,linear-dimx", "--legs", "2", "--seeds", "1", "--budget", "smoke",
+    """The experiment's own layer (budgets, cells, results.csv) takes nothing from the clock; that a trainer
+    does not either is the test above, so one cheap method stands for all here."""
+    grid = ["experiment", "--methods", "linear-dimx", "--legs", "2", "--seeds", "1", "--budget", "smoke",
             "--set", "validate_episodes=1", "--set", "workers=1", "--episodes", "2", "--no-gifs", "-o", "exp"]
     for name, clock in (("fast", None), ("slow", tmp_path / "clock")):
         (tmp_path / name).mkdir()
@@ -78,10 +80,9 @@ def test_a_slow_clock_gives_the_same_experiment_cells(tmp_path):
         with (tmp_path / name / "exp" / "results.csv").open() as f:
             return [{k: v for k, v in row.items() if k not in TIMING} for row in csv.DictReader(f)]
 
-    assert cells("fast") == cells("slow") and len(cells("fast")) == 2
-    for method in ("fsp-dimx", "linear-dimx"):
-        folder = Path("exp") / method / "legs2" / "seed1"
-        assert _policy(tmp_path / "fast" / folder / "policy.json") == _policy(tmp_path / "slow" / folder / "policy.json")
+    assert cells("fast") == cells("slow") and len(cells("fast")) == 1
+    folder = Path("exp") / "linear-dimx" / "legs2" / "seed1"
+    assert _policy(tmp_path / "fast" / folder / "policy.json") == _policy(tmp_path / "slow" / folder / "policy.json")
 
 
 def test_an_export_is_the_same_under_load_and_idle(tmp_path):

@@ -7,7 +7,8 @@ from .config import DSPConfig
 
 _TRAINER = "fspgen.train.dsp.trainer:DSPTrainer"
 BUDGETS = {"demo": {"iterations": 3, "batch_size": 32, "validate_episodes": 2, "anchor_timesteps": 3000},
-           "smoke": {"iterations": 1, "batch_size": 8, "validate_episodes": 2, "anchor_timesteps": 2000},
+           "smoke": {"iterations": 1, "batch_size": 8, "episodes": 1, "episode_steps": 200, "validate_episodes": 2, "confirm_episodes": 2,
+                     "anchor_timesteps": 2000},
            "default": {"anchor_timesteps": 50000},
            "paper": {"iterations": 1000, "batch_size": 1000, "anchor_timesteps": 1000000}}
 METHODS = {
