@@ -65,7 +65,8 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                                    choices=("",) + OBJECTIVES, fixed=True)
     start_from: str = option("", "no search: polish the expressions of this policy.json (an FSP w/ Dim-X or FSP "
                              "policy for the same legs; its phases kept), e.g. to retune a zoo policy for "
-                             "another objective", fixed=True, metavar="POLICY")
+                             "another objective; a Dim-X policy in an fsp run is un-shared first (each leg its own "
+                             "copy, which the polish tunes apart; fspgen/unshare.py)", fixed=True, metavar="POLICY")
     max_tokens: int | None = option(None, "a compact policy: every expression, as policy.json stores it, has at "
                                     "most this many tokens. The search samples no longer ones; the polish fits "
                                     "the structure's own numbers (its gains where they fit) and, at --prune-at, keeps "
@@ -184,6 +185,10 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
         """The policy of ``--start-from``, read and checked against the run (its legs, Dim-X and clock)."""
         path = self.start_from
         policy = Policy.load(path)
+        if policy.dimx and not self.dimx and policy.legs == self.legs:  # each leg its own copy, to tune apart
+            from ...unshare import unshare
+
+            policy = unshare(policy)
         if policy.legs != self.legs or policy.dimx != self.dimx:
             kind = "a Dim-X" if policy.dimx else "a global"
             raise FspgenError(f"--start-from {path}: {kind} policy for {policy.legs} legs; this run trains "
