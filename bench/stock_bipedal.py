@@ -86,6 +86,22 @@ def main() -> None:
             sys.exit(1)
 
 
+class Reference:
+    """The folder's policy.json through fspgen's own evaluator (numpy), with the export's ``step`` interface.
+
+    For a network: the stdlib Python export multiplies ~130k weights a step in pure Python (~15 ms), so 100
+    stock episodes would take half an hour; ``fspgen verify`` shows the exports act as this reference does."""
+
+    def __init__(self, folder: Path) -> None:
+        from fspgen.policy import load_policy
+
+        self.policy = load_policy(folder / "policy.json")
+        self.PERIOD = self.policy.period
+
+    def step(self, t: int, obs: list[float]) -> list[float]:
+        return self.policy.act(np.asarray(obs, dtype=np.float64), t).tolist()
+
+
 class Scaled:
     """A controller whose every action is multiplied by ``scale``."""
 
@@ -97,9 +113,11 @@ class Scaled:
         return [self.scale * a for a in self.controller.step(t, obs)]
 
 
-def measure(export_dir: Path, episodes: int = 100, seed: int = EVAL_SEED, scale: float = 1.0) -> dict:
-    """The benchmark's figures of the Python export in ``export_dir``: return, falls, finishes, steps."""
-    controller = load_controller(export_dir)
+def measure(export_dir: Path, episodes: int = 100, seed: int = EVAL_SEED, scale: float = 1.0,
+            reference: bool = False) -> dict:
+    """The benchmark's figures of the Python export in ``export_dir`` (``reference``: of its policy.json through
+    fspgen's evaluator): return, falls, finishes, steps."""
+    controller = Reference(export_dir) if reference else load_controller(export_dir)
     if scale != 1.0:
         controller = Scaled(controller, scale)
     env = gym.make("BipedalWalker-v3")

@@ -60,11 +60,16 @@ def verify(policy_path: Path, legs: int) -> dict:
 STOCK_EPISODES = 100
 
 
+def table_cell(text: str) -> str:
+    """``text`` inside a Markdown table cell (its ``|``, as in "mean |action|", escaped)."""
+    return text.replace("|", "\\|")
+
+
 def stock_line(folder: Path) -> str:
     """The 2-leg entry's row for gymnasium's own BipedalWalker-v3 (``bench/stock_bipedal.py``)."""
     from stock_bipedal import STOCK_HELP, measure, summary
 
-    return f"| {STOCK_HELP} | {summary(measure(folder, STOCK_EPISODES))} |\n"
+    return f"| {STOCK_HELP} | {table_cell(summary(measure(folder, STOCK_EPISODES)))} |\n"
 
 
 def avr_text(report: dict, legs: int) -> str:

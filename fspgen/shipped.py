@@ -1,8 +1,10 @@
 """The policies shipped in ``exports/``; ``python -m fspgen.shipped [REPO]`` regenerates their exports.
 
-Two kinds: the hand-written example gaits (``hand_gait_<N>/``, policy.json included, all
-generated here) and the trained zoo (``fsp-dimx-legs<N>/``: the policy.json is a training
-result copied in by ``bench/zoo.py``; its C and Python exports are generated here). A test
+Three kinds: the hand-written example gaits (``hand_gait_<N>/``, policy.json included, all
+generated here), the trained zoo (``fsp-dimx-legs<N>/``: the policy.json is a training
+result copied in by ``bench/zoo.py``; its C and Python exports are generated here) and the trained
+TD3 networks it is measured against (``nn-legs<N>/``, ``nn-dimx-legs<N>/``: copied in by
+``bench/nn_zoo.py``, exported here like the zoo). A test
 compares the files on disk with what this module would write, so no shipped export drifts
 from the exporter.
 """
@@ -12,13 +14,18 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from .export import render, targets
 from .gaits import hand_gait
 from .policy import Policy
 
+if TYPE_CHECKING:
+    from .nn_policy import NNPolicy
+
 SHIPPED_LEGS = (2, 8, 32)
 ZOO_GLOB = "exports/fsp-dimx-legs*/policy.json"
+NETWORK_GLOBS = ("exports/nn-legs*/policy.json", "exports/nn-dimx-legs*/policy.json")
 
 
 def zoo_policies(root: Path) -> dict[str, Policy]:
@@ -26,7 +33,14 @@ def zoo_policies(root: Path) -> dict[str, Policy]:
     return {str(p.parent.relative_to(root)): Policy.load(p) for p in sorted(root.glob(ZOO_GLOB))}
 
 
-def export_files(policy: Policy, folder: str) -> dict[str, str]:
+def network_policies(root: Path) -> dict[str, "NNPolicy"]:
+    """Folder -> trained TD3 network, for every shipped one (the NN rows' policies, exported like the zoo)."""
+    from .policy import load_policy
+
+    return {str(p.parent.relative_to(root)): load_policy(p) for glob in NETWORK_GLOBS for p in sorted(root.glob(glob))}
+
+
+def export_files(policy: "Policy | NNPolicy", folder: str) -> dict[str, str]:
     """Relative path -> text of every registered target's export of one shipped policy."""
     return {f"{folder}/{name}": text for lang in targets.names()
             for name, text in render(policy, lang, source="policy.json").items()}
@@ -40,7 +54,7 @@ def expected_files(root: Path) -> dict[str, str]:
         folder = f"exports/hand_gait_{legs}"
         files[f"{folder}/policy.json"] = json.dumps(policy.to_dict(), indent=2) + "\n"
         files |= export_files(policy, folder)
-    for folder, policy in zoo_policies(root).items():
+    for folder, policy in (zoo_policies(root) | network_policies(root)).items():
         files |= export_files(policy, folder)
     return files
 

@@ -136,6 +136,23 @@ def test_trained_zoo_is_complete_and_documented():
             assert (ROOT / folder / name).is_file()
 
 
+def test_shipped_networks_are_trained_exported_and_documented():
+    """exports/nn-legs<N>/ and nn-dimx-legs<N>/ (bench/nn_zoo.py): a trained TD3 actor of its own method and
+    leg count, its exports (drift-tested above) and a README that names its budget in environment steps."""
+    from fspgen.nn_policy import NNPolicy
+    from fspgen.shipped import network_policies
+
+    nets = network_policies(ROOT)
+    assert "exports/nn-legs2" in nets, "exports/nn-legs2/ is missing: run bench/nn_zoo.py on a trained nn run"
+    for folder, policy in nets.items():
+        assert isinstance(policy, NNPolicy) and folder.endswith(f"{policy.meta['method']}-legs{policy.legs}")
+        assert policy.meta["timesteps"] >= 100_000  # trained, not the 2-3 % of a budget the old rows had
+        text = (ROOT / folder / "README.md").read_text()
+        assert f"{policy.meta['timesteps']:,}" in text and "fspgen eval --episodes 100" in text
+        for name in ("fsp_policy.h", "fsp_policy.c", "fsp_policy.py"):
+            assert (ROOT / folder / name).is_file()
+
+
 def test_closed_loop_judges_actions_along_the_exports_own_trajectory(tmp_path):
     """A falling 2-leg gait is chaotic: distances may differ, the actions in every visited state may not."""
     policy = hand_gait(2)
