@@ -70,6 +70,41 @@ def _main(args: list[str], cwd: str, env: dict[str, str], out: str, err: str) ->
     sys.exit(code)
 
 
+class Started:
+    """A command line started in the background (``start``), with the part of ``Popen`` the signal tests use."""
+
+    def __init__(self, child: multiprocessing.process.BaseProcess, tmp: tempfile.TemporaryDirectory) -> None:
+        self.child, self._tmp = child, tmp
+        self.pid = child.pid
+
+    def send_signal(self, sig: int) -> None:
+        os.kill(self.pid, sig)
+
+    def poll(self) -> int | None:
+        return self.child.exitcode
+
+    def wait(self, timeout: float | None = None) -> int:
+        self.child.join(timeout)
+        if self.child.exitcode is None:
+            raise subprocess.TimeoutExpired(["fspgen"], timeout)
+        self._tmp.cleanup()
+        return self.child.exitcode  # -N for a signal N, as Popen.returncode
+
+
+def start(args: list[str], cwd: Path) -> "Started | subprocess.Popen":
+    """``fspgen ARGS`` started in ``cwd`` and left running, its output discarded (the kill-and-resume tests)."""
+    if os.environ.get("FSPGEN_TEST_FRESH_PROCESS"):
+        return subprocess.Popen([sys.executable, "-m", "fspgen.cli", *args], cwd=cwd, stdout=subprocess.DEVNULL,
+                                stderr=subprocess.DEVNULL, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    tmp = tempfile.TemporaryDirectory(prefix="fspgen-cli-")
+    out, err = Path(tmp.name) / "stdout", Path(tmp.name) / "stderr"
+    out.touch()
+    err.touch()
+    child = _server().Process(target=_main, args=(list(args), str(cwd), dict(os.environ), str(out), str(err)))
+    child.start()
+    return Started(child, tmp)
+
+
 def run(args: list[str], cwd: Path, timeout: float) -> subprocess.CompletedProcess:
     """``fspgen ARGS`` run in ``cwd``; its exit code and output, as ``subprocess.run`` gives them."""
     if os.environ.get("FSPGEN_TEST_FRESH_PROCESS"):

@@ -7,10 +7,8 @@ allowed: they measure the machine, not the run.
 import csv
 import json
 import signal
-import subprocess
-import sys
 
-from conftest import spawn, wait_running
+from conftest import wait_running
 from test_train import BASE, TINY
 
 RUN = [*TINY, "--iterations", "8", "--seed", "3"]  # the last kill lands at row 5: three iterations to spare
@@ -35,8 +33,11 @@ def _policy(run):
 
 
 def _start(run, resume, args=RUN):
-    cmd = [sys.executable, "-m", "fspgen.cli", "train", *args, "-o", str(run)] + (["--resume"] if resume else [])
-    return spawn(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    """The run in the background, in a process of its own (a fork of the pre-imported server: cli_child.py)."""
+    import cli_child
+    from conftest import ROOT
+
+    return cli_child.start(["train", *args, "-o", str(run)] + (["--resume"] if resume else []), ROOT)
 
 
 def _kill_and_resume(tmp_path, cli, args, plan):
