@@ -71,11 +71,19 @@ def _main(args: list[str], cwd: str, env: dict[str, str], out: str, err: str) ->
 
 
 class Started:
-    """A command line started in the background (``start``), with the part of ``Popen`` the signal tests use."""
+    """A command line started in a fork of the server, with the part of ``Popen`` the tests use; its stdout and
+    stderr go to files in a folder of its own."""
 
-    def __init__(self, child: multiprocessing.process.BaseProcess, tmp: tempfile.TemporaryDirectory) -> None:
-        self.child, self._tmp = child, tmp
-        self.pid = child.pid
+    def __init__(self, args: list[str], cwd: Path) -> None:
+        self.args = ["fspgen", *args]
+        self._tmp = tempfile.TemporaryDirectory(prefix="fspgen-cli-")
+        self.out, self.err = Path(self._tmp.name) / "stdout", Path(self._tmp.name) / "stderr"
+        self.out.touch()
+        self.err.touch()
+        self.child = _server().Process(target=_main, args=(list(args), str(cwd), dict(os.environ), str(self.out),
+                                                           str(self.err)))
+        self.child.start()
+        self.pid = self.child.pid
 
     def send_signal(self, sig: int) -> None:
         os.kill(self.pid, sig)
@@ -84,11 +92,18 @@ class Started:
         return self.child.exitcode
 
     def wait(self, timeout: float | None = None) -> int:
+        """The exit code (-N for a signal N, as Popen's), once the command ended within ``timeout``."""
         self.child.join(timeout)
         if self.child.exitcode is None:
-            raise subprocess.TimeoutExpired(["fspgen"], timeout)
-        self._tmp.cleanup()
-        return self.child.exitcode  # -N for a signal N, as Popen.returncode
+            raise subprocess.TimeoutExpired(self.args, timeout)
+        return self.child.exitcode
+
+    def outputs(self) -> tuple[str, str]:
+        """Its stdout and stderr; the files go with this call."""
+        try:
+            return self.out.read_text(errors="replace"), self.err.read_text(errors="replace")
+        finally:
+            self._tmp.cleanup()
 
 
 def start(args: list[str], cwd: Path) -> "Started | subprocess.Popen":
@@ -96,13 +111,7 @@ def start(args: list[str], cwd: Path) -> "Started | subprocess.Popen":
     if os.environ.get("FSPGEN_TEST_FRESH_PROCESS"):
         return subprocess.Popen([sys.executable, "-m", "fspgen.cli", *args], cwd=cwd, stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL, preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
-    tmp = tempfile.TemporaryDirectory(prefix="fspgen-cli-")
-    out, err = Path(tmp.name) / "stdout", Path(tmp.name) / "stderr"
-    out.touch()
-    err.touch()
-    child = _server().Process(target=_main, args=(list(args), str(cwd), dict(os.environ), str(out), str(err)))
-    child.start()
-    return Started(child, tmp)
+    return Started(args, cwd)
 
 
 def run(args: list[str], cwd: Path, timeout: float) -> subprocess.CompletedProcess:
@@ -110,16 +119,12 @@ def run(args: list[str], cwd: Path, timeout: float) -> subprocess.CompletedProce
     if os.environ.get("FSPGEN_TEST_FRESH_PROCESS"):
         return subprocess.run([sys.executable, "-m", "fspgen.cli", *args], capture_output=True, text=True,
                               cwd=cwd, timeout=timeout)
-    with tempfile.TemporaryDirectory(prefix="fspgen-cli-") as tmp:
-        out, err = Path(tmp) / "stdout", Path(tmp) / "stderr"
-        out.touch()
-        err.touch()
-        child = _server().Process(target=_main, args=(list(args), str(cwd), dict(os.environ), str(out), str(err)))
-        child.start()
-        child.join(timeout)
-        if child.is_alive():
-            child.kill()
-            child.join()
-            raise subprocess.TimeoutExpired(["fspgen", *args], timeout)
-        return subprocess.CompletedProcess(["fspgen", *args], child.exitcode, out.read_text(errors="replace"),
-                                           err.read_text(errors="replace"))
+    started = Started(args, cwd)
+    try:
+        code = started.wait(timeout)
+    except subprocess.TimeoutExpired:
+        started.child.kill()
+        started.child.join()
+        started.outputs()
+        raise
+    return subprocess.CompletedProcess(started.args, code, *started.outputs())
