@@ -8,8 +8,9 @@ import time
 
 from conftest import spawn
 
+# --stall-steps 20: the held-out episodes of an untrained anchor end once it stands still, not at 1000 steps
 DSP = ["--legs", "4", "--iterations", "1", "--batch-size", "8", "--episodes", "1", "--episode-steps", "60",
-       "--validate-episodes", "1", "--workers", "1", "--max-len", "10"]
+       "--validate-episodes", "1", "--workers", "1", "--max-len", "10", "--stall-steps", "20"]
 
 
 def test_dsp_dimx_trains_its_anchor_then_fixes_both_dimensions(tmp_path, cli):
