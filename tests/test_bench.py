@@ -37,3 +37,9 @@ def test_compact_zoo_refuses_a_policy_over_the_limit(tmp_path):
     r = subprocess.run([sys.executable, "bench/compact_zoo.py", "exports/fsp-dimx-legs2"], cwd=ROOT,
                        capture_output=True, text=True, timeout=600)
     assert r.returncode != 0 and "over --max-tokens 32" in r.stderr
+
+
+def test_distill_linear_fits_a_linear_student_to_a_network_teacher():
+    out = _bench("bench/distill_linear.py", "exports/nn-legs2/policy.json", "--rounds", "1", "--episodes", "1",
+                 "--eval", "1")
+    assert out.count("teacher: return ") == 1 and "round 0: " in out and "student return " in out and "falls " in out
