@@ -58,7 +58,10 @@ def _main(args: list[str], cwd: str, env: dict[str, str], out: str, err: str) ->
     sys.stdout = open(1, "w", encoding="utf-8", closefd=False)  # noqa: SIM115
     sys.stderr = open(2, "w", encoding="utf-8", closefd=False)  # noqa: SIM115
     sys.argv = ["fspgen", *args]
+    # the signals as a fresh interpreter has them, whatever the server inherited (a pytest-xdist worker can
+    # start it with SIGINT ignored: Ctrl-C would then not reach the run)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    signal.signal(signal.SIGINT, signal.default_int_handler)
     from fspgen.cli import main
 
     try:
