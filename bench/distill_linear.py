@@ -14,33 +14,43 @@ Usage:
 from __future__ import annotations
 
 import argparse
-from collections.abc import Callable
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
+from stock_bipedal import Reference, episode
 
-from fspgen.policy import load_policy
-from fspgen.spec import DEFAULT_PERIOD, EVAL_SEED, clock
-
-Controller = Callable[[np.ndarray, int], np.ndarray]
+from fspgen.spec import EVAL_SEED, clock
 
 
-def episode(env, act: Controller, teacher: Controller, seed: int, beta: float = 0.0,
-            rng: np.random.Generator | None = None) -> tuple[list, list, float, int, bool, float]:
-    """(states, teacher actions, return, steps, fell, mean |action|) of one stock episode."""
+class Linear:
+    """a = o·W + b on the stock observation, with the export's ``step`` interface (the clock slot ignored)."""
+
+    def __init__(self, w: np.ndarray, period: int) -> None:
+        self.w, self.PERIOD = w, period
+
+    def step(self, t: int, obs: list[float]) -> list[float]:  # noqa: ARG002 - a linear law has no clock
+        return (np.append(obs[1:], 1.0) @ self.w).tolist()
+
+
+def labelled_episode(env, student: Linear, teacher: Reference, seed: int, beta: float,
+                     rng: np.random.Generator) -> tuple[list, list, float, int, float]:
+    """(stock observations, teacher actions, return, steps, mean |action|) of one episode, the teacher acting
+    with probability ``beta``."""
     obs, _ = env.reset(seed=seed)
     states, labels, total, t, effort = [], [], 0.0, 0, 0.0
     while True:
-        label = teacher(obs, t)
+        row = [clock(t, teacher.PERIOD), *map(float, obs)]
+        label = teacher.step(t, row)
         states.append(obs.copy())
         labels.append(label)
-        a = label if rng is not None and rng.random() < beta else np.clip(act(obs, t), -1, 1)
+        a = np.clip(np.asarray(label if rng.random() < beta else student.step(t, row), np.float32), -1, 1)
         effort += float(np.abs(a).mean())
-        obs, reward, terminated, truncated, _ = env.step(np.asarray(a, np.float32))
+        obs, reward, terminated, truncated, _ = env.step(a)
         total += float(reward)
         t += 1
         if terminated or truncated:
-            return states, labels, total, t, reward == -100, effort / t
+            return states, labels, total, t, effort / t
 
 
 def ridge(states: list, labels: list, lam: float = 1e-3) -> np.ndarray:
@@ -50,41 +60,34 @@ def ridge(states: list, labels: list, lam: float = 1e-3) -> np.ndarray:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("teacher", help="a 2-leg policy.json of any kind (a network's, typically)")
+    ap.add_argument("teacher", type=Path, help="a 2-leg policy.json of any kind (a network's, typically)")
     ap.add_argument("--rounds", type=int, default=8)
     ap.add_argument("--episodes", type=int, default=4, help="student episodes a round")
     ap.add_argument("--eval", type=int, default=5, help="evaluation episodes a round, from seed 1000")
     args = ap.parse_args()
-    policy = load_policy(args.teacher)
-    if policy.legs != 2:
-        raise SystemExit(f"{args.teacher}: a {policy.legs}-leg policy; BipedalWalker-v3 has 2 legs")
-
-    def teacher(obs: np.ndarray, t: int) -> np.ndarray:
-        return np.clip(policy.act(np.array([clock(t, DEFAULT_PERIOD), *obs]), t), -1, 1)
-
+    teacher = Reference(args.teacher)
+    if teacher.policy.legs != 2:
+        raise SystemExit(f"{args.teacher}: a {teacher.policy.legs}-leg policy; BipedalWalker-v3 has 2 legs")
     env = gym.make("BipedalWalker-v3")
     rng = np.random.default_rng(0)
     states, labels = [], []
     for k in range(args.episodes):
-        s, a, ret, steps, fell, effort = episode(env, teacher, teacher, 10 + k)
+        s, a, ret, steps, effort = labelled_episode(env, Linear(np.zeros((25, 4)), teacher.PERIOD), teacher, 10 + k,
+                                                    1.0, rng)
         states += s
         labels += a
-        print(f"teacher: return {ret:.1f}, {steps} steps, fell {fell}, |a| {effort:.2f}")
+        print(f"teacher: return {ret:.1f}, {steps} steps, |a| {effort:.2f}")
     for r in range(args.rounds):
-        w = ridge(states, labels)
-
-        def student(obs: np.ndarray, t: int, w: np.ndarray = w) -> np.ndarray:  # noqa: ARG001
-            return np.append(obs, 1.0) @ w
-
+        student = Linear(ridge(states, labels), teacher.PERIOD)
         for k in range(args.episodes):
-            s, a, *_ = episode(env, student, teacher, 100 * r + k, beta=0.5 ** (r + 1), rng=rng)
+            s, a, *_ = labelled_episode(env, student, teacher, 100 * r + k, 0.5 ** (r + 1), rng)
             states += s
             labels += a
-        scores = [episode(env, student, teacher, EVAL_SEED + k)[2:] for k in range(args.eval)]
+        scores = [episode(env, student, EVAL_SEED + k) for k in range(args.eval)]
         rets = np.array([x[0] for x in scores])
         print(f"round {r}: {len(states)} states; student return {rets.mean():.1f} ± {rets.std():.1f}, "
-              f"falls {sum(x[2] for x in scores)}/{args.eval}, mean steps {np.mean([x[1] for x in scores]):.0f}, "
-              f"|a| {np.mean([x[3] for x in scores]):.2f}", flush=True)
+              f"falls {sum(x[1] for x in scores)}/{args.eval}, mean steps {np.mean([x[3] for x in scores]):.0f}, "
+              f"|a| {np.mean([x[4] for x in scores]):.2f}", flush=True)
 
 
 if __name__ == "__main__":

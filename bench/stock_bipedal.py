@@ -87,15 +87,15 @@ def main() -> None:
 
 
 class Reference:
-    """The folder's policy.json through fspgen's own evaluator (numpy), with the export's ``step`` interface.
+    """A policy.json through fspgen's own evaluator (numpy), with the export's ``step`` interface.
 
     For a network: the stdlib Python export multiplies ~130k weights a step in pure Python (~15 ms), so 100
     stock episodes would take half an hour; ``fspgen verify`` shows the exports act as this reference does."""
 
-    def __init__(self, folder: Path) -> None:
+    def __init__(self, path: Path) -> None:
         from fspgen.policy import load_policy
 
-        self.policy = load_policy(folder / "policy.json")
+        self.policy = load_policy(path)
         self.PERIOD = self.policy.period
 
     def step(self, t: int, obs: list[float]) -> list[float]:
@@ -117,7 +117,7 @@ def measure(export_dir: Path, episodes: int = 100, seed: int = EVAL_SEED, scale:
             reference: bool = False) -> dict:
     """The benchmark's figures of the Python export in ``export_dir`` (``reference``: of its policy.json through
     fspgen's evaluator): return, falls, finishes, steps."""
-    controller = Reference(export_dir) if reference else load_controller(export_dir)
+    controller = Reference(export_dir / "policy.json") if reference else load_controller(export_dir)
     if scale != 1.0:
         controller = Scaled(controller, scale)
     env = gym.make("BipedalWalker-v3")
