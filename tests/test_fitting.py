@@ -1,6 +1,7 @@
 """Constant fitting: the parametrised structure is the structure, and ARS climbs a known optimum."""
 
 import numpy as np
+import pytest
 
 from fspgen.symbolic import Program, evaluate
 from fspgen.train.fitting import ARSConfig, ARSFitter, Feedback, instantiate, number_token, parametrize, with_feedback
@@ -59,3 +60,27 @@ def test_ars_climbs_a_quadratic_and_checkpoints_exactly():
         b.step(score)
     assert a.theta.tolist() == b.theta.tolist()
     assert abs(a.theta[0] - target) < 0.3
+
+
+def test_cap_effects_shrinks_only_the_numbers_that_move_the_action_past_the_cap():
+    """``--fit-scale effect``: a number whose unit of noise moves the action more than the cap gets its scale cut
+    to the cap; one that moves it less keeps ``max(1, |value|)`` (no scale is raised)."""
+    from fspgen.train.fitting import action_effects, cap_effects
+
+    rows = np.zeros((400, 20))
+    rng = np.random.default_rng(1)
+    rows[:, 3] = 0.01 * rng.standard_normal(400)  # barely moves the action
+    rows[:, 4] = 0.2 * rng.standard_normal(400)   # moves it 20 times as much, unclipped (|a| < 1)
+    template, theta = parametrize([["add", "mul", "2.0", "s3", "mul", "1.0", "s4"]], input_gains=False,
+                                  output_gain=False)
+    fitter = ARSFitter(template, theta, ARSConfig(noise=0.05), seed=0)
+    assert fitter.scale.tolist() == [2.0, 1.0]
+
+    def actions(exprs):
+        return np.clip(evaluate(Program.from_lists(exprs, 20), rows), -1.0, 1.0)
+
+    before = cap_effects(fitter, actions, [0, 1], cap=0.05)
+    assert before == pytest.approx([2.0 * 0.01, 0.2], rel=0.1)
+    assert fitter.scale[0] == 2.0 and fitter.scale[1] == pytest.approx(1.0 * 0.05 / before[1])
+    after = action_effects(fitter, actions, [0, 1])
+    assert after[0] == pytest.approx(before[0]) and after[1] == pytest.approx(0.05, rel=1e-3)  # numbers are written to 6 digits

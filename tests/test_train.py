@@ -386,3 +386,27 @@ def test_max_tokens_keeps_every_stored_expression_within_the_limit(tmp_path, cli
     assert r.returncode == 2 and "--prune-at prunes a compact polish" in r.stderr
     r = cli("train", *BASE, "--max-tokens", "24", "--prune-at", "1", "-o", str(tmp_path / "x"))
     assert r.returncode == 2 and "--prune-at must be between 0 and 1" in r.stderr
+
+
+def test_fit_scale_effect_caps_the_noise_of_the_numbers_that_move_the_action_most(tmp_path, cli):
+    """``--fit-scale effect``: the polish measures, on a rollout of the policy it starts from, how far each of
+    the structure's numbers moves the action per unit of noise, and cuts the scale of those past a feedback
+    weight's (FEEDBACK_SCALE); the feedback law's scales and every smaller one stay as ``magnitude`` sets them."""
+    from fspgen.train.base import read_torch_checkpoint
+    from fspgen.train.fitting import parametrize, with_feedback
+    from fspgen.train.fsp.polish import FEEDBACK_SCALE
+
+    out, gait = tmp_path / "run", "exports/hand_gait_2/policy.json"
+    r = cli("train", *BASE, "--start-from", gait, "--polish-steps", "1", "--fit-scale", "effect",
+            "--polish-feedback", "s1,s2", "--validate-every", "1", "--polish-confirm-episodes", "1",
+            "--audit-finalists", "0", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    fitter = read_torch_checkpoint(out / "checkpoint.pt", "FSP")["polish"]["runs"][0]["fitter"]
+    template, theta, feedback = with_feedback(*parametrize(Policy.load(gait).expressions), ("s1", "s2"))
+    assert fitter["template"] == template
+    magnitude = np.maximum(1.0, np.abs(theta))
+    magnitude[feedback.slots()] = FEEDBACK_SCALE
+    scale = np.array(fitter["scale"])
+    own = np.setdiff1d(np.arange(theta.size), feedback.slots())
+    assert np.all(scale <= magnitude + 1e-12) and np.array_equal(scale[feedback.slots()], magnitude[feedback.slots()])
+    assert np.any(scale[own] < 0.9 * magnitude[own])  # the hand gait's clock gains move its hips past the cap

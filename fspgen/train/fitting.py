@@ -242,3 +242,35 @@ class ARSFitter:
         fitter.rng.bit_generator.state = state["rng"]
         fitter.steps = int(state["steps"])
         return fitter
+
+
+Actions = Callable[[list[list[str]]], np.ndarray]
+"""Token lists of a policy -> its clipped actions on a fixed set of observation rows."""
+
+
+def action_effects(fitter: ARSFitter, actions: Actions, slots: Sequence[int]) -> np.ndarray:
+    """How far one unit of the fitter's noise on each of ``slots`` moves the action: the RMS change of the
+    clipped actions over the rows, per unit of noise, by a forward difference at the current point."""
+    nu = fitter.config.noise
+    base = actions(fitter._instantiate(fitter.theta))
+    out = np.zeros(len(slots))
+    for k, i in enumerate(slots):
+        theta = fitter.theta.copy()
+        theta[i] += nu * fitter.scale[i]
+        out[k] = float(np.sqrt(np.mean((actions(fitter._instantiate(theta)) - base) ** 2))) / nu
+    return out
+
+
+def cap_effects(fitter: ARSFitter, actions: Actions, slots: Sequence[int], cap: float) -> np.ndarray:
+    """Shrink the scale of every slot whose unit of noise moves the action by more than ``cap`` RMS, to
+    ``cap`` (``--fit-scale effect``); returns the effects measured before.
+
+    ARS perturbs every number at once, and a number's scale is ``max(1, |value|)``: a constant inside a
+    sine or a divisor, or the large bias of a law folded from normalised inputs, can then move the action
+    several times more per unit of noise than a feedback weight does, and its noise drowns the reward
+    differences the feedback law is learned from. No scale is raised: a number that barely moves the
+    action where the policy walks is left as it is."""
+    slots = np.asarray(slots, dtype=int)
+    effects = action_effects(fitter, actions, slots)
+    fitter.scale[slots] *= np.minimum(1.0, cap / np.maximum(effects, 1e-12))
+    return effects

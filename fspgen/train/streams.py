@@ -15,3 +15,4 @@ class Stream(IntEnum):
     ARS_NOISE = 3     # an ARS fitter's perturbations: [seed, 3, fit]
     CONFIRM = 4       # the confirmation of would-be bests
     AUDIT = 5         # the audit's fresh terrains
+    EFFECT = 6        # the rollout on which the polish measures its numbers' effects (--fit-scale effect)

@@ -17,7 +17,7 @@ class DSPConfig(FSPConfig):
     """DSP: the FSP generator with one expression, dimension by dimension, beside a TD3 anchor."""
 
     NOT_APPLICABLE = frozenset({
-        "fit", "fit_top", "fit_steps", "fit_directions", "fit_keep", "fit_step_size", "fit_noise", "fit_objective",
+        "fit", "fit_top", "fit_steps", "fit_scale", "fit_directions", "fit_keep", "fit_step_size", "fit_noise", "fit_objective",
         "fit_episodes", "polish_steps", "polish_structures", "validate_every", "polish_feedback",
         "polish_confirm_episodes", "fall_cost", "audit_finalists", "audit_episodes", "max_tokens", "start_from",
         "polish_objective"})

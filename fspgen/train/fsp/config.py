@@ -101,6 +101,11 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     fit_keep: int = option(4, "ARS directions kept per step (top b)", fixed=True)
     fit_step_size: float = option(0.05, "ARS alpha, relative to each parameter's scale", fixed=True)
     fit_noise: float = option(0.05, "ARS nu, relative to each parameter's scale", fixed=True)
+    fit_scale: str = option("magnitude", "how ARS sizes each number's noise and step: magnitude (max(1, |value|)) "
+                            "or effect (that, cut for every number of the structure whose unit of noise moves the "
+                            "action by more than a feedback weight's does, FEEDBACK_SCALE RMS over a rollout of the "
+                            "policy the polish starts from; train/fitting.py cap_effects)",
+                            choices=("magnitude", "effect"), fixed=True)
     fit_objective: str = option("steady", "what the ARS fits (and the polish) maximise: steady (walk times 1 - 0.5 "
                                 "x the hull's mean squared pitch in rad²: a dense signal of the falls one rollout "
                                 "rarely shows), '' (--objective), upright (distance, an episode that falls counting "

@@ -16,7 +16,13 @@ import time
 
 import numpy as np
 
-from ..fitting import ARSFitter, Feedback, RunningMoments, parametrize, with_feedback
+from ...dimx import DimX
+from ...policy import Policy
+from ...rollout import rollout
+from ...symbolic.evaluate import compile_program
+from ...symbolic.program import Program
+from ..fitting import ARSFitter, Feedback, RunningMoments, cap_effects, parametrize, with_feedback
+from ..streams import Stream
 from ..objectives import selection_score
 from ..selection import Finalist, keep_finalist
 from . import compact
@@ -81,8 +87,32 @@ class PolishPhase:
             if feedback is not None:
                 fitter.scale[feedback.slots()] = FEEDBACK_SCALE
             self._attach_feedback(run)
+            if ctx.config.fit_scale == "effect":
+                own = sorted(set(range(theta.size)) - set(feedback.slots().tolist() if feedback else ()))
+                cap_effects(fitter, self._actions_on(self._rows(t["expressions"], t["phases"])), own, FEEDBACK_SCALE)
             self.runs.append(run)
         self.steps = 0
+
+    def _rows(self, expressions, phases) -> np.ndarray:
+        """The policy's inputs along one full rollout of it (a terrain of its own stream): leg rows with Dim-X."""
+        ctx, c = self.ctx, self.ctx.config
+        policy = Policy(legs=c.legs, expressions=expressions, dimx=ctx.dimx, phases=phases, period=c.period,
+                        torque_cost=c.torque_cost)
+        seed = int(np.random.SeedSequence([c.seed, int(Stream.EFFECT)]).generate_state(1)[0] % (2 ** 31))
+        observations = rollout(policy.make_env(), policy.act, seed=seed, record=True).observations
+        if not ctx.dimx:
+            return np.asarray(observations, dtype=np.float64)
+        dimx = DimX(c.legs, c.period, phases)
+        return np.concatenate([dimx.leg_obs(o, t) for t, o in enumerate(observations)])
+
+    def _actions_on(self, rows: np.ndarray):
+        """Token lists -> their clipped actions on ``rows``."""
+        n = self.ctx.n_inputs
+
+        def actions(expressions: list[list[str]]) -> np.ndarray:
+            return np.clip(compile_program(Program(expressions, n), "numpy")(rows), -1.0, 1.0)
+
+        return actions
 
     def _judgement(self) -> None:
         """From the polish on, a falling held-out episode costs ``--fall-cost`` (the search's: 50 m) and a
