@@ -7,7 +7,8 @@ spread (ARS V2), folded into plain numbers in every candidate and in policy.json
 K`` each of the K best distinct validated policies first gets ``--validate-every`` steps, and the one that
 validates best goes on alone. Every ``--validate-every`` steps the iterate is judged on the held-out seeds,
 with the polish's stricter judgement (``--polish-confirm-episodes``, ``--fall-cost``); the confirmed ones
-are kept as the audit's finalists.
+are kept as the audit's finalists. With ``--fit-scale effect`` the structure's numbers get ARS steps no larger in
+effect on the action than a feedback weight's (``fitting.cap_effects``, measured on one rollout of the start policy).
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from ...policy import Policy
 from ...rollout import rollout
 from ...symbolic.evaluate import compile_program
 from ...symbolic.program import Program
-from ..fitting import ARSFitter, Feedback, RunningMoments, cap_effects, parametrize, with_feedback
+from ..fitting import Actions, ARSFitter, Feedback, RunningMoments, cap_effects, parametrize, with_feedback
 from ..streams import Stream
 from ..objectives import selection_score
 from ..selection import Finalist, keep_finalist
@@ -105,7 +106,7 @@ class PolishPhase:
         dimx = DimX(c.legs, c.period, phases)
         return np.concatenate([dimx.leg_obs(o, t) for t, o in enumerate(observations)])
 
-    def _actions_on(self, rows: np.ndarray):
+    def _actions_on(self, rows: np.ndarray) -> Actions:
         """Token lists -> their clipped actions on ``rows``."""
         n = self.ctx.n_inputs
 
