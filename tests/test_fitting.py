@@ -77,7 +77,7 @@ def test_cap_effects_shrinks_only_the_numbers_that_move_the_action_past_the_cap(
     assert fitter.scale.tolist() == [2.0, 1.0]
 
     def actions(exprs):
-        return np.clip(evaluate(Program.from_lists(exprs, 20), rows), -1.0, 1.0)
+        return evaluate(Program.from_lists(exprs, 20), rows)  # finished: clipped to [-1, 1]
 
     before = cap_effects(fitter, actions, [0, 1], cap=0.05)
     assert before == pytest.approx([2.0 * 0.01, 0.2], rel=0.1)

@@ -245,7 +245,7 @@ class ARSFitter:
 
 
 Actions = Callable[[list[list[str]]], np.ndarray]
-"""Token lists of a policy -> its clipped actions on a fixed set of observation rows."""
+"""Token lists of a policy -> its finished (clipped) actions on a fixed set of observation rows."""
 
 
 def action_effects(fitter: ARSFitter, actions: Actions, slots: Sequence[int]) -> np.ndarray:

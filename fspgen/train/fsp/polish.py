@@ -89,7 +89,7 @@ class PolishPhase:
                 fitter.scale[feedback.slots()] = FEEDBACK_SCALE
             self._attach_feedback(run)
             if ctx.config.fit_scale == "effect":
-                own = sorted(set(range(theta.size)) - set(feedback.slots().tolist() if feedback else ()))
+                own = np.setdiff1d(np.arange(theta.size), feedback.slots() if feedback else [])
                 cap_effects(fitter, self._actions_on(self._rows(t["expressions"], t["phases"])), own, FEEDBACK_SCALE)
             self.runs.append(run)
         self.steps = 0
@@ -107,11 +107,11 @@ class PolishPhase:
         return np.concatenate([dimx.leg_obs(o, t) for t, o in enumerate(observations)])
 
     def _actions_on(self, rows: np.ndarray) -> Actions:
-        """Token lists -> their clipped actions on ``rows``."""
+        """Token lists -> their actions on ``rows`` (a compiled program ends in ``spec.finish``: clipped)."""
         n = self.ctx.n_inputs
 
         def actions(expressions: list[list[str]]) -> np.ndarray:
-            return np.clip(compile_program(Program(expressions, n), "numpy")(rows), -1.0, 1.0)
+            return compile_program(Program(expressions, n), "numpy")(rows)
 
         return actions
 
