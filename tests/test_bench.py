@@ -43,3 +43,10 @@ def test_distill_linear_fits_a_linear_student_to_a_network_teacher():
     out = _bench("bench/distill_linear.py", "exports/nn-legs2/policy.json", "--rounds", "1", "--episodes", "1",
                  "--eval", "1")
     assert out.count("teacher: return ") == 1 and "round 0: " in out and "student return " in out and "falls " in out
+
+
+def test_gait_profile_reads_a_clock_gait_s_cadence_and_its_legs_half_a_period_apart():
+    out = _bench("bench/gait_profile.py", "exports/hand_gait_2/policy.json", "--episodes", "1")
+    assert "cadence 60 steps" in out  # the hand gait's clock period
+    assert "leg 1 follows leg 0 after 30 steps" in out  # phases 0 and pi: half a period
+    assert out.count("%") == 6  # two legs' rows: contact and saturation per joint
