@@ -25,6 +25,7 @@ from fspgen.errors import FspgenError
 from fspgen.policy import load_policy
 from fspgen.rollout import SATURATED, rollout
 
+HIP, KNEE, CONTACT = (spec.LEG_NAMES.index(name) for name in ("hip_angle", "knee_angle", "contact"))
 WARM_UP = 100
 """Steps left out of the gait's statistics: the walker starts standing, and the first strides are not the gait."""
 
@@ -67,7 +68,7 @@ def profile(path: Path, episodes: int, seed: int) -> dict:
         o, a = np.asarray(ep.observations)[WARM_UP:], np.asarray(ep.actions)[WARM_UP:]
         obs.append(o)
         act.append(a)
-        hip = [o[:, spec.leg_start(leg)] for leg in range(policy.legs)]
+        hip = [o[:, spec.leg_start(leg) + HIP] for leg in range(policy.legs)]
         periods.append(dominant_period(max(hip, key=np.std)))
         lags.append(best_lag(hip[0], hip[1], int(2 * periods[-1]) + 2 if np.isfinite(periods[-1]) else WARM_UP))
     if not obs:
@@ -76,8 +77,8 @@ def profile(path: Path, episodes: int, seed: int) -> dict:
     legs = []
     for leg in range(policy.legs):
         base, joints = spec.leg_start(leg), slice(spec.JOINTS_PER_LEG * leg, spec.JOINTS_PER_LEG * (leg + 1))
-        legs.append({"hip_mean": float(o[:, base].mean()), "hip_swing": float(o[:, base].std()),
-                     "knee_mean": float(o[:, base + 2].mean()), "contact": float(o[:, base + 4].mean()),
+        legs.append({"hip_mean": float(o[:, base + HIP].mean()), "hip_swing": float(o[:, base + HIP].std()),
+                     "knee_mean": float(o[:, base + KNEE].mean()), "contact": float(o[:, base + CONTACT].mean()),
                      "torque": a[:, joints].mean(axis=0).tolist(),
                      "saturated": (a[:, joints] >= SATURATED).mean(axis=0).tolist()})
     period = float(np.nanmedian(periods)) if np.isfinite(periods).any() else float("nan")
