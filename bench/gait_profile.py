@@ -4,9 +4,9 @@ A return on BipedalWalker-v3 is pace minus torque; a distance says nothing about
 a policy.json (symbolic or network) on held-out seeds and prints, per leg, the hip's mean angle (its posture:
 a leg held forward as a prop reads far from 0) and its swing (the standard deviation), the knee's mean, the
 share of steps in ground contact, and per joint the mean torque fraction (|action| clipped to 1) and the share
-of saturated steps. For the gait: the dominant period of the most swinging hip's angle (the cadence, in steps; a leg held as a prop barely swings), the
-stride (distance per period) and the lag at which leg 1's hip best follows leg 0's (half the cadence for an
-alternating gait).
+of saturated steps. For the gait: the period of the most swinging hip's angle (the cadence, in steps; a leg held
+as a prop barely swings), the stride (distance per period) and the lag at which leg 1's hip best follows leg 0's
+(half the cadence for an alternating gait).
 
 Usage:
     python bench/gait_profile.py exports/fsp-dimx-legs2/policy.json [--episodes 3] [--seed 1000]
