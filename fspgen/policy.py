@@ -59,6 +59,12 @@ class Policy(PolicyFile):
 
     # -- shape ------------------------------------------------------------------------------------
     # -- behaviour --------------------------------------------------------------------------------
+    def program_rows(self, obs: np.ndarray, t: int) -> np.ndarray:
+        """The rows the expressions read at step t: the raw observation (one row), or with Dim-X one leg-centric
+        row per leg (each with its phased clock)."""
+        obs = np.asarray(obs, dtype=np.float64)
+        return obs[None, :] if self._dimx is None else self._dimx.leg_obs(obs, t)
+
     def act(self, obs: np.ndarray, t: int) -> np.ndarray:
         """Global action (2N,) for the raw env observation at step t."""
         obs = np.asarray(obs, dtype=np.float64)

@@ -17,7 +17,6 @@ import time
 
 import numpy as np
 
-from ...dimx import DimX
 from ...policy import Policy
 from ...rollout import rollout
 from ...symbolic.evaluate import compile_program
@@ -101,10 +100,7 @@ class PolishPhase:
                         torque_cost=c.torque_cost)
         seed = int(np.random.SeedSequence([c.seed, int(Stream.EFFECT)]).generate_state(1)[0] % (2 ** 31))
         observations = rollout(policy.make_env(), policy.act, seed=seed, record=True).observations
-        if not ctx.dimx:
-            return np.asarray(observations, dtype=np.float64)
-        dimx = DimX(c.legs, c.period, phases)
-        return np.concatenate([dimx.leg_obs(o, t) for t, o in enumerate(observations)])
+        return np.concatenate([policy.program_rows(o, t) for t, o in enumerate(observations)])
 
     def _actions_on(self, rows: np.ndarray) -> Actions:
         """Token lists -> their actions on ``rows`` (a compiled program ends in ``spec.finish``: clipped)."""
