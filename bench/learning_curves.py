@@ -1,8 +1,9 @@
 """Learning curves in work, not time: best held-out distance against environment steps, one line per run folder.
 
-fig7 of ``fspgen experiment`` plots wall time, which is the machine's; this plots the environment steps a run
-had consumed when its held-out record was set (every method's metrics.csv has ``env_steps`` per row and
-``best_validation_distance``), so TD3, FSP and ARS runs of any length and any machine compare on one axis.
+The top row of ``fspgen experiment``'s fig7 (``fspgen.experiment.grid.learning_curve``), for run folders outside
+a grid: the environment steps a run had consumed when its held-out record was set (every method's metrics.csv
+has ``env_steps`` per row and ``best_validation_distance``), so TD3, FSP and ARS runs of any length and any
+machine compare on one axis.
 
 Usage:
     python bench/learning_curves.py RUN_DIR [RUN_DIR ...] -o docs/nn-curves.png [--bar 21.4]
@@ -11,21 +12,9 @@ Usage:
 from __future__ import annotations
 
 import argparse
-import csv
 from pathlib import Path
 
-
-def curve(run: Path) -> tuple[list[float], list[float]]:
-    """(cumulative environment steps, best held-out distance) per metrics row that has a record."""
-    xs, ys, steps = [], [], 0.0
-    with (run / "metrics.csv").open(newline="") as f:
-        for row in csv.DictReader(f):
-            steps += float(row.get("env_steps") or 0)
-            best = row.get("best_validation_distance", "")
-            if best not in ("", None):
-                xs.append(steps)
-                ys.append(float(best))
-    return xs, ys
+from fspgen.experiment.grid import learning_curve
 
 
 def main() -> None:
@@ -41,7 +30,8 @@ def main() -> None:
 
     fig, ax = plt.subplots(figsize=(7, 4.2))
     for run in args.runs:
-        xs, ys = curve(run)
+        c = learning_curve(run)
+        xs, ys = c.steps, c.best
         ax.step(xs, ys, where="post", label=run.name)
         print(f"{run}: {xs[-1]:,.0f} environment steps, best held-out {ys[-1]:.2f} m" if xs else f"{run}: no record")
     if args.bar is not None:

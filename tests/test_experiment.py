@@ -77,3 +77,13 @@ def test_interrupted_experiment_resumes_without_redoing_cells(tmp_path, cli):
 def test_unknown_methods_are_named(tmp_path, cli):
     r = cli("experiment", "--methods", "fsp-dimx,ppo,sac", "-o", str(tmp_path / "x"))
     assert r.returncode == 2 and "ppo, sac not available" in r.stderr and r.stderr.count("\n") == 1
+
+
+def test_learning_curve_counts_every_row_s_steps_and_keeps_only_records(tmp_path):
+    from fspgen.experiment.grid import learning_curve
+
+    (tmp_path / "metrics.csv").write_text("iteration,env_steps,wall_seconds,best_validation_distance\n"
+                                          "1,1000,30,\n2,1000,60,3.5\n3,2000,120,7.25\n")
+    curve = learning_curve(tmp_path)
+    assert curve.steps == (2000.0, 4000.0) and curve.minutes == (1.0, 2.0) and curve.best == (3.5, 7.25)
+    assert learning_curve(tmp_path / "none").best == ()  # a cell with no metrics yet: no points

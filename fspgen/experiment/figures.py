@@ -1,5 +1,5 @@
 """Figures 4–6 of the paper from an experiment's results (ours solid, the paper's dashed), the learning
-curves of every cell (held-out distance over wall time: what a budget buys), size against distance (fig 8),
+curves of every cell (held-out distance over environment steps and over wall time: what a budget buys), size against distance (fig 8),
 and GIFs."""
 
 from __future__ import annotations
@@ -65,8 +65,14 @@ def _colors(plt, methods: list[str]) -> dict:
                                                                              if m not in paper.NAMES])}
 
 
+CURVE_AXES = (("steps", "environment steps"), ("minutes", "wall time (min, this machine)"))
+"""fig7's two rows: the record against the work spent (the machine-free axis every method shares) and against
+the wall time it took here."""
+
+
 def draw_curves(results: list[dict], root: Path, out: Path) -> Path:
-    """One panel per leg count, one line per cell (a seed), the paper's Table I value as a dotted line."""
+    """One column per leg count, one line per cell (a seed), a row per axis of ``CURVE_AXES``; the paper's
+    Table I value as a dotted line."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -77,20 +83,27 @@ def draw_curves(results: list[dict], root: Path, out: Path) -> Path:
     methods = sorted({r["method"] for r in results})
     colors = _colors(plt, methods)
     legs = sorted({r["legs"] for r in results})
-    fig, axes = plt.subplots(1, len(legs), figsize=(4.2 * len(legs), 3.8), squeeze=False)
-    for ax, n in zip(axes[0], legs):
-        for r in sorted((r for r in results if r["legs"] == n), key=lambda r: (r["method"], r["seed"])):
-            xs, ys = learning_curve(root / r["method"] / f"legs{n}" / f"seed{r['seed']}")
-            if xs:
-                first = not any(line.get_label() == paper.NAMES.get(r["method"], r["method"]) for line in ax.lines)
-                ax.step(xs, ys, where="post", color=colors[r["method"]],
-                        label=paper.NAMES.get(r["method"], r["method"]) if first else "_")
-        if n in paper.TABLE_I.get("fsp-dimx", {}):
-            ax.axhline(paper.TABLE_I["fsp-dimx"][n], color="k", ls=":", lw=1, label="paper, FSP w/ Dim-X")
-        ax.set_title(f"{n} legs")
-        ax.set_xlabel("wall time (min, this machine)")
-        ax.grid(True, alpha=0.3)
-    axes[0][0].set_ylabel("best held-out distance (m)")
+    fig, axes = plt.subplots(len(CURVE_AXES), len(legs), figsize=(4.2 * len(legs), 3.4 * len(CURVE_AXES)),
+                             squeeze=False)
+    for col, n in enumerate(legs):
+        cells = sorted((r for r in results if r["legs"] == n), key=lambda r: (r["method"], r["seed"]))
+        curves = [(r["method"], learning_curve(root / r["method"] / f"legs{n}" / f"seed{r['seed']}")) for r in cells]
+        for row, (field, label) in enumerate(CURVE_AXES):
+            ax = axes[row][col]
+            for method, curve in curves:
+                if curve.best:
+                    name = paper.NAMES.get(method, method)
+                    first = not any(line.get_label() == name for line in ax.lines)
+                    ax.step(getattr(curve, field), curve.best, where="post", color=colors[method],
+                            label=name if first else "_")
+            if n in paper.TABLE_I.get("fsp-dimx", {}):
+                ax.axhline(paper.TABLE_I["fsp-dimx"][n], color="k", ls=":", lw=1, label="paper, FSP w/ Dim-X")
+            ax.set_title(f"{n} legs")
+            ax.set_xlabel(label)
+            ax.grid(True, alpha=0.3)
+        axes[0][col].set_xscale("log")  # TD3's hundred thousands beside FSP's and ARS's millions
+    for row in axes:
+        row[0].set_ylabel("best held-out distance (m)")
     axes[0][-1].legend(fontsize=7)
     fig.tight_layout()
     fig.savefig(out / CURVES, dpi=110)

@@ -199,12 +199,31 @@ def env_steps(folder: Path) -> int | None:
     return int(sum(_number(r, "env_steps") or 0 for r in rows)) if rows else None
 
 
-def learning_curve(folder: Path) -> tuple[list[float], list[float]]:
-    """(wall minutes, best held-out distance so far) per row of a cell's metrics.csv; every trainer writes
-    both columns. Rows before the first validation (an empty best) are left out."""
-    points = [(_number(r, "wall_seconds"), _number(r, "best_validation_distance")) for r in metrics_rows(folder)]
-    points = [(x / 60, y) for x, y in points if x is not None and y is not None]
-    return [x for x, _ in points], [y for _, y in points]
+@dataclass(frozen=True)
+class Curve:
+    """A run's held-out record as it was set: per metrics row that has one, the wall minutes and the
+    environment steps spent so far, and the best held-out distance then. Steps are the machine-free axis
+    (every trainer's metrics.csv counts them per row); minutes are what the budget cost on this machine."""
+
+    minutes: tuple[float, ...]
+    steps: tuple[float, ...]
+    best: tuple[float, ...]
+
+
+def learning_curve(folder: Path) -> Curve:
+    """The Curve of a cell's (or any run folder's) metrics.csv; rows before the first validation (an empty
+    best) count their steps but are not points."""
+    minutes, steps, best, spent = [], [], [], 0.0
+    for row in metrics_rows(folder):
+        spent += _number(row, "env_steps") or 0.0
+        record = _number(row, "best_validation_distance")
+        if record is None:
+            continue
+        wall = _number(row, "wall_seconds")
+        minutes.append(math.nan if wall is None else wall / 60)
+        steps.append(spent)
+        best.append(record)
+    return Curve(tuple(minutes), tuple(steps), tuple(best))
 
 
 MAX_RESULT_BYTES = 1 << 20
