@@ -80,6 +80,10 @@ def test_linear_methods_train_resume_and_are_exported(tmp_path, cli):
         assert cli("export", "--lang", "c", str(out / "policy.json"), "-o", str(out / "c")).returncode == 0
     assert cli("train", "--method", "linear-dimx", *LINEAR, "--ars-steps", "4", "-o", str(whole)).returncode == 0
     assert cli("train", "--method", "linear-dimx", *LINEAR, "--ars-steps", "2", "-o", str(part)).returncode == 0
+    # a checkpoint from before the work counters existed: the resumed run recounts them from metrics.csv
+    state = json.loads((part / "checkpoint.json").read_text())
+    del state["run"]["work_steps"], state["run"]["walked_at_steps"]
+    (part / "checkpoint.json").write_text(json.dumps(state))
     r = cli("train", "--method", "linear-dimx", *LINEAR, "--ars-steps", "4", "--resume", "-o", str(part))
     assert r.returncode == 0, r.stderr
     rows = lambda d: [{k: v for k, v in row.items() if k not in ("seconds", "wall_seconds")}  # noqa: E731
@@ -87,6 +91,9 @@ def test_linear_methods_train_resume_and_are_exported(tmp_path, cli):
     assert rows(part) == rows(whole) and [r["iteration"] for r in rows(part)] == ["1", "2", "3", "4"]
     assert json.loads((part / "policy.json").read_text())["expressions"] == \
         json.loads((whole / "policy.json").read_text())["expressions"]
+    work = lambda d: {k: json.loads((d / "policy.json").read_text())["meta"][k]  # noqa: E731
+                      for k in ("env_steps", "walked_at_env_steps")}
+    assert work(part) == work(whole) and work(whole)["env_steps"] > 0
 
 
 def test_v2_folds_the_state_normalisation_into_the_written_law(tmp_path):

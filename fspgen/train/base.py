@@ -167,6 +167,30 @@ def _truncate_metrics(path: Path, rows: int) -> None:
         replace_atomically(path, "".join(lines[: rows + 1]))
 
 
+def _recount_work(trainer: Trainer, path: Path, walk: float) -> None:
+    """Set the run's work counters from its metrics.csv, the record they summarise: the environment steps of
+    every row, and those spent when the held-out record first reached ``walk``. A checkpoint from before the
+    counters existed restores them as 0 and a resumed run would count on from there, so a run trained across
+    that change would report a fraction of its work. Kept as restored when the file does not hold exactly the
+    rows the checkpoint accounts for (deleted or edited by hand)."""
+    if not path.exists():
+        return
+    with path.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    if len(rows) != trainer.rows_written:
+        return
+    steps, walked = 0, None
+    for row in rows:
+        try:
+            steps += int(float(row.get("env_steps") or 0))
+            held_out = float(row.get("best_validation_distance") or "nan")
+        except ValueError:
+            return
+        if walked is None and held_out >= walk:
+            walked = steps
+    trainer.work_steps, trainer.walked_at_steps = steps, walked
+
+
 def _write_metrics_row(path: Path, fields: list[str], row: dict) -> None:
     new = not path.exists()
     with path.open("a", newline="") as f:
@@ -244,6 +268,7 @@ def _open(trainer: Trainer, out: Path) -> None:
     if trainer.config.resume:
         trainer.load_checkpoint()
         _truncate_metrics(out / "metrics.csv", trainer.rows_written)
+        _recount_work(trainer, out / "metrics.csv", walk_distance(trainer.config.legs))
     else:
         trainer.save_checkpoint()  # from the first moment a run has files, it has a checkpoint to resume
     trainer.start()
