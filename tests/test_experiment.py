@@ -31,8 +31,11 @@ def test_experiment_writes_tables_figures_and_skips_finished_cells(tmp_path, cli
     assert size["nn"][0] == "" and int(size["nn"][1]) > 1000
     assert all(int(n) >= 1 for n in size["fsp-dimx"][0].split("+")) and size["fsp-dimx"][1] == ""
     tables = (out / "tables.md").read_text()
-    for title in ("Table I", "Table II", "Table III", "Budgets"):
+    for title in ("Table I", "Table II", "Table III", "Every cell", "Budgets"):
         assert title in tables
+    cell = next(ln for ln in tables.splitlines() if ln.startswith("| linear-dimx | 2 | 0 | "))
+    assert cell.count("|") == 10 and " tokens |" in cell  # distance, falls, size, walks at (min, steps), steps
+    assert {"time_to_walk_s", "walked_at_env_steps"} <= set(rows[0])
     assert "(21.4)" in tables and "(193.9)" in tables and "(19.1)" in tables  # the paper beside ours
     assert "| — (22.5) |" in tables  # NN not run at 4 legs: ours "—", the paper's value still shown
     for name in ("fig4_distance.png", "fig5_train_time.png", "fig6_inference.png", "fig7_learning_curves.png", "fig8_size_distance.png",

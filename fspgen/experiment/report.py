@@ -11,7 +11,8 @@ import numpy as np
 from .. import paper
 
 COLUMNS = ["method", "legs", "seed", "budget", "wall_s", "iterations", "env_steps", "s_per_iteration", "distance_mean",
-           "distance_std", "falls", "episodes", "effort_mean", "saturated", "tokens", "weights", "ns_per_step_c", "command"]
+           "distance_std", "falls", "episodes", "effort_mean", "saturated", "tokens", "weights", "ns_per_step_c",
+           "time_to_walk_s", "walked_at_env_steps", "command"]
 
 
 def write_csv(results: list[dict], path: Path) -> None:
@@ -82,6 +83,24 @@ def _mean_of(key: str, digits: int):
     return cell
 
 
+def _every_cell(results: list[dict]) -> list[str]:
+    """One row a cell, seeds apart: what a comparison of methods at one budget needs (distance, falls, size)
+    beside when each began to walk, in this machine's minutes and in the work it had done by then."""
+    lines = ["### Every cell: distance, falls, size and time-to-walk", "",
+             "Walks: the held-out record first at or past the paper's Table I value for the leg count (FSP w/ "
+             "Dim-X's row), in minutes on this machine and in environment steps; — : not within the budget.", "",
+             "| method | legs | seed | distance (m) | falls | size | walks at (min) | walks at (env steps) | env steps |",
+             "|---|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for r in sorted(results, key=lambda r: (r["method"], r["legs"], r["seed"])):
+        walked = r.get("time_to_walk_s")
+        at = r.get("walked_at_env_steps")
+        steps = r.get("env_steps")
+        lines.append(f"| {r['method']} | {r['legs']} | {r['seed']} | {r['distance_mean']:.2f} ± {r['distance_std']:.2f} "
+                     f"| {r['falls']}/{r['episodes']} | {_size([r])} | {'—' if walked is None else f'{walked / 60:.1f}'} "
+                     f"| {'—' if at is None else f'{at:,}'} | {'—' if steps is None else f'{steps:,}'} |")
+    return lines + [""]
+
+
 def tables(results: list[dict], command: str) -> str:
     lines = ["# fspgen experiment", "", f"Produced by `{command}`.", ""]
     lines += _table("Table I: distance traversed in 1000 steps (m), falls, and size (tokens of the longest "
@@ -92,6 +111,7 @@ def tables(results: list[dict], command: str) -> str:
                   "linearly to 1000 (the physics is linear in the batch); the linear baselines' is one ARS step.", ""]
     lines += _table("Table III: nanoseconds per control step (C export, host gcc -O2)", results,
                     _mean_of("ns_per_step_c", 1), paper.TABLE_III)
+    lines += _every_cell(results)
     lines += ["### Budgets", "", "| method | legs | seed | budget | wall (min) | iterations | env steps | evaluation "
               "| command |", "|---|---:|---:|---|---:|---:|---:|---:|---|"]
     for r in sorted(results, key=lambda r: (r["method"], r["legs"], r["seed"])):
