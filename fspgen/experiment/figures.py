@@ -1,6 +1,6 @@
 """Figures 4–6 of the paper from an experiment's results (ours solid, the paper's dashed), the learning
-curves of every cell (held-out distance over environment steps and over wall time: what a budget buys), size against distance (fig 8),
-and GIFs."""
+curves of every cell (held-out distance over environment steps and over wall time: what a budget buys), size
+against distance (fig 8), and GIFs."""
 
 from __future__ import annotations
 
