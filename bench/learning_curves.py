@@ -32,7 +32,7 @@ def main() -> None:
     for run in args.runs:
         c = learning_curve(run)
         xs, ys = c.steps, c.best
-        ax.step(xs, ys, where="post", label=run.name)
+        ax.step(xs, ys, where="post", label=str(run))  # a folder name alone (seed0) would not tell the runs apart
         print(f"{run}: {xs[-1]:,.0f} environment steps, best held-out {ys[-1]:.2f} m" if xs else f"{run}: no record")
     if args.bar is not None:
         ax.axhline(args.bar, color="k", ls=":", lw=1, label=f"{args.bar:g} m")
