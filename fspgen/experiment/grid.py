@@ -5,8 +5,6 @@ from __future__ import annotations
 import argparse
 import os
 
-import csv
-import io
 import json
 import math
 import signal
@@ -18,10 +16,11 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import FspgenError
-from ..reading import decode_utf8, load_json_file, read_bounded
+from ..reading import load_json_file
 from ..writing import replace_atomically
 from ..spec import check_legs
 from ..train import registry
+from ..train.run_folder import metrics_rows
 
 BUDGETS = registry.BUDGETS
 EVAL_EPISODES = {"demo": 100, "smoke": 10, "default": 100, "paper": 100}
@@ -157,19 +156,6 @@ def _run_child(cmd: list[str], log: Path) -> int:
         finally:
             if previous is not None:
                 signal.signal(signal.SIGTERM, previous)
-
-
-MAX_METRICS_BYTES = 64 << 20
-"""A metrics.csv row is ~300 bytes: 64 MiB is ~200k iterations or chunks, far past any budget."""
-
-
-def metrics_rows(folder: Path) -> list[dict[str, str]]:
-    """The rows of a cell's metrics.csv (none if it has none yet); read with a size bound like any input."""
-    path = folder / "metrics.csv"
-    if not path.exists():
-        return []
-    text = decode_utf8(read_bounded(path, MAX_METRICS_BYTES, "metrics.csv"), str(path))
-    return list(csv.DictReader(io.StringIO(text, newline="")))
 
 
 def _number(row: dict[str, str], key: str) -> float | None:

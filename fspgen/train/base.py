@@ -28,7 +28,7 @@ from ..errors import FspgenError
 from ..paper import walk_distance
 from ..writing import replace_atomically
 from .config import TrainConfig
-from .run_folder import RunLock, refuse_links
+from .run_folder import RunLock, metrics_rows, refuse_links
 
 CHECKPOINT = "checkpoint.pt"
 
@@ -173,10 +173,7 @@ def _recount_work(trainer: Trainer, path: Path, walk: float) -> None:
     counters existed restores them as 0 and a resumed run would count on from there, so a run trained across
     that change would report a fraction of its work. Kept as restored when the file does not hold exactly the
     rows the checkpoint accounts for (deleted or edited by hand)."""
-    if not path.exists():
-        return
-    with path.open(newline="") as f:
-        rows = list(csv.DictReader(f))
+    rows = metrics_rows(path.parent)
     if len(rows) != trainer.rows_written:
         return
     steps, walked = 0, None

@@ -11,15 +11,32 @@ SIGTERM handling is in place (what a supervisor, or a test, waits for before it 
 
 from __future__ import annotations
 
+import csv
 import errno
 import fcntl
+import io
 import os
 from pathlib import Path
 
 from ..errors import FspgenError
+from ..reading import decode_utf8, read_bounded
 
 LOCK = "run.lock"
 MAX_LOCK_BYTES = 256
+
+
+MAX_METRICS_BYTES = 64 << 20
+"""A metrics.csv row is ~300 bytes: 64 MiB is ~200k iterations or chunks, far past any budget."""
+
+
+def metrics_rows(folder: Path) -> list[dict[str, str]]:
+    """The rows of a run folder's metrics.csv (none if it has none yet), read with a size bound like any input:
+    the record a resume recounts its work from and an experiment draws its curves and timings from."""
+    path = folder / "metrics.csv"
+    if not path.exists():
+        return []
+    text = decode_utf8(read_bounded(path, MAX_METRICS_BYTES, "metrics.csv"), str(path))
+    return list(csv.DictReader(io.StringIO(text, newline="")))
 
 
 def refuse_links(folder: Path, names: tuple[str, ...]) -> None:
