@@ -160,3 +160,46 @@ def test_program_metrics_and_printing():
     p = Program.from_lists([["add", "s0", "sin", "s1"]], 2)
     assert p.length == 4 and p.depth == 3
     assert p.infix() == ["(s0 + sin(s1))"]
+
+
+@settings(max_examples=150, deadline=None)
+@given(programs(), st.lists(inputs, min_size=1, max_size=8))
+def test_torch_evaluator_agrees_and_differentiates(program, rows):
+    """The differentiable evaluator computes what the numpy one does, and its gradient never carries the NaN
+    of a protected operator's discarded branch."""
+    import torch
+
+    from fspgen.symbolic.differentiable import TorchProgram
+    from fspgen.train.fitting import parametrize
+
+    X = np.array(rows, dtype=np.float64)
+    template, theta0 = parametrize(program.expressions)
+    theta = torch.tensor(theta0, requires_grad=True)
+    got = TorchProgram(template)(torch.tensor(X), theta)
+    ref = evaluate(program, X)
+    for i, row in enumerate(X):
+        assert_agree(got[i].tolist(), ref[i].tolist(), program.trees, row)
+    got.sum().backward()
+    assert not torch.isnan(theta.grad).any()
+
+
+def test_torch_evaluator_at_the_guards_and_the_clip():
+    import torch
+
+    from fspgen.symbolic.differentiable import TorchProgram
+
+    X = torch.tensor([[1.0, 0.0], [0.0, 1.0], [1.0, 2.0]], dtype=torch.float64, requires_grad=True)
+    p = TorchProgram([["div", "s0", "s1"], ["log", "s0"]])
+    out = p(X, torch.zeros(0, dtype=torch.float64))
+    assert out[:, 0].tolist() == [1.0, 0.0, 0.5] and out[:, 1].tolist() == [0.0, 0.0, 0.0]
+    out.sum().backward()
+    assert torch.isfinite(X.grad).all()                       # div by 0 and log of 0 take the fallback
+    assert X.grad[0, 1].item() == 0.0 and X.grad[1, 0].item() == 1.0  # a fallback is constant; 0 / 1 is not
+    theta = torch.tensor([5.0], dtype=torch.float64, requires_grad=True)
+    a = TorchProgram([["mul", 0, "s0"]])(torch.ones(1, 1, dtype=torch.float64), theta)
+    assert a.item() == 1.0                                    # clipped, as spec.finish clips
+    a.sum().backward()
+    assert theta.grad.item() == 1.0                           # a loss that descends inward passes the clip
+    theta.grad = None
+    (-TorchProgram([["mul", 0, "s0"]])(torch.ones(1, 1, dtype=torch.float64), theta)).sum().backward()
+    assert theta.grad.item() == 0.0                           # one that pushes past the limit does not
