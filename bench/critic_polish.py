@@ -145,7 +145,7 @@ def main() -> None:
     from stable_baselines3.common.noise import NormalActionNoise
 
     from fspgen.envs import MultiLegWalker
-    from fspgen.train.nn.trainer import _Walker
+    from fspgen.train.nn.trainer import TD3Walker
 
     state = read_torch_checkpoint(a.critic / "checkpoint.pt", "NN")
     c = state["config"]
@@ -154,7 +154,7 @@ def main() -> None:
         sys.exit("--start must be a Dim-X policy and --critic an nn-dimx run, same legs")
     phases = list(start.phases)
     template, theta0 = parametrize(start.expressions)
-    walker = _Walker(MultiLegWalker(legs=c["legs"], period=c["period"], torque_cost=c["torque_cost"]),
+    walker = TD3Walker(MultiLegWalker(legs=c["legs"], period=c["period"], torque_cost=c["torque_cost"]),
                      c["period"], with_cos=True)
     n_act = walker.action_space.shape[0]
     program = TorchProgram(template)
@@ -168,8 +168,10 @@ def main() -> None:
                 train_freq=1, gradient_steps=1, action_noise=NormalActionNoise(np.zeros(n_act), a.noise * np.ones(n_act)),
                 seed=a.seed, device="cpu", verbose=0)
     critic = {k: v for k, v in state["policy"].items() if k.startswith("critic")}
-    missing = model.policy.load_state_dict(critic, strict=False)
-    assert not missing.unexpected_keys, missing.unexpected_keys
+    try:
+        model.policy.load_state_dict(critic, strict=False)
+    except RuntimeError:
+        sys.exit(f"critic_polish: {a.critic}: its critic does not fit a {c['legs']}-leg nn-dimx model")
     model.critic.optimizer.load_state_dict(state["critic_optim"])
     rb = model.replay_buffer
     if not a.fresh_buffer:
@@ -238,4 +240,9 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from fspgen.errors import FspgenError
+
+    try:
+        main()
+    except FspgenError as err:
+        sys.exit(f"critic_polish: {err}")

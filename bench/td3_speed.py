@@ -22,10 +22,10 @@ def time_engine(name: str, legs: int, dimx: bool, warmup: int, steps: int) -> tu
     from fspgen.envs import MultiLegWalker
     from fspgen.train.nn.config import NNConfig
     from fspgen.train.nn.engines import engine_class
-    from fspgen.train.nn.trainer import _phases, _Walker
+    from fspgen.train.nn.trainer import _phases, TD3Walker
 
     c = dataclasses.replace(NNConfig(legs=legs, dimx=dimx, engine=name), learning_starts=warmup)
-    walker = _Walker(MultiLegWalker(legs=legs, period=c.period, torque_cost=c.torque_cost), c.period, with_cos=dimx)
+    walker = TD3Walker(MultiLegWalker(legs=legs, period=c.period, torque_cost=c.torque_cost), c.period, with_cos=dimx)
     engine = engine_class(name)(c, walker, _phases(c.phases, legs) if dimx else None)
     engine.learn(warmup + 200)  # random steps, then the first (jit-compiled) updates
     t0, c0 = time.perf_counter(), time.process_time()

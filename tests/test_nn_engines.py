@@ -29,10 +29,10 @@ def actor_matches_policy_file(engine: str, dimx: bool) -> None:
     from fspgen.envs import MultiLegWalker
     from fspgen.train.nn.config import NNConfig
     from fspgen.train.nn.engines import engine_class
-    from fspgen.train.nn.trainer import _phases, _Walker
+    from fspgen.train.nn.trainer import _phases, TD3Walker
 
     c = NNConfig(legs=4, dimx=dimx, engine=engine, net="16,8", seed=3)
-    walker = _Walker(MultiLegWalker(legs=4, period=c.period, torque_cost=c.torque_cost), c.period, with_cos=dimx)
+    walker = TD3Walker(MultiLegWalker(legs=4, period=c.period, torque_cost=c.torque_cost), c.period, with_cos=dimx)
     phases = _phases("wave", 4) if dimx else None
     eng = engine_class(engine)(c, walker, phases)
     weights, biases = eng.layers()

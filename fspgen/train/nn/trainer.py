@@ -42,7 +42,7 @@ METRICS = ["iteration", "timesteps", "episode_return", "episode_distance", "epis
            "wall_seconds"]
 
 
-class _Walker(gym.Wrapper):
+class TD3Walker(gym.Wrapper):
     """The walker with a 1000-step limit, the distance of finished episodes, and (Dim-X) cos(theta)."""
 
     def __init__(self, env, period: int, with_cos: bool) -> None:
@@ -102,7 +102,7 @@ class NNTrainer(Trainer):
         engine = engine_class(c.engine)
         self.phases = _phases(c.phases, c.legs) if c.dimx else None
         env = MultiLegWalker(legs=c.legs, period=c.period, torque_cost=c.torque_cost)
-        self.walker = _Walker(env, c.period, with_cos=c.dimx)
+        self.walker = TD3Walker(env, c.period, with_cos=c.dimx)
         self.engine = engine(c, self.walker, self.phases)
         self.held_out = [int(s) for s in np.random.SeedSequence([c.seed, int(Stream.SCREEN)]).generate_state(c.validate_episodes)
                          % (2 ** 31)]
