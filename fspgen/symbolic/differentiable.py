@@ -20,6 +20,7 @@ against the numpy evaluator):
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Callable, Sequence
 
 from .tokens import OPERATORS, Guard, parse_constant, parse_input
@@ -40,10 +41,6 @@ def _safe(guard: Guard) -> float:
     return max(1.0, 2.0 * guard.bound) if guard.kind == "abs_gt" else guard.bound
 
 
-def _holds(guard: Guard, x):
-    return x.abs() > guard.bound if guard.kind == "abs_gt" else x <= guard.bound
-
-
 def _apply(name: str, args: list):
     import torch
 
@@ -52,7 +49,7 @@ def _apply(name: str, args: list):
         return _TORCH_MAIN[name](*args)
     g = op.guard
     x = args[g.arg]
-    ok = _holds(g, x)
+    ok = g.holds(args)  # elementwise on tensors: abs() and the comparisons are torch's
     safe = list(args)
     safe[g.arg] = torch.where(ok, x, torch.full_like(x, _safe(g)))
     return torch.where(ok, _TORCH_MAIN[name](*safe), torch.full_like(x, op.fallback))
@@ -104,10 +101,12 @@ def finish(raw):
     descends inward (a loss to minimise: an actor's ``-Q``)."""
     import torch
 
-    return _Finish.apply(torch.nan_to_num(raw, nan=0.0, posinf=1.0, neginf=-1.0))
+    return _finish_function().apply(torch.nan_to_num(raw, nan=0.0, posinf=1.0, neginf=-1.0))
 
 
-def _finish_class():
+@functools.cache
+def _finish_function():
+    """The clip as an autograd function, defined on first use so that importing this module imports no torch."""
     import torch
 
     class Finish(torch.autograd.Function):
@@ -123,15 +122,3 @@ def _finish_class():
             return torch.where((raw.abs() <= 1.0) | inward, grad, torch.zeros_like(grad))
 
     return Finish
-
-
-class _Lazy:
-    """The autograd function, built on first use so that importing this module does not import torch."""
-
-    def __getattr__(self, name):
-        global _Finish
-        _Finish = _finish_class()
-        return getattr(_Finish, name)
-
-
-_Finish = _Lazy()
