@@ -4,19 +4,20 @@ ARS polishes an expression's numbers by perturbing them and walking; at 2 legs i
 (the zoo: 49 m, stock return 193). TD3 finds a light fast gait in a few hundred thousand steps, by following its
 critic's gradient. This measures whether the same gradient, applied to the *numbers of a symbolic structure*
 (every constant, input gain and output gain of ``fitting.parametrize``), moves a symbolic policy toward the
-return of 300: the actor is ``symbolic.differentiable.TorchProgram`` on every leg's 20-value row, the critic,
-its optimiser and the replay buffer come from an ``nn-dimx`` checkpoint (same observation: the global one with
-the cos channel), and SB3's TD3 runs on as before with the symbolic actor collecting.
+return of 300: the actor is ``symbolic.differentiable.TorchProgram`` on every leg's 20-value row, the critic and
+its optimiser (and, without ``--fresh-buffer``, the replay buffer) come from an ``nn-dimx`` checkpoint (same
+observation: the global one with the cos channel), and SB3's TD3 runs on with the symbolic actor collecting.
 
 Each number moves in units of its effect (``theta = theta0 + scale * u``, Adam on ``u`` at TD3's learning rate):
 ``scale_i`` is the change of number i that moves the clipped actions by ``--step`` on average over one rollout of
 the start policy, so that a clock's frequency (whose 5 % changes the phase by 1.5 rad) and a small gain move the
 gait alike. For ``--warmup`` steps the actor is frozen (scale 0) while the critic learns the symbolic actor's
-own value. Every ``--validate-every`` steps the actor is written as a policy.json
-and walked on 8 held-out seeds; the best by held-out return with falls costing ``--fall-cost`` is kept.
+own value. Every ``--validate-every`` steps the actor is written as a policy.json and walked on
+``--validate-episodes`` held-out seeds; the best by held-out return with falls costing ``--fall-cost`` is kept.
 
 Usage:
-    python bench/critic_polish.py --critic RUN_DIR --start POLICY.json -o OUT [--steps 100000] [--step 0.3]
+    python bench/critic_polish.py --critic RUN_DIR --start POLICY.json -o OUT [--steps 100000] [--step 0.01]
+        [--warmup 30000] [--fresh-buffer] [--probe 0.3,1,3,10]
 """
 
 from __future__ import annotations
@@ -35,10 +36,11 @@ import torch
 from fspgen import spec
 from fspgen.policy import Policy
 from fspgen.rollout import rollout
-from fspgen.symbolic.differentiable import TorchProgram, finish
+from fspgen.symbolic.differentiable import TorchProgram
 from fspgen.train.base import read_torch_checkpoint
 from fspgen.train.fitting import instantiate, parametrize
-from fspgen.train.streams import Stream
+from fspgen.train.nn.engine_sb3 import leg_rows, register_leg_rows
+from fspgen.train.selection import SCREEN_STREAM, held_out_seeds
 
 
 CAP = 0.05
@@ -50,44 +52,39 @@ def effect_scales(program: TorchProgram, theta0: np.ndarray, rows: np.ndarray, s
     here, inside a saturated action, would otherwise get a scale that throws it far out on the first steps)."""
     X = torch.tensor(rows, dtype=torch.float64)
     theta = torch.tensor(theta0, dtype=torch.float64)
-    base = program.raw(X, theta).nan_to_num(0.0).clamp(-1, 1)
     effect = np.zeros(len(theta0))
-    for i in range(len(theta0)):
-        h = 0.01 * max(abs(theta0[i]), 0.1)
-        t = theta.clone()
-        t[i] += h
-        moved = program.raw(X, t).nan_to_num(0.0).clamp(-1, 1)
-        effect[i] = float((moved - base).abs().mean()) / h
+    with torch.no_grad():
+        base = program(X, theta)
+        for i in range(len(theta0)):
+            h = 0.01 * max(abs(theta0[i]), 0.1)
+            t = theta.clone()
+            t[i] += h
+            effect[i] = float((program(X, t) - base).abs().mean()) / h
     cap = CAP * np.maximum(np.abs(theta0), 0.1)
     return np.minimum(np.where(effect > 1e-9, step / np.maximum(effect, 1e-9), cap), cap)
 
 
-def symbolic_policy_class(template, theta0: np.ndarray, scale: np.ndarray, legs: int, phases: list[float]):
+def symbolic_policy_class(program: TorchProgram, theta0: np.ndarray, scale: np.ndarray, legs: int,
+                          phases: list[float]):
     from stable_baselines3.td3.policies import Actor, TD3Policy
 
     class SymbolicActor(Actor):
         def __init__(self, *args, **kwargs) -> None:
             super().__init__(*args, **kwargs)
             self.mu = None
-            self.program = TorchProgram(template)
+            self.program = program
             self.u = torch.nn.Parameter(torch.zeros(len(theta0), dtype=torch.float64))
             self.register_buffer("theta0", torch.tensor(theta0, dtype=torch.float64))
             self.register_buffer("scale", torch.tensor(scale, dtype=torch.float64))
             self.register_buffer("gate", torch.ones((), dtype=torch.float64))
-            self.register_buffer("index", torch.from_numpy(spec.leg_gather_index(legs)).long())
-            self.register_buffer("cos_phi", torch.tensor(np.cos(phases), dtype=torch.float64))
-            self.register_buffer("sin_phi", torch.tensor(np.sin(phases), dtype=torch.float64))
+            register_leg_rows(self, legs, phases, torch.float64)
 
         def theta(self) -> torch.Tensor:
             return self.theta0 + self.gate * self.scale * self.u
 
         def forward(self, obs: torch.Tensor) -> torch.Tensor:
-            obs = obs.double()
-            rows = obs[:, self.index]
-            rows[..., spec.CLOCK] = obs[:, :1] * self.cos_phi + obs[:, -1:] * self.sin_phi
-            flat = rows.reshape(-1, spec.LEG_OBS_DIM)
-            out = finish(self.program.raw(flat, self.theta()))
-            return out.reshape(obs.shape[0], -1).float()
+            flat = leg_rows(self, obs.double()).reshape(-1, spec.LEG_OBS_DIM)
+            return self.program(flat, self.theta()).reshape(obs.shape[0], -1).float()
 
     class SymbolicTD3Policy(TD3Policy):
         def make_actor(self, features_extractor=None):
@@ -155,14 +152,14 @@ def main() -> None:
     phases = list(start.phases)
     template, theta0 = parametrize(start.expressions)
     walker = TD3Walker(MultiLegWalker(legs=c["legs"], period=c["period"], torque_cost=c["torque_cost"]),
-                     c["period"], with_cos=True)
+                       c["period"], with_cos=True)
     n_act = walker.action_space.shape[0]
     program = TorchProgram(template)
     first = rollout(start.make_env(), start.act, seed=a.seed, record=True).observations
     rows = np.concatenate([start.program_rows(o, t) for t, o in enumerate(first)])
     scale = effect_scales(program, theta0, rows, a.step)
     print(f"{len(theta0)} numbers; effect scales {scale.min():.3g} .. {scale.max():.3g}", flush=True)
-    model = TD3(symbolic_policy_class(template, theta0, scale, c["legs"], phases), walker,
+    model = TD3(symbolic_policy_class(program, theta0, scale, c["legs"], phases), walker,
                 policy_kwargs={"net_arch": [int(w) for w in c["net"].split(",")]}, learning_rate=c["learning_rate"],
                 buffer_size=c["buffer_size"], learning_starts=0, batch_size=c["nn_batch_size"], gamma=c["gamma"],
                 train_freq=1, gradient_steps=1, action_noise=NormalActionNoise(np.zeros(n_act), a.noise * np.ones(n_act)),
@@ -179,7 +176,7 @@ def main() -> None:
             getattr(rb, key)[: len(value)] = value.numpy()
         rb.pos, rb.full = state["buffer_pos"], state["buffer_full"]
 
-    held_out = [int(s) for s in np.random.SeedSequence([a.seed, int(Stream.SCREEN)]).generate_state(a.validate_episodes) % (2 ** 31)]
+    held_out = held_out_seeds(a.seed, SCREEN_STREAM, a.validate_episodes)  # the nn trainer's validation seeds
     a.output.mkdir(parents=True, exist_ok=True)
     log = open(a.output / "metrics.csv", "w", newline="")
     out = csv.writer(log)
@@ -212,7 +209,7 @@ def main() -> None:
     steps = 0
     for actor in (model.actor, model.actor_target):
         actor.gate.fill_(0.0 if a.warmup else 1.0)
-    warm = a.output / "warm.pt"
+    warm = a.output / "warm.pt"  # the probe's warmed critic and the states it judges at (only those)
     if a.probe and warm.exists():
         w = torch.load(warm, weights_only=True)
         model.policy.load_state_dict(w["critic"], strict=False)

@@ -14,6 +14,23 @@ from ... import spec
 from .engine import Engine
 
 
+def register_leg_rows(module, legs: int, phases: list[float], dtype) -> None:
+    """Give ``module`` the buffers ``leg_rows`` reads (named as the shared actor's checkpoints store them)."""
+    import torch
+
+    module.register_buffer("index", torch.from_numpy(spec.leg_gather_index(legs)).long())
+    module.register_buffer("cos_phi", torch.tensor(np.cos(phases), dtype=dtype))
+    module.register_buffer("sin_phi", torch.tensor(np.sin(phases), dtype=dtype))
+
+
+def leg_rows(module, obs):
+    """(B, legs, 20) leg-centric rows from the global observation with its cos channel last: each leg's clock
+    ``sin(theta + phi_i) = sin(theta) cos(phi_i) + cos(theta) sin(phi_i)``. Any actor on Dim-X rows calls this."""
+    rows = obs[:, module.index]
+    rows[..., spec.CLOCK] = obs[:, :1] * module.cos_phi + obs[:, -1:] * module.sin_phi
+    return rows
+
+
 def _leg_policy_class():
     """An SB3 TD3 policy whose actor is one MLP over every leg's leg-centric row (Dim-X)."""
     import torch
@@ -25,14 +42,10 @@ def _leg_policy_class():
             super().__init__(*args, **kwargs)
             self.mu = torch.nn.Sequential(*create_mlp(spec.LEG_OBS_DIM, spec.LEG_ACT_DIM, self.net_arch,
                                                       self.activation_fn, squash_output=True))
-            self.register_buffer("index", torch.from_numpy(spec.leg_gather_index(legs)).long())
-            self.register_buffer("cos_phi", torch.tensor(np.cos(phases), dtype=torch.float32))
-            self.register_buffer("sin_phi", torch.tensor(np.sin(phases), dtype=torch.float32))
+            register_leg_rows(self, legs, phases, torch.float32)
 
         def forward(self, obs: torch.Tensor) -> torch.Tensor:
-            rows = obs[:, self.index]                                  # (B, legs, 20) from the global obs
-            rows[..., spec.CLOCK] = obs[:, :1] * self.cos_phi + obs[:, -1:] * self.sin_phi
-            return self.mu(rows).reshape(obs.shape[0], -1)
+            return self.mu(leg_rows(self, obs)).reshape(obs.shape[0], -1)
 
     class LegTD3Policy(TD3Policy):
         def __init__(self, *args, legs: int, phases: list[float], **kwargs) -> None:

@@ -33,6 +33,7 @@ from ...nn_policy import NNPolicy
 from ...rollout import rollout
 from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
 from ..objectives import selection_score
+from ..selection import held_out_seeds
 from ..streams import Stream
 from .config import NNConfig
 from .engines import engine_class
@@ -104,8 +105,7 @@ class NNTrainer(Trainer):
         env = MultiLegWalker(legs=c.legs, period=c.period, torque_cost=c.torque_cost)
         self.walker = TD3Walker(env, c.period, with_cos=c.dimx)
         self.engine = engine(c, self.walker, self.phases)
-        self.held_out = [int(s) for s in np.random.SeedSequence([c.seed, int(Stream.SCREEN)]).generate_state(c.validate_episodes)
-                         % (2 ** 31)]
+        self.held_out = list(held_out_seeds(c.seed, Stream.SCREEN, c.validate_episodes))
         self.best: dict | None = None
         self.timesteps = 0
 
