@@ -6,7 +6,7 @@ import json
 
 from fspgen.policy import Policy
 from fspgen.train import config_from_argv, parse_train_argv, registry
-from fspgen.train.linear.trainer import balanced_sum, linear_law
+from fspgen.train.linear.law import balanced_sum, linear_law
 
 LINEAR = ["--legs", "4", "--ars-directions", "2", "--ars-keep", "1", "--validate-every", "1",
           "--validate-episodes", "1", "--confirm-episodes", "2", "--workers", "1", "--stall-steps", "30"]
@@ -146,3 +146,70 @@ def test_flags_a_method_does_not_use_are_refused_before_any_work_and_hidden_from
     assert "--anchor" in dsp and "--iterations" in dsp and "--polish-steps" not in dsp and "--fit " not in dsp
     everything = cli("train", "--help").stdout
     assert "--ars-steps" in everything and "--polish-steps" in everything
+
+
+def test_a_linear_law_reads_back_and_anything_else_is_refused():
+    import numpy as np
+    import pytest
+
+    from fspgen.errors import FspgenError
+    from fspgen.train.fitting import instantiate, parametrize
+    from fspgen.train.linear.law import coefficients
+
+    template, theta = parametrize([linear_law(5)] * 2, input_gains=False, output_gain=False)
+    numbers = np.arange(12, dtype=float) - 5.5
+    assert np.allclose(coefficients(instantiate(template, numbers), 5), numbers.reshape(2, 6))
+    assert np.allclose(coefficients([["sub", "s1", "mul", "2.0", "add", "s0", "0.5"]], 3), [[-1.0, -2.0, 1.0, 0.0]])
+    for nonlinear in (["mul", "s0", "s1"], ["sin", "s0"]):
+        with pytest.raises(FspgenError, match="expression 0 is not a linear law"):
+            coefficients([nonlinear], 3)
+
+
+def test_unfold_inverts_the_v2_fold_and_keeps_a_constant_input_s_part():
+    import numpy as np
+
+    from fspgen.train.fitting import Feedback
+
+    law = Feedback((0, 1, 2), ((1, 2, 3), (5, 6, 7)), (0, 4))
+    mean, std = np.array([0.5, -1.0, 2.0]), np.array([2.0, np.inf, 0.25])
+    raw = np.array([0.3, 1.0, -2.0, 4.0, -0.7, 0.5, 3.0, -1.0])
+    searched = law.unfold(raw, mean, std)
+    assert searched[2] == 0.0 and searched[6] == 0.0  # the input that never moved has no search weight
+    back = law.fold(searched, mean, std)
+    X = np.column_stack([np.linspace(-3, 3, 7), np.full(7, mean[1]), np.linspace(1, 2, 7)])  # s1 stays at its mean
+    act = lambda n: np.stack([n[0] + X @ n[1:4], n[4] + X @ n[5:8]])  # noqa: E731
+    assert np.allclose(act(back), act(raw))
+
+
+def test_a_linear_run_starts_from_a_dimx_law_un_shared(tmp_path, cli):
+    """--start-from: a linear-dimx law in a global run is each leg's own copy, the first step's candidates are
+    that law plus noise (V2-t's normalisation measured on it first), and a law that is not linear is refused."""
+    import numpy as np
+
+    from fspgen.train.linear.config import LinearConfig
+    from fspgen.train.linear.law import coefficients
+    from fspgen.train.linear.trainer import LinearTrainer
+    from fspgen.unshare import unshare
+
+    dimx = tmp_path / "dimx"
+    r = cli("train", "--method", "linear-dimx", *LINEAR, "--legs", "2", "--ars-steps", "3", "-o", str(dimx))
+    assert r.returncode == 0, r.stderr
+    start = Policy.load(dimx / "policy.json")
+    trainer = LinearTrainer(LinearConfig(method="linear", dimx=False, legs=2, output=str(tmp_path / "g"), workers=1,
+                                         start_from=str(dimx / "policy.json"), ars_directions=2, ars_keep=1))
+    trainer.start()
+    try:
+        trainer._take_start_law()
+    finally:
+        trainer.close()
+    expected = coefficients(unshare(start).expressions, trainer.shape[1] - 1)
+    assert np.allclose(coefficients(trainer.fitter.policy(), trainer.shape[1] - 1), expected, atol=1e-6)
+    assert np.all(trainer.fitter.scale == 1.0) and trainer.env_steps > 0
+    out = tmp_path / "global"
+    r = cli("train", "--method", "linear", *LINEAR, "--legs", "2", "--ars-steps", "2", "--start-from",
+            str(dimx / "policy.json"), "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    assert not Policy.load(out / "policy.json").dimx
+    r = cli("train", "--method", "linear-dimx", *LINEAR, "--legs", "2", "--ars-steps", "1", "--start-from",
+            "exports/fsp-dimx-legs2/policy.json", "-o", str(tmp_path / "refused"))
+    assert r.returncode != 0 and "is not a linear law" in r.stderr and "Traceback" not in r.stderr

@@ -84,6 +84,18 @@ class Feedback:
             out[b] = theta[b] - float(w @ mean[idx])
         return out
 
+    def unfold(self, numbers: np.ndarray, mean: np.ndarray, std: np.ndarray) -> np.ndarray:
+        """The inverse of ``fold``: a law of the raw inputs as search parameters, ``w sigma`` and
+        ``b + sum(w mu)``. An input that never moved (sigma = inf) gets no search weight; its raw weight times
+        its constant value moves into the bias, so ``fold`` gives back the same actions on the data."""
+        out = np.array(numbers, dtype=np.float64)
+        idx = list(self.inputs)
+        for w_slots, b in zip(self.weights, self.biases):
+            w = out[list(w_slots)]
+            out[b] = numbers[b] + float(w @ mean[idx])
+            out[list(w_slots)] = np.where(np.isfinite(std[idx]), w * np.where(np.isfinite(std[idx]), std[idx], 0.0), 0.0)
+        return out
+
     def state(self) -> dict:
         return {"inputs": list(self.inputs), "weights": [list(w) for w in self.weights], "biases": list(self.biases)}
 

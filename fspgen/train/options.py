@@ -11,6 +11,7 @@ from dataclasses import dataclass
 
 from ..dimx import PATTERNS
 from ..errors import FspgenError
+from ..policy import Policy
 from ..spec import DEFAULT_PERIOD, MAX_PERIOD, TORQUE_COST_HELP, TORQUE_COSTS, TRAINING_TORQUE_COST
 from .config import at_least, option
 from .objectives import CONFIRM_EPISODES, CONFIRM_HELP
@@ -50,3 +51,23 @@ class HeldOutConfig:
     def check(self) -> None:
         super().check()  # type: ignore[misc]
         at_least(self, 0, "validate_episodes", "confirm_episodes", "stall_steps")
+
+
+def read_start_policy(path: str, legs: int, dimx: bool, period: int) -> Policy:
+    """``--start-from``'s policy, read and checked against the run (its legs, Dim-X and clock).
+
+    A Dim-X policy given to a global run is un-shared (each leg an exact copy, ``fspgen/unshare.py``), so the
+    run can tune the legs apart and read one leg's joints in another's law."""
+    policy = Policy.load(path)
+    if policy.dimx and not dimx and policy.legs == legs:
+        from ..unshare import unshare
+
+        policy = unshare(policy)
+    if policy.legs != legs or policy.dimx != dimx:
+        kind = "a Dim-X" if policy.dimx else "a global"
+        raise FspgenError(f"--start-from {path}: {kind} policy for {policy.legs} legs; this run trains "
+                          f"{legs} legs {'with' if dimx else 'without'} Dim-X")
+    if policy.period != period:  # its clock shapes the gait (the torque charge is the run's choice)
+        raise FspgenError(f"--start-from {path}: its clock period is {policy.period} steps, the run's "
+                          f"{period} (--period)")
+    return policy

@@ -16,3 +16,4 @@ class Stream(IntEnum):
     CONFIRM = 4       # the confirmation of would-be bests
     AUDIT = 5         # the audit's fresh terrains
     EFFECT = 6        # the rollout on which the polish measures its numbers' effects (--fit-scale effect)
+    START = 7         # the rollouts that measure a --start-from law's inputs before ARS moves it (linear)

@@ -11,7 +11,7 @@ from ...policy import Policy
 from ..budgets import LegBudget, for_legs
 from ...symbolic.tokens import parse_constant, parse_input
 from ..config import TrainConfig, at_least, option
-from ..options import HeldOutConfig, WalkerConfig
+from ..options import HeldOutConfig, WalkerConfig, read_start_policy
 from ..objectives import AUDIT_EPISODES, AUDIT_FINALISTS, FIT_OBJECTIVES, OBJECTIVES, POLISH_CONFIRM_EPISODES, SELECTION_FALL_COST_M
 
 
@@ -188,20 +188,7 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
 
     def start_policy(self) -> Policy:
         """The policy of ``--start-from``, read and checked against the run (its legs, Dim-X and clock)."""
-        path = self.start_from
-        policy = Policy.load(path)
-        if policy.dimx and not self.dimx and policy.legs == self.legs:  # each leg its own copy, to tune apart
-            from ...unshare import unshare
-
-            policy = unshare(policy)
-        if policy.legs != self.legs or policy.dimx != self.dimx:
-            kind = "a Dim-X" if policy.dimx else "a global"
-            raise FspgenError(f"--start-from {path}: {kind} policy for {policy.legs} legs; this run trains "
-                              f"{self.legs} legs {'with' if self.dimx else 'without'} Dim-X")
-        if policy.period != self.period:  # its clock shapes the gait (the torque charge is the run's choice)
-            raise FspgenError(f"--start-from {path}: its clock period is {policy.period} steps, the run's "
-                              f"{self.period} (--period)")
-        return policy
+        return read_start_policy(self.start_from, self.legs, self.dimx, self.period)
 
     def feedback_inputs_of(self, n_inputs: int) -> tuple[str, ...]:
         """``--polish-feedback`` as input tokens of a policy that reads ``n_inputs`` inputs."""

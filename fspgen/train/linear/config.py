@@ -39,6 +39,10 @@ class LinearConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                                 "costing 30 instead of 100 (bench/fit_ab.py's best for linear laws)",
                                 choices=OBJECTIVES, fixed=True)
     validate_every: int = option(5, "validate the current law every this many steps", fixed=True)
+    start_from: str = option("", "start ARS from this policy.json's linear law instead of zero (a linear or "
+                             "linear-dimx run's; its phases kept). A Dim-X law given to --method linear is "
+                             "un-shared first: each leg its own copy, which ARS can then tune apart and couple "
+                             "to the other legs' joints (fspgen/unshare.py)", fixed=True, metavar="POLICY")
 
     def leg_defaults(self) -> dict[str, Any]:
         return super().leg_defaults() | {"ars_steps": for_legs(ARS_STEPS, self.legs)}

@@ -1,8 +1,8 @@
 """ARS on a linear law per joint: ``a_j = clip(b_j + sum_k w_jk * s_k)``.
 
-The law is a token list from the start (a balanced ``add`` tree of ``mul(w, sK)`` terms and a
-bias, so a 128-leg global law of 655 inputs nests 11 deep, not 655), and ``fitting.ARSFitter``
-tunes its numbers on fresh terrain seeds, as the FSP polish does.
+The law is a token list from the start (``law.linear_law``), and ``fitting.ARSFitter`` tunes its numbers
+on fresh terrain seeds, as the FSP polish does. It starts at zero, or with ``--start-from`` at a law trained
+before (a Dim-X law un-shared into the global class: the legs can then differ).
 
 ``--ars-variant v2-t`` (the default) is Mania et al.'s V2-t: ARS searches the weights of
 ``W (s - mu) / sigma``, with ``mu``, ``sigma`` the running mean and spread of every input over all
@@ -31,29 +31,18 @@ from ...spec import LEG_ACT_DIM, LEG_OBS_DIM, MAX_EPISODE_STEPS, act_dim, obs_di
 from ..base import Trainer
 from ..backends import make_backend
 from ..evaluator import EnvSpec, JointEvaluator
-from ..fitting import ARSConfig, ARSFitter, Feedback, RunningMoments, parametrize
+from ..fitting import ARSConfig, ARSFitter, Feedback, RunningMoments, instantiate, parametrize
 from ..objectives import objective
+from ..options import read_start_policy
 from ..selection import HeldOut
 from ..streams import Stream
 from .config import LinearConfig
+from .law import coefficients, linear_law
 
 METRICS = ["iteration", "ars_mean", "ars_best", "best_validation_return", "best_validation_distance",
            "best_validation_score", "validated", "seconds", "env_steps", "wall_seconds"]
 SELECTION = "walk"
 """The held-out selection is that of ``--objective walk``: distance, a fall costing 50 m."""
-
-
-def balanced_sum(terms: list[list[str]]) -> list[str]:
-    """Prefix tokens of the sum of ``terms`` as a balanced tree of ``add``."""
-    if len(terms) == 1:
-        return terms[0]
-    mid = len(terms) // 2
-    return ["add", *balanced_sum(terms[:mid]), *balanced_sum(terms[mid:])]
-
-
-def linear_law(n_inputs: int) -> list[str]:
-    """``b + sum_k w_k s_k`` with every number a constant token (0 to start)."""
-    return balanced_sum([["0.0"]] + [["mul", "0.0", f"s{k}"] for k in range(n_inputs)])
 
 
 def _phases(text: str, legs: int) -> list[float]:
@@ -92,6 +81,16 @@ class LinearTrainer(Trainer):
                             tuple(j * width for j in range(n_out)))
         self.moments = RunningMoments(n_in)
         self._use_moments()
+        self.start_law: np.ndarray | None = None  # --start-from's numbers, until the first step takes them
+        if c.start_from:
+            policy = read_start_policy(c.start_from, c.legs, c.dimx, c.period)
+            law = coefficients(policy.expressions, n_in, f"--start-from {c.start_from}")
+            if law.shape != self.shape:
+                raise FspgenError(f"--start-from {c.start_from}: {law.shape[0]} expressions, this run's law has "
+                                  f"{n_out}")
+            self.start_law = law.ravel()  # the bias, then the weights, per joint: linear_law's slot order
+            if c.dimx:
+                self.phases = [float(p) for p in policy.phases]
         self.spec = EnvSpec(c.legs, c.period, c.torque_cost)
         self.held_out = HeldOut(self.spec, c.seed, c.validate_episodes, c.confirm_episodes, c.stall_steps, SELECTION)
         self.backend = None
@@ -114,6 +113,26 @@ class LinearTrainer(Trainer):
         if self.backend is not None:
             self.backend.close()
 
+    def _take_start_law(self) -> None:
+        """Put ``--start-from``'s law into the fitter. Under V2-t ARS searches normalised weights, so the law is
+        first driven on one step's worth of episodes to measure its inputs, and unfolded with those moments: the
+        first candidates are the given law plus noise, not a law that reads its inputs in other units. Every
+        number then moves in the units a zero-started run's do (1: one normalised input)."""
+        c, numbers = self.config, self.start_law
+        self.start_law = None
+        if c.ars_variant == "v2-t":
+            n = 2 * c.ars_directions * c.ars_episodes
+            seeds = tuple(int(x) for x in np.random.SeedSequence([c.seed, int(Stream.START)]).generate_state(n) % (2 ** 31))
+            ev = JointEvaluator(self.spec, seeds, max_steps=MAX_EPISODE_STEPS, stall_steps=c.stall_steps,
+                                backend=self.backend, moments=True)
+            law = instantiate(self.fitter.template, numbers)
+            for r in ev.results([law], [self.phases]):
+                self.moments.add(r.moments)
+            self.env_steps += ev.env_steps
+            numbers = self.law.unfold(numbers, *self.moments.mean_std())
+        self.fitter.theta = np.asarray(numbers, dtype=np.float64)
+        self.fitter.scale = np.ones_like(self.fitter.theta)
+
     def _score(self, policies: list, step: int) -> np.ndarray:
         c = self.config
         seeds = tuple(int(x) for x in np.random.SeedSequence([c.seed, int(Stream.ARS_TERRAIN), step]).generate_state(c.ars_episodes)
@@ -130,6 +149,8 @@ class LinearTrainer(Trainer):
         c = self.config
         t0 = time.perf_counter()
         steps0 = self.env_steps + self.held_out.env_steps
+        if self.start_law is not None:
+            self._take_start_law()
         stats = self.fitter.step(self._score)
         self.iteration += 1
         validated = 0
@@ -207,6 +228,7 @@ class LinearTrainer(Trainer):
         state = self.read_checkpoint(path)
         try:
             self.iteration, self.best, self.env_steps = int(state["iteration"]), state["best"], int(state["env_steps"])
+            self.start_law = None  # the checkpoint's fitter holds it, moved on
             self.restore_run_state(state["run"])
             self.fitter = ARSFitter.from_state(state["fitter"])
             if "moments" in state:  # a V1 checkpoint of an earlier version has none
