@@ -89,8 +89,9 @@ def run_task(task: Task) -> Result:
     n_in = LEG_OBS_DIM if task.phases is not None else env.obs_dim
     program = Program(task.expressions, n_in)
     dimx = DimX(env.legs, env.period, np.array(task.phases)) if task.phases is not None else None
-    if dimx is not None and env.legs <= MATH_ROWS:
-        # few rows: scalar Python per leg beats numpy's per-call overhead (bench/expr_speed.py)
+    if dimx is None or env.legs <= MATH_ROWS:
+        # few rows (a global policy has one): scalar Python per row beats numpy's per-call overhead
+        # (bench/expr_speed.py; a 2-leg global linear law: 149 us a step in numpy, a few in math)
         row_fn = compile_program(program, "math")
 
         def fn(rows: np.ndarray) -> np.ndarray:
