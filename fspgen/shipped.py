@@ -4,7 +4,8 @@ Three kinds: the hand-written example gaits (``hand_gait_<N>/``, policy.json inc
 generated here), the trained zoo (``fsp-dimx-legs<N>/``: the policy.json is a training
 result copied in by ``bench/zoo.py``; its C and Python exports are generated here) and the trained
 TD3 networks it is measured against (``nn-legs<N>/``, ``nn-dimx-legs<N>/``: copied in by
-``bench/nn_zoo.py``, exported here like the zoo). A test
+``bench/nn_zoo.py``, exported here like the zoo), and the linear baselines' trained laws (``linear-legs<N>/``,
+``linear-dimx-legs<N>/``: copied in by ``bench/linear_zoo.py``). A test
 compares the files on disk with what this module would write, so no shipped export drifts
 from the exporter.
 """
@@ -26,11 +27,17 @@ if TYPE_CHECKING:
 SHIPPED_LEGS = (2, 8, 32)
 ZOO_GLOB = "exports/fsp-dimx-legs*/policy.json"
 NETWORK_GLOBS = ("exports/nn-legs*/policy.json", "exports/nn-dimx-legs*/policy.json")
+LINEAR_GLOBS = ("exports/linear-legs*/policy.json", "exports/linear-dimx-legs*/policy.json")
 
 
 def zoo_policies(root: Path) -> dict[str, Policy]:
     """Folder (relative to the repository ``root``) -> trained policy, for every zoo entry present."""
     return {str(p.parent.relative_to(root)): Policy.load(p) for p in sorted(root.glob(ZOO_GLOB))}
+
+
+def linear_policies(root: Path) -> dict[str, Policy]:
+    """Folder -> trained linear law, for every shipped one (the linear baselines' laws)."""
+    return {str(p.parent.relative_to(root)): Policy.load(p) for glob in LINEAR_GLOBS for p in sorted(root.glob(glob))}
 
 
 def network_policies(root: Path) -> dict[str, "NNPolicy"]:
@@ -54,7 +61,7 @@ def expected_files(root: Path) -> dict[str, str]:
         folder = f"exports/hand_gait_{legs}"
         files[f"{folder}/policy.json"] = json.dumps(policy.to_dict(), indent=2) + "\n"
         files |= export_files(policy, folder)
-    for folder, policy in (zoo_policies(root) | network_policies(root)).items():
+    for folder, policy in (zoo_policies(root) | linear_policies(root) | network_policies(root)).items():
         files |= export_files(policy, folder)
     return files
 

@@ -153,6 +153,27 @@ def test_shipped_networks_are_trained_exported_and_documented():
             assert (ROOT / folder / name).is_file()
 
 
+def test_shipped_linear_laws_are_trained_exported_and_documented():
+    """exports/linear-legs<N>/ (bench/linear_zoo.py): a trained linear law of its own method and leg count, read
+    back as one (fspgen.train.linear.law), its exports (drift-tested above) and a README with its commands, work
+    and, at 2 legs, the stock BipedalWalker-v3 return."""
+    from fspgen.shipped import linear_policies
+    from fspgen.spec import LEG_OBS_DIM, obs_dim
+    from fspgen.train.linear.law import coefficients
+
+    laws = linear_policies(ROOT)
+    assert "exports/linear-legs2" in laws, "exports/linear-legs2/ is missing: run bench/linear_zoo.py on a linear run"
+    for folder, policy in laws.items():
+        assert folder.endswith(f"{policy.meta['method']}-legs{policy.legs}") and policy.meta["env_steps"] > 0
+        n_inputs = LEG_OBS_DIM if policy.dimx else obs_dim(policy.legs)
+        assert coefficients(policy.expressions, n_inputs).shape == (len(policy.expressions), 1 + n_inputs)
+        text = (ROOT / folder / "README.md").read_text()
+        assert "fspgen train --method" in text and "fspgen eval --episodes 100" in text and "fspgen verify" in text
+        assert policy.legs != 2 or "BipedalWalker-v3" in text
+        for name in ("fsp_policy.h", "fsp_policy.c", "fsp_policy.py"):
+            assert (ROOT / folder / name).is_file()
+
+
 def test_closed_loop_judges_actions_along_the_exports_own_trajectory(tmp_path):
     """A falling 2-leg gait is chaotic: distances may differ, the actions in every visited state may not."""
     policy = hand_gait(2)
