@@ -82,7 +82,7 @@ class LinearTrainer(Trainer):
         self.moments = RunningMoments(n_in)
         self._use_moments()
         self.start_law: np.ndarray | None = None  # --start-from's numbers, until the first step takes them
-        if c.start_from:
+        if c.start_from and not c.resume:  # a resumed run's fitter holds the law (and it may have moved)
             policy = read_start_policy(c.start_from, c.legs, c.dimx, c.period)
             law = coefficients(policy.expressions, n_in, f"--start-from {c.start_from}")
             if law.shape != self.shape:
@@ -207,7 +207,8 @@ class LinearTrainer(Trainer):
         if self.best is not None:
             self.save_policy()
         state = {"format": "fspgen-linear-checkpoint", "config": asdict(self.config), "iteration": self.iteration,
-                 "best": self.best, "fitter": self.fitter.state(), "moments": self.moments.state(), "run": self.run_state(),
+                 "best": self.best, "fitter": self.fitter.state(), "moments": self.moments.state(),
+                 "phases": self.phases, "run": self.run_state(),
                  "env_steps": self.env_steps}
         replace_atomically(self.dir / self.checkpoint_name, json.dumps(state))
 
@@ -233,6 +234,8 @@ class LinearTrainer(Trainer):
             self.fitter = ARSFitter.from_state(state["fitter"])
             if "moments" in state:  # a V1 checkpoint of an earlier version has none
                 self.moments = RunningMoments.from_state(state["moments"])
+            if "phases" in state:  # --start-from's phases, when they were its policy's (earlier checkpoints: none)
+                self.phases = None if state["phases"] is None else [float(p) for p in state["phases"]]
             self._use_moments()
         except (KeyError, TypeError, ValueError) as err:
             raise FspgenError(f"{path}: damaged checkpoint ({type(err).__name__})") from None
