@@ -14,13 +14,12 @@ Usage:
 
 from __future__ import annotations
 
-import argparse
 import json
 import shutil
 from pathlib import Path
 
 from nn_zoo import EVAL_EPISODES, fspgen
-from zoo import ROOT, avr_text, cpu_name, stock_line, verify
+from zoo import ROOT, avr_text, ship_main, stock_line, verify
 
 from fspgen.experiment.grid import timing_of
 from fspgen.policy import Policy
@@ -120,14 +119,5 @@ Files: `policy.json` (the law), `fsp_policy.h` / `fsp_policy.c` (C99 float32,
 """
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("runs", nargs="+", type=Path, help="run folders of fspgen train --method linear / linear-dimx")
-    ap.add_argument("--machine", default=cpu_name(), help="the CPU the runs were trained on (default: this one's)")
-    args = ap.parse_args()
-    for run in args.runs:
-        print(f"{run} -> {ship(run, args.machine).relative_to(ROOT)}")
-
-
 if __name__ == "__main__":
-    main()
+    ship_main(__doc__, ship, "fspgen train --method linear / linear-dimx")

@@ -14,14 +14,13 @@ Usage:
 
 from __future__ import annotations
 
-import argparse
 import json
 import shutil
 import subprocess
 import sys
 from pathlib import Path
 
-from zoo import ROOT, STOCK_EPISODES, cpu_name, table_cell
+from zoo import ROOT, STOCK_EPISODES, ship_main, table_cell
 
 from fspgen.experiment.grid import timing_of
 from fspgen.nn_policy import NNPolicy
@@ -104,14 +103,5 @@ Files: `policy.json` (the network), `fsp_policy.h` / `fsp_policy.c` (C99 float32
 """
 
 
-def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
-    ap.add_argument("runs", nargs="+", type=Path, help="run folders of fspgen train --method nn / nn-dimx")
-    ap.add_argument("--machine", default=cpu_name(), help="the CPU the runs were trained on (default: this one's)")
-    args = ap.parse_args()
-    for run in args.runs:
-        print(f"{run} -> {ship(run, args.machine).relative_to(ROOT)}")
-
-
 if __name__ == "__main__":
-    main()
+    ship_main(__doc__, ship, "fspgen train --method nn / nn-dimx")

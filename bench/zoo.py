@@ -60,6 +60,19 @@ def verify(policy_path: Path, legs: int) -> dict:
 STOCK_EPISODES = 100
 
 
+def ship_main(doc: str, ship, what: str) -> None:
+    """The command line of a shipper (``nn_zoo.py``, ``linear_zoo.py``): RUN_DIR ... and --machine, each run
+    shipped by ``ship(run, machine)``, which returns its exports/ folder."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=doc.split("\n")[0])
+    ap.add_argument("runs", nargs="+", type=Path, help=f"run folders of {what}")
+    ap.add_argument("--machine", default=cpu_name(), help="the CPU the runs were trained on (default: this one's)")
+    args = ap.parse_args()
+    for run in args.runs:
+        print(f"{run} -> {ship(run, args.machine).relative_to(ROOT)}")
+
+
 def table_cell(text: str) -> str:
     """``text`` inside a Markdown table cell (its ``|``, as in "mean |action|", escaped)."""
     return text.replace("|", "\\|")
