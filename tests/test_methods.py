@@ -210,6 +210,18 @@ def test_a_linear_run_starts_from_a_dimx_law_un_shared(tmp_path, cli):
             str(dimx / "policy.json"), "-o", str(out))
     assert r.returncode == 0, r.stderr
     assert not Policy.load(out / "policy.json").dimx
+    pruned = tmp_path / "pruned"  # --max-terms 3: each joint keeps its 3 largest normalised weights
+    r = cli("train", "--method", "linear", *LINEAR, "--legs", "2", "--ars-steps", "2", "--max-terms", "3",
+            "--start-from", str(dimx / "policy.json"), "-o", str(pruned))
+    assert r.returncode == 0, r.stderr
+    small = Policy.load(pruned / "policy.json")
+    assert all(len(e) <= 13 for e in small.expressions) and small.meta["tokens"] == [len(e) for e in small.expressions]
+    assert all(np.count_nonzero(row[1:]) <= 3 for row in coefficients(small.expressions, trainer.shape[1] - 1))
+    r = cli("train", "--method", "linear", "--resume", "--ars-steps", "3", "-o", str(pruned))
+    assert r.returncode == 0, r.stderr
+    assert all(len(e) <= 13 for e in Policy.load(pruned / "policy.json").expressions)
+    r = cli("train", "--method", "linear", *LINEAR, "--legs", "2", "--max-terms", "3", "-o", str(tmp_path / "no"))
+    assert r.returncode == 2 and "--max-terms" in r.stderr and "needs --start-from" in r.stderr
     (dimx / "policy.json").unlink()  # a resumed run needs its checkpoint, not the law it started from
     r = cli("train", "--method", "linear", "--resume", "--ars-steps", "3", "-o", str(out))
     assert r.returncode == 0, r.stderr

@@ -43,6 +43,9 @@ class LinearConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                              "linear-dimx run's; its phases kept). A Dim-X law given to --method linear is "
                              "un-shared first: each leg its own copy, which ARS can then tune apart and couple "
                              "to the other legs' joints (fspgen/unshare.py)", fixed=True, metavar="POLICY")
+    max_terms: int | None = option(None, "with --start-from: keep at most this many inputs in each joint's law "
+                                   "(its largest weights on the normalised inputs) and train those alone: an "
+                                   "expression of 4K+1 tokens (K = 7: 29)", fixed=True, metavar="K")
 
     def leg_defaults(self) -> dict[str, Any]:
         return super().leg_defaults() | {"ars_steps": for_legs(ARS_STEPS, self.legs)}
@@ -51,6 +54,11 @@ class LinearConfig(WalkerConfig, HeldOutConfig, TrainConfig):
         super().check()
         at_least(self, 1, "ars_steps", "ars_directions", "ars_keep", "ars_episodes", "validate_episodes",
                  "validate_every")
+        if self.max_terms is not None:
+            at_least(self, 1, "max_terms")
+            if not self.start_from or self.ars_variant != "v2-t":
+                raise FspgenError("--max-terms keeps the largest weights of a trained law on normalised inputs: it "
+                                  "needs --start-from and --ars-variant v2-t")
         if self.ars_keep > self.ars_directions:
             raise FspgenError(f"--ars-keep {self.ars_keep} exceeds --ars-directions {self.ars_directions}")
         for name in ("ars_step_size", "ars_noise"):

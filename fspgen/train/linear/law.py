@@ -16,6 +16,7 @@ import sympy as sp
 from ...errors import FspgenError
 from ...symbolic.program import parse_expression
 from ...symbolic.sympy_bridge import input_symbols, to_sympy
+from ..fitting import Feedback, Template, parametrize
 
 
 def balanced_sum(terms: list[list[str]]) -> list[str]:
@@ -26,9 +27,27 @@ def balanced_sum(terms: list[list[str]]) -> list[str]:
     return ["add", *balanced_sum(terms[:mid]), *balanced_sum(terms[mid:])]
 
 
-def linear_law(n_inputs: int) -> list[str]:
-    """``b + sum_k w_k s_k`` with every number a constant token (0 to start)."""
-    return balanced_sum([["0.0"]] + [["mul", "0.0", f"s{k}"] for k in range(n_inputs)])
+def linear_law(n_inputs: int | Sequence[int]) -> list[str]:
+    """``b + sum_k w_k s_k`` over inputs ``0 .. n-1`` (or the given ones), every number a constant token (0)."""
+    inputs = range(n_inputs) if isinstance(n_inputs, int) else n_inputs
+    return balanced_sum([["0.0"]] + [["mul", "0.0", f"s{k}"] for k in inputs])
+
+
+def law_template(terms: Sequence[Sequence[int]]) -> tuple[Template, np.ndarray, list[Feedback]]:
+    """One zero law per joint over its own inputs (``terms[j]``): the template, its numbers, and per joint where
+    its bias and weights sit (a ``Feedback`` each, for ARS V2's fold)."""
+    template, theta = parametrize([linear_law(ks) for ks in terms], input_gains=False, output_gain=False)
+    laws, slot = [], 0
+    for ks in terms:  # parametrize numbers the constants in token order: the bias, then each term's weight
+        laws.append(Feedback(tuple(ks), (tuple(range(slot + 1, slot + 1 + len(ks))),), (slot,)))
+        slot += 1 + len(ks)
+    return template, theta, laws
+
+
+def strongest_terms(weights: np.ndarray, k: int) -> list[list[int]]:
+    """Per joint (a row of ``weights`` on normalised inputs), the ``k`` inputs of largest |weight|, in input order:
+    on normalised inputs a weight's size is its effect on the action."""
+    return [sorted(int(i) for i in np.argsort(-np.abs(row), kind="stable")[:k] if row[i] != 0) for row in weights]
 
 
 def coefficients(expressions: Sequence[Sequence[str]], n_inputs: int, where: str = "policy") -> np.ndarray:

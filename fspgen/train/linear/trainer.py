@@ -31,13 +31,13 @@ from ...spec import LEG_ACT_DIM, LEG_OBS_DIM, MAX_EPISODE_STEPS, act_dim, obs_di
 from ..base import Trainer
 from ..backends import make_backend
 from ..evaluator import EnvSpec, JointEvaluator
-from ..fitting import ARSConfig, ARSFitter, Feedback, RunningMoments, instantiate, parametrize
+from ..fitting import ARSConfig, ARSFitter, RunningMoments, instantiate
 from ..objectives import objective
 from ..options import read_start_policy
 from ..selection import HeldOut
 from ..streams import Stream
 from .config import LinearConfig
-from .law import coefficients, linear_law
+from .law import coefficients, law_template, strongest_terms
 
 METRICS = ["iteration", "ars_mean", "ars_best", "best_validation_return", "best_validation_distance",
            "best_validation_score", "validated", "seconds", "env_steps", "wall_seconds"]
@@ -71,14 +71,10 @@ class LinearTrainer(Trainer):
         self.phases = _phases(c.phases, c.legs) if c.dimx else None
         n_in = LEG_OBS_DIM if c.dimx else obs_dim(c.legs)
         n_out = LEG_ACT_DIM if c.dimx else act_dim(c.legs)
-        template, theta = parametrize([linear_law(n_in)] * n_out, input_gains=False, output_gain=False)
-        self.fitter = ARSFitter(template, theta, ARSConfig(c.ars_directions, c.ars_keep, c.ars_step_size,
-                                                           c.ars_noise), seed=c.seed)
-        # the law's numbers, per joint: the bias, then one weight per input (linear_law's token order)
-        width = 1 + n_in
-        self.shape = (n_out, width)
-        self.law = Feedback(tuple(range(n_in)), tuple(tuple(j * width + 1 + k for k in range(n_in)) for j in range(n_out)),
-                            tuple(j * width for j in range(n_out)))
+        self.terms: list[list[int]] = [list(range(n_in))] * n_out  # the inputs each joint's law reads
+        template, theta, self.laws = law_template(self.terms)
+        self.fitter = self._fitter(template, theta)
+        self.shape = (n_out, 1 + n_in)  # the whole law's numbers: per joint the bias, then a weight per input
         self.moments = RunningMoments(n_in)
         self._use_moments()
         self.start_law: np.ndarray | None = None  # --start-from's numbers, until the first step takes them
@@ -97,13 +93,21 @@ class LinearTrainer(Trainer):
         self.best: dict | None = None
         self.env_steps = 0
 
+    def _fitter(self, template, theta: np.ndarray) -> ARSFitter:
+        c = self.config
+        return ARSFitter(template, theta, ARSConfig(c.ars_directions, c.ars_keep, c.ars_step_size, c.ars_noise),
+                         seed=c.seed)
+
     def _use_moments(self) -> None:
         if self.config.ars_variant == "v2-t":
             self.fitter.decode = self._fold
 
     def _fold(self, theta: np.ndarray) -> np.ndarray:
         """Normalised-input parameters -> the raw law's: ``w / sigma`` and ``b - sum(w mu / sigma)``."""
-        return self.law.fold(theta, *self.moments.mean_std())
+        mean, std = self.moments.mean_std()
+        for law in self.laws:
+            theta = law.fold(theta, mean, std)
+        return theta
 
     # -- the run loop's hooks ---------------------------------------------------------------------
     def start(self) -> None:
@@ -129,9 +133,23 @@ class LinearTrainer(Trainer):
             for r in ev.results([law], [self.phases]):
                 self.moments.add(r.moments)
             self.env_steps += ev.env_steps
-            numbers = self.law.unfold(numbers, *self.moments.mean_std())
-        self.fitter.theta = np.asarray(numbers, dtype=np.float64)
+            mean, std = self.moments.mean_std()
+            for law in self.laws:
+                numbers = law.unfold(numbers, mean, std)
+        if c.max_terms is not None:
+            self._prune(np.asarray(numbers).reshape(self.shape))
+        else:
+            self.fitter.theta = np.asarray(numbers, dtype=np.float64)
         self.fitter.scale = np.ones_like(self.fitter.theta)
+
+    def _prune(self, rows: np.ndarray) -> None:
+        """``--max-terms K``: each joint's law keeps the K inputs with the largest weights on normalised inputs, and
+        ARS goes on with those alone. A dropped term's normalised input has mean 0, so the bias stays as it is."""
+        self.terms = strongest_terms(rows[:, 1:], self.config.max_terms)
+        template, _, self.laws = law_template(self.terms)
+        numbers = np.concatenate([np.r_[row[0], row[1:][ks]] for row, ks in zip(rows, self.terms)])
+        self.fitter = self._fitter(template, numbers)
+        self._use_moments()
 
     def _score(self, policies: list, step: int) -> np.ndarray:
         c = self.config
@@ -208,7 +226,7 @@ class LinearTrainer(Trainer):
             self.save_policy()
         state = {"format": "fspgen-linear-checkpoint", "config": asdict(self.config), "iteration": self.iteration,
                  "best": self.best, "fitter": self.fitter.state(), "moments": self.moments.state(),
-                 "phases": self.phases, "run": self.run_state(),
+                 "phases": self.phases, "terms": self.terms, "run": self.run_state(),
                  "env_steps": self.env_steps}
         replace_atomically(self.dir / self.checkpoint_name, json.dumps(state))
 
@@ -234,6 +252,9 @@ class LinearTrainer(Trainer):
             self.fitter = ARSFitter.from_state(state["fitter"])
             if "moments" in state:  # a V1 checkpoint of an earlier version has none
                 self.moments = RunningMoments.from_state(state["moments"])
+            if "terms" in state:  # --max-terms: the inputs each joint's law kept (earlier checkpoints: all)
+                self.terms = [[int(k) for k in ks] for ks in state["terms"]]
+                self.laws = law_template(self.terms)[2]
             if "phases" in state:  # --start-from's phases, when they were its policy's (earlier checkpoints: none)
                 self.phases = None if state["phases"] is None else [float(p) for p in state["phases"]]
             self._use_moments()
