@@ -28,6 +28,11 @@ from fspgen.show import show
 from fspgen.symbolic.tokens import parse_constant
 
 METHODS = ("linear", "linear-dimx")
+STAGES = ("The first stage is the shared leg law of `linear-dimx`; the next starts from it un-shared (each leg its "
+          "own copy, `fspgen/unshare.py`) and lets ARS tune the legs apart and couple each to the other leg: the "
+          "shared law stops at its class ceiling, the global one climbs from there. A stage with `--max-terms K` "
+          "keeps each joint's K largest weights on the normalised inputs and retunes those alone "
+          "(docs/benchmark-2026-12-18.md).")
 
 
 def relative(path: str) -> str:
@@ -43,6 +48,8 @@ def command(meta: dict) -> str:
     line += f" --ars-steps {a['ars_steps']}"
     if a.get("start_from"):
         line += f" --start-from {relative(a['start_from'])}"
+    if a.get("max_terms"):
+        line += f" --max-terms {a['max_terms']}"
     return f"{line} -o {relative(a['output'])}"
 
 
@@ -63,7 +70,8 @@ def ship(run: Path, machine: str) -> Path:
     method = policy.meta.get("method")
     if method not in METHODS:
         raise SystemExit(f"{run}: not a linear law (fspgen train --method linear or linear-dimx)")
-    folder = ROOT / "exports" / f"{method}-legs{policy.legs}"
+    compact = "-compact" if policy.meta["args"].get("max_terms") else ""  # --max-terms: the compact zoo's kind
+    folder = ROOT / "exports" / f"{method}-legs{policy.legs}{compact}"
     report = verify(run / "policy.json", policy.legs)
     if not report["pass"]:
         raise SystemExit(f"{run}: verify FAIL; not shipped")
@@ -93,16 +101,16 @@ def readme(policy: Policy, stages: list[dict], ev: dict, bench: dict, report: di
     return f"""# Linear ARS ({policy.meta['method']}), {policy.legs} legs
 
 A linear law a = clip(b + W s), {kind}, trained on a 2-core development machine ({machine}) by
-ARS (V2-t: inputs normalised by their running mean and spread), one worker{', in two stages' if len(stages) > 1 else ''}:
+ARS (V2-t: inputs normalised by their running mean and spread), one worker{', in ' + str(len(stages)) + ' stages' if len(stages) > 1 else ''}:
 
 {commands}
 
-{'The first stage is the shared leg law of `linear-dimx`; the second starts from it un-shared (each leg its own copy, `fspgen/unshare.py`) and lets ARS tune the legs apart and couple each to the other leg: the shared law stops at its class ceiling, the global one climbs from there (docs/benchmark-2026-12-18.md).' if len(stages) > 1 else ''}
+{STAGES if len(stages) > 1 else ''}
 
 | | |
 |---|---|
-| environment steps{' (both stages)' if len(stages) > 1 else ''} | {steps:,} |
-| wall time{' (both stages)' if len(stages) > 1 else ''} | {wall / 60:.1f} min |
+| environment steps{' (all stages)' if len(stages) > 1 else ''} | {steps:,} |
+| wall time{' (all stages)' if len(stages) > 1 else ''} | {wall / 60:.1f} min |
 | held-out when picked | {policy.meta['validation_distance']:.1f} m, return {policy.meta['validation_return']:.1f} ({policy.meta['validation_episodes']} episodes) |
 | `fspgen eval --episodes {ev['episodes']}` (seeds 1000…) | {ev['distance_mean']:.2f} ± {ev['distance_std']:.2f} m, falls {ev['falls']}/{ev['episodes']} |
 | size | {len(policy.expressions)} expressions of {max(len(e) for e in policy.expressions)} tokens, {numbers} numbers |

@@ -164,7 +164,9 @@ def test_shipped_linear_laws_are_trained_exported_and_documented():
     laws = linear_policies(ROOT)
     assert "exports/linear-legs2" in laws, "exports/linear-legs2/ is missing: run bench/linear_zoo.py on a linear run"
     for folder, policy in laws.items():
-        assert folder.endswith(f"{policy.meta['method']}-legs{policy.legs}") and policy.meta["env_steps"] > 0
+        compact = folder.endswith("-compact")  # --max-terms: within the compact zoo's 32 tokens an expression
+        assert folder.removesuffix("-compact").endswith(f"{policy.meta['method']}-legs{policy.legs}")
+        assert policy.meta["env_steps"] > 0 and (not compact or max(len(e) for e in policy.expressions) <= 32)
         n_inputs = LEG_OBS_DIM if policy.dimx else obs_dim(policy.legs)
         assert coefficients(policy.expressions, n_inputs).shape == (len(policy.expressions), 1 + n_inputs)
         text = (ROOT / folder / "README.md").read_text()
