@@ -90,10 +90,11 @@ class Feedback:
         its constant value moves into the bias, so ``fold`` gives back the same actions on the data."""
         out = np.array(numbers, dtype=np.float64)
         idx = list(self.inputs)
+        sigma = np.where(np.isfinite(std[idx]), std[idx], 0.0)
         for w_slots, b in zip(self.weights, self.biases):
             w = out[list(w_slots)]
             out[b] = numbers[b] + float(w @ mean[idx])
-            out[list(w_slots)] = np.where(np.isfinite(std[idx]), w * np.where(np.isfinite(std[idx]), std[idx], 0.0), 0.0)
+            out[list(w_slots)] = w * sigma
         return out
 
     def state(self) -> dict:
