@@ -34,14 +34,18 @@ def linear_law(n_inputs: int | Sequence[int]) -> list[str]:
 
 
 def law_template(terms: Sequence[Sequence[int]]) -> tuple[Template, np.ndarray, list[Feedback]]:
-    """One zero law per joint over its own inputs (``terms[j]``): the template, its numbers, and per joint where
-    its bias and weights sit (a ``Feedback`` each, for ARS V2's fold)."""
+    """One zero law per joint over its own inputs (``terms[j]``): the template, its numbers, and where the biases
+    and weights sit, for ARS V2's fold: one ``Feedback`` for all joints when they read the same inputs (every
+    candidate is folded once, not once per joint: a 128-leg global law has 256 joints), else one per joint."""
     template, theta = parametrize([linear_law(ks) for ks in terms], input_gains=False, output_gain=False)
-    laws, slot = [], 0
+    weights, biases, slot = [], [], 0
     for ks in terms:  # parametrize numbers the constants in token order: the bias, then each term's weight
-        laws.append(Feedback(tuple(ks), (tuple(range(slot + 1, slot + 1 + len(ks))),), (slot,)))
+        biases.append(slot)
+        weights.append(tuple(range(slot + 1, slot + 1 + len(ks))))
         slot += 1 + len(ks)
-    return template, theta, laws
+    if all(list(ks) == list(terms[0]) for ks in terms):
+        return template, theta, [Feedback(tuple(terms[0]), tuple(weights), tuple(biases))]
+    return template, theta, [Feedback(tuple(ks), (w,), (b,)) for ks, w, b in zip(terms, weights, biases)]
 
 
 def strongest_terms(weights: np.ndarray, k: int) -> list[list[int]]:

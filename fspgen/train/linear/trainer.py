@@ -34,7 +34,7 @@ from ..evaluator import EnvSpec, JointEvaluator
 from ..fitting import ARSConfig, ARSFitter, RunningMoments, instantiate
 from ..objectives import objective
 from ..options import read_start_policy
-from ..selection import HeldOut
+from ..selection import HeldOut, held_out_seeds
 from ..streams import Stream
 from .config import LinearConfig
 from .law import coefficients, law_template, strongest_terms
@@ -126,7 +126,7 @@ class LinearTrainer(Trainer):
         self.start_law = None
         if c.ars_variant == "v2-t":
             n = 2 * c.ars_directions * c.ars_episodes
-            seeds = tuple(int(x) for x in np.random.SeedSequence([c.seed, int(Stream.START)]).generate_state(n) % (2 ** 31))
+            seeds = held_out_seeds(c.seed, Stream.START, n)
             ev = JointEvaluator(self.spec, seeds, max_steps=MAX_EPISODE_STEPS, stall_steps=c.stall_steps,
                                 backend=self.backend, moments=True)
             law = instantiate(self.fitter.template, numbers)
@@ -226,7 +226,7 @@ class LinearTrainer(Trainer):
             self.save_policy()
         state = {"format": "fspgen-linear-checkpoint", "config": asdict(self.config), "iteration": self.iteration,
                  "best": self.best, "fitter": self.fitter.state(), "moments": self.moments.state(),
-                 "phases": self.phases, "terms": self.terms, "run": self.run_state(),
+                 "phases": self.phases, "terms": self.terms if self.config.max_terms else None, "run": self.run_state(),
                  "env_steps": self.env_steps}
         replace_atomically(self.dir / self.checkpoint_name, json.dumps(state))
 
@@ -252,7 +252,7 @@ class LinearTrainer(Trainer):
             self.fitter = ARSFitter.from_state(state["fitter"])
             if "moments" in state:  # a V1 checkpoint of an earlier version has none
                 self.moments = RunningMoments.from_state(state["moments"])
-            if "terms" in state:  # --max-terms: the inputs each joint's law kept (earlier checkpoints: all)
+            if state.get("terms") is not None:  # --max-terms: the inputs each joint's law kept (else: all)
                 self.terms = [[int(k) for k in ks] for ks in state["terms"]]
                 self.laws = law_template(self.terms)[2]
             if "phases" in state:  # --start-from's phases, when they were its policy's (earlier checkpoints: none)
