@@ -410,3 +410,63 @@ def test_fit_scale_effect_caps_the_noise_of_the_numbers_that_move_the_action_mos
     own = np.setdiff1d(np.arange(theta.size), feedback.slots())
     assert np.all(scale <= magnitude + 1e-12) and np.array_equal(scale[feedback.slots()], magnitude[feedback.slots()])
     assert np.any(scale[own] < 0.9 * magnitude[own])  # the hand gait's clock gains move its hips past the cap
+
+
+def test_base_searches_on_top_of_a_linear_law_and_polishes_it_on(tmp_path, cli):
+    """--base LAW: the law alone is judged first and is the best a sample must beat, every sample is evaluated on
+    top of it, and the polish starts from the best with the law as its feedback law (unfolded with moments measured
+    on the best's rollouts), so its first candidates are that policy plus noise; a resumed run keeps the law it
+    began on, and a law that is not linear, or a run that skips the search, is refused in one line."""
+    from fspgen.symbolic.evaluate import compile_program
+    from fspgen.symbolic.program import Program
+    from fspgen.train.fsp.base_law import BaseLaw
+    from fspgen.train.fsp.config import FSPConfig
+
+    law = tmp_path / "law"
+    r = cli("train", "--method", "linear-dimx", "--legs", "2", "--ars-steps", "2", "--ars-directions", "2",
+            "--ars-keep", "1", "--validate-episodes", "1", "--confirm-episodes", "2", "--workers", "1",
+            "--stall-steps", "30", "-o", str(law))
+    assert r.returncode == 0, r.stderr
+    base = Policy.load(law / "policy.json")
+    out = tmp_path / "run"
+    args = [*BASE, "--fit-top", "0", "--base", str(law / "policy.json"), "--polish-steps", "1", "--validate-every",
+            "1", "--polish-confirm-episodes", "1", "--audit-finalists", "0"]
+    r = cli("train", *args, "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    rows = list(csv.DictReader((out / "metrics.csv").open()))
+    assert [x["phase"] for x in rows] == ["search", "search", "polish"]
+    judged = float(rows[0]["best_validation_score"])  # the law's own score bounds every best from below
+    assert all(float(x["best_validation_score"]) >= judged for x in rows)
+    (law / "policy.json").write_text("{}")  # a resumed run reads its law from the checkpoint
+    r = cli("train", "--resume", "--polish-steps", "2", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+
+    base.save(law / "policy.json")
+    cfg = config_from_argv([*args, "-o", str(tmp_path / "unit")]).resolved()
+    trainer = FSPTrainer(cfg)
+    trainer.start()
+    try:
+        ctx = trainer.ctx
+        sample = [["mul", "0.1", "s2"], ["sin", "s0"]]
+        wrapped = ctx.base.wrap(sample)
+        assert ctx.base.core(wrapped) == sample and ctx.base.core([list(e) for e in ctx.base.expressions]) == [["0.0"]] * 2
+        trainer._adopt(wrapped, trainer.search.run_phases())
+        trainer.polish.begin([])
+        fitter = trainer.polish.runs[0]["fitter"]
+        mean, std = trainer.polish.moments.mean_std()  # inputs that never moved on the rollouts stay at their value
+        rows_in = mean + np.where(np.isfinite(std), std, 0.0) * np.random.default_rng(0).uniform(-2, 2, (64, 20))
+        act = lambda e: compile_program(Program(e, 20), "numpy")(rows_in)  # noqa: E731
+        assert np.allclose(act(fitter.policy()), act(wrapped), atol=1e-4)
+        assert BaseLaw.from_state(ctx.base.state()).expressions == ctx.base.expressions
+    finally:
+        trainer.close()
+
+    r = cli("train", *BASE, "--fit-top", "0", "--base", "exports/fsp-dimx-legs2/policy.json", "-o", str(tmp_path / "x"))
+    assert r.returncode == 2 and "is not a linear law" in r.stderr and "Traceback" not in r.stderr
+    r = cli("train", *BASE, "--base", str(law / "policy.json"), "-o", str(tmp_path / "x"))
+    assert r.returncode == 2 and "--fit-top" in r.stderr
+    r = cli("train", *BASE, "--fit-top", "0", "--base", str(law / "policy.json"), "--start-from", str(law / "policy.json"),
+            "-o", str(tmp_path / "x"))
+    assert r.returncode == 2 and "give one" in r.stderr
+    r = cli("train", *BASE, "--fit-top", "0", "--base", "exports/hand_gait_8/policy.json", "-o", str(tmp_path / "x"))
+    assert r.returncode == 2 and "--base exports/hand_gait_8/policy.json: a Dim-X policy for 8 legs" in r.stderr

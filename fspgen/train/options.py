@@ -53,8 +53,8 @@ class HeldOutConfig:
         at_least(self, 0, "validate_episodes", "confirm_episodes", "stall_steps")
 
 
-def read_start_policy(path: str, legs: int, dimx: bool, period: int) -> Policy:
-    """``--start-from``'s policy, read and checked against the run (its legs, Dim-X and clock).
+def read_start_policy(path: str, legs: int, dimx: bool, period: int, flag: str = "--start-from") -> Policy:
+    """``--start-from``'s (or ``flag``'s) policy, read and checked against the run (its legs, Dim-X and clock).
 
     A Dim-X policy given to a global run is un-shared (each leg an exact copy, ``fspgen/unshare.py``), so the
     run can tune the legs apart and read one leg's joints in another's law."""
@@ -65,9 +65,9 @@ def read_start_policy(path: str, legs: int, dimx: bool, period: int) -> Policy:
         policy = unshare(policy)
     if policy.legs != legs or policy.dimx != dimx:
         kind = "a Dim-X" if policy.dimx else "a global"
-        raise FspgenError(f"--start-from {path}: {kind} policy for {policy.legs} legs; this run trains "
+        raise FspgenError(f"{flag} {path}: {kind} policy for {policy.legs} legs; this run trains "
                           f"{legs} legs {'with' if dimx else 'without'} Dim-X")
     if policy.period != period:  # its clock shapes the gait (the torque charge is the run's choice)
-        raise FspgenError(f"--start-from {path}: its clock period is {policy.period} steps, the run's "
+        raise FspgenError(f"{flag} {path}: its clock period is {policy.period} steps, the run's "
                           f"{period} (--period)")
     return policy

@@ -67,6 +67,10 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                              "policy for the same legs; its phases kept), e.g. to retune a zoo policy for "
                              "another objective; a Dim-X policy in an fsp run is un-shared first (each leg its own "
                              "copy, which the polish tunes apart; fspgen/unshare.py)", fixed=True, metavar="POLICY")
+    base: str = option("", "search on top of this policy.json's linear law (a linear-dimx run's, or linear's "
+                       "without Dim-X; its phases must be the run's): every sampled expression is added to it, the "
+                       "law itself is the first best, and the polish goes on with it as its feedback law "
+                       "(train/fsp/base_law.py)", fixed=True, metavar="POLICY")
     max_tokens: int | None = option(None, "a compact policy: every expression, as policy.json stores it, has at "
                                     "most this many tokens. The search samples no longer ones; the polish fits "
                                     "the structure's own numbers (its gains where they fit) and, at --prune-at, keeps "
@@ -171,6 +175,16 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                 raise FspgenError(f"--constants: {tok.strip()!r} is not a finite decimal number")
         if self.start_from:
             self.start_policy()
+        if self.base:
+            if self.start_from:
+                raise FspgenError("--base searches on top of a law, --start-from skips the search: give one")
+            if self.fit_top:
+                raise FspgenError("--fit-top fits sampled structures in the search; with --base the law is fitted "
+                                  "in the polish: leave --fit-top 0")
+            if self.phases == "learn":
+                raise FspgenError("--base: the law was trained with fixed phases; --phases learn would change them")
+            if not self.resume:  # a resumed run's law is in its checkpoint (the file may have moved since)
+                self.base_policy()
         if self.max_tokens is not None and self.max_tokens < self.min_len + COMPACT_ROOM:
             raise FspgenError(f"--max-tokens {self.max_tokens}: leaves no room for the search's shortest expression "
                               f"(--min-len {self.min_len}) with an output gain and a feedback bias "
@@ -189,6 +203,10 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     def start_policy(self) -> Policy:
         """The policy of ``--start-from``, read and checked against the run (its legs, Dim-X and clock)."""
         return read_start_policy(self.start_from, self.legs, self.dimx, self.period)
+
+    def base_policy(self) -> Policy:
+        """The policy of ``--base``, read and checked against the run (its legs, Dim-X and clock)."""
+        return read_start_policy(self.base, self.legs, self.dimx, self.period, flag="--base")
 
     def feedback_inputs_of(self, n_inputs: int) -> tuple[str, ...]:
         """``--polish-feedback`` as input tokens of a policy that reads ``n_inputs`` inputs."""

@@ -9,6 +9,7 @@ validates best goes on alone. Every ``--validate-every`` steps the iterate is ju
 with the polish's stricter judgement (``--polish-confirm-episodes``, ``--fall-cost``); the confirmed ones
 are kept as the audit's finalists. With ``--fit-scale effect`` the structure's numbers get ARS steps no larger in
 effect on the action than a feedback weight's (``fitting.cap_effects``, measured on one rollout of the start policy).
+With ``--base`` the feedback law starts as the base law, not at zero (``base_law.py``).
 """
 
 from __future__ import annotations
@@ -19,12 +20,14 @@ import numpy as np
 
 from ...policy import Policy
 from ...rollout import rollout
+from ...spec import MAX_EPISODE_STEPS
 from ...symbolic.evaluate import compile_program
 from ...symbolic.program import Program
+from ..evaluator import JointEvaluator
 from ..fitting import Actions, ARSFitter, Feedback, RunningMoments, cap_effects, parametrize, with_feedback
 from ..streams import Stream
 from ..objectives import selection_score
-from ..selection import Finalist, keep_finalist
+from ..selection import Finalist, held_out_seeds, keep_finalist
 from . import compact
 from .records import Best, Row, policy_key
 from .shared import RunContext
@@ -69,17 +72,23 @@ class PolishPhase:
         trials += [c for c in contenders if policy_key(c["expressions"], c["phases"]) != best.key()]
         self.runs = []
         limit = ctx.config.max_tokens
+        if ctx.base is not None:
+            self._measure(best.expressions, best.phases)
         for t in trials[: ctx.config.polish_structures]:
             fit = t.get("fit")
+            core = None if ctx.base is None else ctx.base.core(t["expressions"])
+            structure = t["expressions"] if core is None else core
             if fit is not None:
                 template, theta = fit["template"], np.array(fit["theta"])
             elif limit:
-                template, theta = compact.template(t["expressions"], limit)
+                template, theta = compact.template(structure, limit)
             else:
-                template, theta = parametrize(t["expressions"])
+                template, theta = parametrize(structure)
             feedback = None
             if ctx.feedback_inputs:
                 template, theta, feedback = with_feedback(template, theta, ctx.feedback_inputs)
+                if core is not None:  # the base law goes on as the feedback law, in normalised units
+                    theta = feedback.unfold(ctx.base.seed_feedback(theta, feedback), *self.moments.mean_std())
             fitter = ctx.new_fitter(template, theta)
             run = {"fitter": fitter, "id": ctx.fits, "phases": t["phases"], "pattern": t["pattern"], "score": -np.inf,
                    "feedback": None if feedback is None else feedback.state(),
@@ -92,6 +101,18 @@ class PolishPhase:
                 cap_effects(fitter, self._actions_on(self._rows(t["expressions"], t["phases"])), own, FEEDBACK_SCALE)
             self.runs.append(run)
         self.steps = 0
+
+    def _measure(self, expressions, phases) -> None:
+        """The running moments of the inputs, from one ARS step's worth of full episodes of this policy (a
+        stream of their own): with ``--base`` the law's weights are unfolded with them, so the first candidates
+        are the policy plus noise in the units a zero-started law's weights move in."""
+        ctx, c = self.ctx, self.ctx.config
+        seeds = held_out_seeds(c.seed, Stream.START, 2 * c.fit_directions * c.fit_episodes)
+        ev = JointEvaluator(ctx.spec, seeds, max_steps=MAX_EPISODE_STEPS, stall_steps=c.stall_steps,
+                            backend=ctx.backend, moments=True)
+        for r in ev.results([expressions], [phases]):
+            self.moments.add(r.moments)
+        ctx.fit_env_steps += ev.env_steps
 
     def _rows(self, expressions, phases) -> np.ndarray:
         """The policy's inputs along one full rollout of it (a terrain of its own stream): leg rows with Dim-X."""

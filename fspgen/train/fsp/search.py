@@ -9,6 +9,8 @@ by the same gradient. With ``--pq-size K`` the K best distinct structures so far
 add their log-likelihood to the loss. The batch leaders that beat the best validated so far on their training
 episodes are judged on held-out seeds (``selection.HeldOut``); the best by that judgement is the run's best.
 With ``--fit-top K`` the K best new structures of a batch are also fitted by ARS for ``--fit-steps`` steps.
+With ``--base`` every sample is evaluated, judged and kept on top of that law (``base_law.py``); the generator
+and its queue see the samples alone.
 DSP uses this phase with one expression per generator, one generator per action dimension.
 """
 
@@ -65,6 +67,14 @@ class SearchPhase:
         self.validated_train_scores = []
         self.contenders = []
 
+    def run_phases(self) -> list[float] | None:
+        """The phases every policy of the run has, when they are fixed (None without Dim-X or with learn)."""
+        ctx = self.ctx
+        if not ctx.dimx or ctx.phases_mode == "learn":
+            return None
+        mode = ctx.phases_mode
+        return mode if isinstance(mode, list) else phase_pattern(mode, ctx.config.legs).tolist()
+
     def _sample_phases(self, batch: int) -> tuple[list, torch.Tensor, torch.Tensor, list[str]]:
         """Per-policy phases, their log-probabilities and entropy (zero unless learnable)."""
         ctx, legs = self.ctx, self.ctx.config.legs
@@ -72,9 +82,8 @@ class SearchPhase:
             return [None] * batch, torch.zeros(batch), torch.zeros(batch), [""] * batch
         mode = ctx.phases_mode
         if mode != "learn":
-            fixed = mode if isinstance(mode, list) else phase_pattern(mode, legs).tolist()
             name = mode if isinstance(mode, str) else "list"
-            return [fixed] * batch, torch.zeros(batch), torch.zeros(batch), [name] * batch
+            return [self.run_phases()] * batch, torch.zeros(batch), torch.zeros(batch), [name] * batch
         dist = torch.distributions.Categorical(logits=self.phase_logits)
         k = torch.multinomial(dist.probs, batch, replacement=True, generator=self.torch_gen)
         names = [LEARNABLE[i] for i in k.tolist()]
@@ -89,11 +98,12 @@ class SearchPhase:
         hits0 = self.evaluator.cache_hits
         samples = self.generator.sample(a.batch_size, a.entropy_gamma, self.torch_gen)
         phases, ph_logp, ph_ent, ph_names = self._sample_phases(a.batch_size)
-        results = self.evaluator.results(samples.tokens, phases)
+        policies = ctx.policies(samples.tokens)
+        results = self.evaluator.results(policies, phases)
         R, D = np.array([r.ret for r in results]), np.array([r.distance for r in results])
         S = objective(results, a.objective)
         S_sampled = S.copy()
-        fitted, fit_distance = self._fit_leaders(samples.tokens, phases, ph_names, S)
+        fitted, fit_distance = self._fit_leaders(policies, phases, ph_names, S)
         r_eps = float(np.quantile(S, 1 - a.epsilon))
         keep = torch.from_numpy(S >= r_eps)
         adv = torch.from_numpy(S - r_eps).float()
@@ -108,7 +118,7 @@ class SearchPhase:
         self.optim.step()
         ctx.iteration += 1
         b = int(np.argmax(S))
-        validated = self._select(samples.tokens, phases, ph_names, S_sampled, R, D)
+        validated = self._select(policies, phases, ph_names, S_sampled, R, D)
         return Row(iteration=ctx.iteration, validated=validated, batch_best_return=float(R[b]),
                    batch_mean_return=float(R.mean()), batch_mean_distance=float(D.mean()), quantile_return=r_eps,
                    entropy=float(samples.entropy.detach().mean()), loss=float(loss.detach()),

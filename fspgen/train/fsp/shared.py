@@ -21,6 +21,7 @@ from ..fitting import ARSConfig, ARSFitter, RunningMoments
 from ..objectives import objective
 from ..selection import HeldOut
 from ..streams import Stream
+from .base_law import BaseLaw
 from .config import FSPConfig
 from .records import Best, HeldOutRecord
 
@@ -76,6 +77,24 @@ class RunContext:
         self.fit_env_steps = 0
         self.backend = InlineBackend()  # the run's evaluator backend, from its start on
         self._on_best = on_best
+        self.base = self._read_base() if cfg.base and not cfg.resume else None  # resumed: from the checkpoint
+
+    def _read_base(self) -> BaseLaw:
+        """``--base``'s law, checked: the run's phases and the polish's feedback inputs are the law's."""
+        cfg, where = self.config, f"--base {self.config.base}"
+        policy = cfg.base_policy()
+        if self.dimx:
+            mode = self.phases_mode  # never "learn" with --base (config.check)
+            mine = mode if isinstance(mode, list) else phase_pattern(mode, cfg.legs).tolist()
+            if policy.phases is None or not np.allclose(policy.phases, mine):
+                raise FspgenError(f"{where}: its phases ({policy.phases}) are not the run's ({mine}; --phases)")
+        base = BaseLaw.read(policy.expressions, self.n_inputs, where)
+        base.check_inputs(self.feedback_inputs, where)
+        return base
+
+    def policies(self, samples: list) -> list:
+        """The policies a batch of sampled expressions stands for: each sample on top of ``--base``'s law."""
+        return samples if self.base is None else [self.base.wrap(s) for s in samples]
 
     # -- the best ---------------------------------------------------------------------------------
     def bar(self) -> float:
@@ -132,12 +151,15 @@ class RunContext:
 
     def state(self) -> dict:
         return {"best": None if self.best is None else self.best.state(), "iteration": self.iteration,
+                "base": None if self.base is None else self.base.state(),
                 "fits": self.fits, "fit_env_steps": self.fit_env_steps, "confirmed": self.held_out.confirmed,
                 "validation_cache": cache_to_json(self.held_out.screen.cache),
                 "confirm_cache": cache_to_json(self.held_out.confirmer.cache)}
 
     def restore(self, state: dict, polishing: bool) -> None:
         self.best = Best.from_state(state["best"])
+        if state.get("base") is not None:  # the law the run began on, whatever the file holds now
+            self.base = BaseLaw.from_state(state["base"])
         self.iteration, self.fits, self.fit_env_steps = state["iteration"], state["fits"], state["fit_env_steps"]
         if polishing:  # the polish's judgement (the best was re-scored when the polish began)
             self.held_out.reconfigure(self.config.polish_confirm_episodes, self.config.fall_cost,

@@ -78,9 +78,13 @@ class FSPTrainer(ContextIteration, Trainer):
         """One search iteration, polish step or the audit; None when only the phase changed."""
         c = self.config
         if self.phase == "search" and c.start_from:
-            self._adopt()
+            policy = c.start_policy()
+            self._adopt(policy.expressions, None if policy.phases is None else [float(p) for p in policy.phases])
             self.phase = "polish"
             self.polish.begin([])
+            return None
+        if self.phase == "search" and self.ctx.base is not None and self.ctx.best is None:
+            self._adopt([list(e) for e in self.ctx.base.expressions], self.search.run_phases())
             return None
         if self.phase == "search":
             if self.ctx.iteration < c.iterations:
@@ -96,15 +100,12 @@ class FSPTrainer(ContextIteration, Trainer):
             return None if row is None else row.as_dict()
         return self.polish.step().as_dict()
 
-    def _adopt(self) -> None:
-        """``--start-from``: its policy, judged on the held-out seeds, is the best the polish starts
-        from (as if a search had found it)."""
+    def _adopt(self, expressions: list, phases: list[float] | None) -> None:
+        """A given policy (``--start-from``'s, or ``--base``'s law alone), judged on the held-out seeds, is the
+        best so far, as if a search had found it: the polish starts from it, a search must beat it."""
         ctx = self.ctx
-        policy = self.config.start_policy()
-        phases = None if policy.phases is None else [float(p) for p in policy.phases]
-        score, result, _ = ctx.held_out.judge_one(policy.expressions, phases, -float("inf"))
-        ctx.keep_best(policy.expressions, phases, "given", score, result.ret, result.distance,
-                      ctx.record(score, result))
+        score, result, _ = ctx.held_out.judge_one(expressions, phases, -float("inf"))
+        ctx.keep_best(expressions, phases, "given", score, result.ret, result.distance, ctx.record(score, result))
 
     def checkpoint_due(self) -> bool:
         return super().checkpoint_due() or self.phase == "polish"  # a polish step leaves the iteration as it is

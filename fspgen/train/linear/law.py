@@ -68,8 +68,8 @@ def coefficients(expressions: Sequence[Sequence[str]], n_inputs: int, where: str
         except sp.PolynomialError:
             poly = None
         if poly is None or poly.total_degree() > 1:
-            raise FspgenError(f"{where}: expression {j} is not a linear law of the inputs (a linear run starts only "
-                              "from b + sum of w*s terms)")
+            raise FspgenError(f"{where}: expression {j} is not a linear law of the inputs (b + a sum of "
+                              "w*s terms)")
         row = [float(poly.coeff_monomial(1))] + [float(poly.coeff_monomial(s)) for s in symbols]
         rows.append(row)
     return np.array(rows, dtype=np.float64)
