@@ -126,7 +126,7 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                                   "angular velocity; all: every input; auto: all with Dim-X, none without) of a "
                                   "zero-started linear law added to every expression, its weights searched on inputs "
                                   "normalised by their running mean and spread (ARS V2), so that ARS can give an "
-                                  "open-loop gait feedback ('': none)", fixed=True)
+                                  "open-loop gait feedback ('': none; with --base auto is all: the law goes on in it)", fixed=True)
 
     def leg_defaults(self) -> dict[str, Any]:
         """The work budget of ``FSP_BUDGETS`` for the leg count, and 2 episodes per ARS candidate at 2 legs
@@ -211,7 +211,7 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     def feedback_inputs_of(self, n_inputs: int) -> tuple[str, ...]:
         """``--polish-feedback`` as input tokens of a policy that reads ``n_inputs`` inputs."""
         text = self.polish_feedback.strip()
-        if text == "all" or (text == "auto" and self.dimx):
+        if text == "all" or (text == "auto" and (self.dimx or self.base)):  # --base: the law reads them all
             return tuple(f"s{k}" for k in range(n_inputs))
         if text == "auto":  # a global policy reads hundreds of inputs from 16 legs: not measured, not on
             return ()
