@@ -461,6 +461,9 @@ def test_base_searches_on_top_of_a_linear_law_and_polishes_it_on(tmp_path, cli):
     finally:
         trainer.close()
 
+    solo = config_from_argv(["--method", "fsp", "--legs", "2", "--base", str(law / "policy.json"), "-o",
+                             str(tmp_path / "solo")]).resolved()  # the Dim-X law un-shared: every global input
+    assert solo.feedback_inputs_of(25) == tuple(f"s{k}" for k in range(25))
     r = cli("train", *BASE, "--fit-top", "0", "--base", "exports/fsp-dimx-legs2/policy.json", "-o", str(tmp_path / "x"))
     assert r.returncode == 2 and "is not a linear law" in r.stderr and "Traceback" not in r.stderr
     r = cli("train", *BASE, "--base", str(law / "policy.json"), "-o", str(tmp_path / "x"))
