@@ -72,11 +72,13 @@ class PolishPhase:
         trials += [c for c in contenders if policy_key(c["expressions"], c["phases"]) != best.key()]
         self.runs = []
         limit = ctx.config.max_tokens
-        if ctx.base is not None:
+        if ctx.base is not None and ctx.feedback_inputs:
             self._measure(best.expressions, best.phases)
         for t in trials[: ctx.config.polish_structures]:
             fit = t.get("fit")
-            core = None if ctx.base is None else ctx.base.core(t["expressions"])
+            # the base law goes on as the feedback law; with none (a law of no inputs, --polish-feedback ''), in
+            # the structure's numbers
+            core = ctx.base.core(t["expressions"]) if ctx.base is not None and ctx.feedback_inputs else None
             structure = t["expressions"] if core is None else core
             if fit is not None:
                 template, theta = fit["template"], np.array(fit["theta"])
