@@ -450,7 +450,7 @@ def test_base_searches_on_top_of_a_linear_law_and_polishes_it_on(tmp_path, cli):
         sample = [["mul", "0.1", "s2"], ["sin", "s0"]]
         wrapped = ctx.base.wrap(sample)
         assert ctx.base.core(wrapped) == sample and ctx.base.core([list(e) for e in ctx.base.expressions]) == [["0.0"]] * 2
-        trainer._adopt(wrapped, trainer.search.run_phases())
+        trainer._adopt(wrapped, ctx.run_phases())
         trainer.polish.begin([])
         fitter = trainer.polish.runs[0]["fitter"]
         mean, std = trainer.polish.moments.mean_std()  # inputs that never moved on the rollouts stay at their value

@@ -242,6 +242,18 @@ class JointEvaluator:
         return np.array([r.ret for r in results]), np.array([r.distance for r in results])
 
 
+def measure_moments(spec: EnvSpec, seeds: tuple[int, ...], expressions: Sequence[Sequence[str]],
+                    phases: Sequence[float] | None, moments, backend: Backend, stall_steps: int = 0) -> int:
+    """Drive one policy for full episodes on ``seeds`` and add the moments of the inputs it read to ``moments``
+    (a ``fitting.RunningMoments``): how ARS V2 learns the units of a law it did not start at zero. Returns the
+    environment steps spent."""
+    ev = JointEvaluator(spec, seeds, max_steps=MAX_EPISODE_STEPS, stall_steps=stall_steps, backend=backend,
+                        moments=True)
+    for r in ev.results([expressions], [phases]):
+        moments.add(r.moments)
+    return ev.env_steps
+
+
 def cache_to_json(cache: dict[Task, Result]) -> str:
     """The evaluation cache as JSON text (checkpoints hold no pickles: they are read back on --resume)."""
     return json.dumps([[[list(e) for e in t.expressions], None if t.phases is None else list(t.phases),

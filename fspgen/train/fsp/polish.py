@@ -20,10 +20,9 @@ import numpy as np
 
 from ...policy import Policy
 from ...rollout import rollout
-from ...spec import MAX_EPISODE_STEPS
 from ...symbolic.evaluate import compile_program
 from ...symbolic.program import Program
-from ..evaluator import JointEvaluator
+from ..evaluator import measure_moments
 from ..fitting import Actions, ARSFitter, Feedback, RunningMoments, cap_effects, parametrize, with_feedback
 from ..streams import Stream
 from ..objectives import selection_score
@@ -110,11 +109,8 @@ class PolishPhase:
         are the policy plus noise in the units a zero-started law's weights move in."""
         ctx, c = self.ctx, self.ctx.config
         seeds = held_out_seeds(c.seed, Stream.START, 2 * c.fit_directions * c.fit_episodes)
-        ev = JointEvaluator(ctx.spec, seeds, max_steps=MAX_EPISODE_STEPS, stall_steps=c.stall_steps,
-                            backend=ctx.backend, moments=True)
-        for r in ev.results([expressions], [phases]):
-            self.moments.add(r.moments)
-        ctx.fit_env_steps += ev.env_steps
+        ctx.fit_env_steps += measure_moments(ctx.spec, seeds, expressions, phases, self.moments, ctx.backend,
+                                             c.stall_steps)
 
     def _rows(self, expressions, phases) -> np.ndarray:
         """The policy's inputs along one full rollout of it (a terrain of its own stream): leg rows with Dim-X."""

@@ -67,14 +67,6 @@ class SearchPhase:
         self.validated_train_scores = []
         self.contenders = []
 
-    def run_phases(self) -> list[float] | None:
-        """The phases every policy of the run has, when they are fixed (None without Dim-X or with learn)."""
-        ctx = self.ctx
-        if not ctx.dimx or ctx.phases_mode == "learn":
-            return None
-        mode = ctx.phases_mode
-        return mode if isinstance(mode, list) else phase_pattern(mode, ctx.config.legs).tolist()
-
     def _sample_phases(self, batch: int) -> tuple[list, torch.Tensor, torch.Tensor, list[str]]:
         """Per-policy phases, their log-probabilities and entropy (zero unless learnable)."""
         ctx, legs = self.ctx, self.ctx.config.legs
@@ -83,7 +75,7 @@ class SearchPhase:
         mode = ctx.phases_mode
         if mode != "learn":
             name = mode if isinstance(mode, str) else "list"
-            return [self.run_phases()] * batch, torch.zeros(batch), torch.zeros(batch), [name] * batch
+            return [ctx.run_phases()] * batch, torch.zeros(batch), torch.zeros(batch), [name] * batch
         dist = torch.distributions.Categorical(logits=self.phase_logits)
         k = torch.multinomial(dist.probs, batch, replacement=True, generator=self.torch_gen)
         names = [LEARNABLE[i] for i in k.tolist()]

@@ -83,14 +83,20 @@ class RunContext:
         """``--base``'s law, checked: the run's phases and the polish's feedback inputs are the law's."""
         cfg, where = self.config, f"--base {self.config.base}"
         policy = cfg.base_policy()
-        if self.dimx:
-            mode = self.phases_mode  # never "learn" with --base (config.check)
-            mine = mode if isinstance(mode, list) else phase_pattern(mode, cfg.legs).tolist()
+        if self.dimx:  # the phases are fixed: never "learn" with --base (config.check)
+            mine = self.run_phases()
             if policy.phases is None or not np.allclose(policy.phases, mine):
                 raise FspgenError(f"{where}: its phases ({policy.phases}) are not the run's ({mine}; --phases)")
         base = BaseLaw.read(policy.expressions, self.n_inputs, where)
         base.check_inputs(self.feedback_inputs, where)
         return base
+
+    def run_phases(self) -> list[float] | None:
+        """The phases every policy of the run has, when they are fixed (None without Dim-X or with learn)."""
+        mode = self.phases_mode
+        if not self.dimx or mode == "learn":
+            return None
+        return mode if isinstance(mode, list) else phase_pattern(mode, self.config.legs).tolist()
 
     def policies(self, samples: list) -> list:
         """The policies a batch of sampled expressions stands for: each sample on top of ``--base``'s law."""

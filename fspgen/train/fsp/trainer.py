@@ -84,7 +84,7 @@ class FSPTrainer(ContextIteration, Trainer):
             self.polish.begin([])
             return None
         if self.phase == "search" and self.ctx.base is not None and self.ctx.best is None:
-            self._adopt([list(e) for e in self.ctx.base.expressions], self.search.run_phases())
+            self._adopt([list(e) for e in self.ctx.base.expressions], self.ctx.run_phases())
             return None
         if self.phase == "search":
             if self.ctx.iteration < c.iterations:

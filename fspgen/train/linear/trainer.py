@@ -30,7 +30,7 @@ from ...writing import replace_atomically
 from ...spec import LEG_ACT_DIM, LEG_OBS_DIM, MAX_EPISODE_STEPS, act_dim, obs_dim
 from ..base import Trainer
 from ..backends import make_backend
-from ..evaluator import EnvSpec, JointEvaluator
+from ..evaluator import EnvSpec, JointEvaluator, measure_moments
 from ..fitting import ARSConfig, ARSFitter, RunningMoments, instantiate
 from ..objectives import objective
 from ..options import read_start_policy
@@ -126,13 +126,9 @@ class LinearTrainer(Trainer):
         self.start_law = None
         if c.ars_variant == "v2-t":
             n = 2 * c.ars_directions * c.ars_episodes
-            seeds = held_out_seeds(c.seed, Stream.START, n)
-            ev = JointEvaluator(self.spec, seeds, max_steps=MAX_EPISODE_STEPS, stall_steps=c.stall_steps,
-                                backend=self.backend, moments=True)
             law = instantiate(self.fitter.template, numbers)
-            for r in ev.results([law], [self.phases]):
-                self.moments.add(r.moments)
-            self.env_steps += ev.env_steps
+            self.env_steps += measure_moments(self.spec, held_out_seeds(c.seed, Stream.START, n), law, self.phases,
+                                              self.moments, self.backend, c.stall_steps)
             mean, std = self.moments.mean_std()
             for law in self.laws:
                 numbers = law.unfold(numbers, mean, std)
