@@ -201,7 +201,7 @@ def test_polish_ends_with_an_audit_on_fresh_terrains(tmp_path, cli):
     audit = policy.meta["audit"]
     assert audit["episodes"] == 3 and 1 <= audit["finalists"] <= 4 == len(audit["scores_before"]) + 4 - audit["finalists"]
     k = audit["chosen"]
-    assert audit["scores_after"][k] == max(audit["scores_after"])
+    assert audit["scores_after"][k] == max(audit["scores_after"]) and audit["float32_refused"] == []
     screen, confirm, fresh = (held_out_seeds(1, stream, n) for stream, n in
                               ((SCREEN_STREAM, 1), (CONFIRM_STREAM, 2), (AUDIT_STREAM, 3)))
     assert not set(fresh) & (set(screen) | set(confirm))
@@ -242,6 +242,25 @@ def test_the_audit_unseats_a_lucky_record():
     (s_lucky, r_lucky, n), (s_honest, _, _) = held.audit([lucky, honest], 4)
     assert n == 5 and r_lucky.distance < 20.0  # pooled with 4 fresh episodes in which it does not walk
     assert s_honest > s_lucky
+
+
+def test_the_audit_passes_over_a_finalist_the_c_export_would_refuse():
+    """The pick is a controller ``export --lang c`` writes: a finalist whose float32 form acts otherwise than the
+    policy on the states it reaches loses to the next best by score, with the export's own check; when none
+    exports, the best by score is kept (and the export says why)."""
+    from pathlib import Path
+
+    from fspgen.export import float32_refusal
+    from fspgen.train.fsp.audit import pick
+
+    gait = Policy.load(Path(__file__).parent.parent / "exports" / "fsp-dimx-legs2" / "policy.json")
+    ill = Policy(legs=2, expressions=[["sin", "mul", "10000000.0", "s2"], gait.expressions[1]], phases=gait.phases,
+                 period=gait.period, torque_cost=gait.torque_cost)  # sin of 1e7 times the hull's angular speed
+    assert float32_refusal(gait) is None
+    assert "too ill-conditioned for float32" in float32_refusal(ill)
+    k, refused = pick([5.0, 4.0, 4.0], lambda i: float32_refusal([ill, gait, gait][i]))
+    assert k == 1 and list(refused) == [0]
+    assert pick([1.0, 2.0], lambda i: "refused") == (1, {1: "refused", 0: "refused"})
 
 
 def test_finalists_keep_the_best_few_distinct():

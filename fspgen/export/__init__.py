@@ -18,7 +18,7 @@ if TYPE_CHECKING:
     from ..policy import Policy
     from .lowering import Lowered
 
-__all__ = ["export", "render", "targets"]
+__all__ = ["export", "float32_refusal", "render", "targets"]
 
 
 def render(policy: "Policy", lang: str, prefix: str = "fsp_policy", source: str = "policy.json",
@@ -49,3 +49,20 @@ def export(policy: "Policy", lang: str, out_dir: Path, prefix: str = "fsp_policy
     from ..writing import write_files
 
     return write_files(Path(out_dir), render(policy, lang, prefix, source, lowered, layout, math))
+
+
+def float32_refusal(policy: "Policy") -> str | None:
+    """Why ``export --lang c`` would refuse ``policy``, or None when it would write it.
+
+    The C export is float32 and refuses a program whose float32 form does not act as the float64 policy on the
+    states the policy reaches (``fidelity.check_float32``). A trainer asks the same question, with the same
+    check, before it hands a policy to the user, so that what training picks is what the C export writes."""
+    from ..errors import FspgenError
+    from .lowering import lower
+
+    target = targets.get("c")
+    try:
+        target.check(target.prepare(lower(policy)))
+    except FspgenError as err:
+        return str(err)
+    return None

@@ -18,7 +18,6 @@ import time
 
 import numpy as np
 
-from ...policy import Policy
 from ...rollout import rollout
 from ...symbolic.evaluate import compile_program
 from ...symbolic.program import Program
@@ -115,8 +114,7 @@ class PolishPhase:
     def _rows(self, expressions, phases) -> np.ndarray:
         """The policy's inputs along one full rollout of it (a terrain of its own stream): leg rows with Dim-X."""
         ctx, c = self.ctx, self.ctx.config
-        policy = Policy(legs=c.legs, expressions=expressions, dimx=ctx.dimx, phases=phases, period=c.period,
-                        torque_cost=c.torque_cost)
+        policy = ctx.policy(expressions, phases)
         seed = int(np.random.SeedSequence([c.seed, int(Stream.EFFECT)]).generate_state(1)[0] % (2 ** 31))
         observations = rollout(policy.make_env(), policy.act, seed=seed, record=True).observations
         return np.concatenate([policy.program_rows(o, t) for t, o in enumerate(observations)])

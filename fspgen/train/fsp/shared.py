@@ -13,6 +13,7 @@ import numpy as np
 
 from ...dimx import PATTERNS, phase_pattern
 from ...errors import FspgenError
+from ...policy import Policy
 from ...spec import LEG_ACT_DIM, LEG_OBS_DIM, MAX_EPISODE_STEPS, act_dim, obs_dim
 from ...symbolic import Library
 from ...symbolic.tokens import parse_input
@@ -97,6 +98,12 @@ class RunContext:
         if not self.dimx or mode == "learn":
             return None
         return mode if isinstance(mode, list) else phase_pattern(mode, self.config.legs).tolist()
+
+    def policy(self, expressions, phases) -> Policy:
+        """A candidate of this run (its expressions, its phases) as a policy of the run's walker."""
+        c = self.config
+        return Policy(legs=c.legs, expressions=expressions, dimx=self.dimx, phases=phases, period=c.period,
+                      torque_cost=c.torque_cost)
 
     def policies(self, samples: list) -> list:
         """The policies a batch of sampled expressions stands for: each sample on top of ``--base``'s law."""
