@@ -99,11 +99,11 @@ class RunContext:
             return None
         return mode if isinstance(mode, list) else phase_pattern(mode, self.config.legs).tolist()
 
-    def policy(self, expressions, phases) -> Policy:
+    def policy(self, expressions, phases, meta: dict | None = None) -> Policy:
         """A candidate of this run (its expressions, its phases) as a policy of the run's walker."""
         c = self.config
         return Policy(legs=c.legs, expressions=expressions, dimx=self.dimx, phases=phases, period=c.period,
-                      torque_cost=c.torque_cost)
+                      torque_cost=c.torque_cost, meta=meta or {})
 
     def policies(self, samples: list) -> list:
         """The policies a batch of sampled expressions stands for: each sample on top of ``--base``'s law."""

@@ -45,8 +45,7 @@ def best_policy(trainer: Trainer, expressions: list, **extra: Any) -> Policy:
             "validation_episodes": h.episodes if h else a.validate_episodes, "objective": a.objective,
             "fitted": best.fit is not None, "tokens": [len(e) for e in expressions], **extra, **trainer.work_meta(), "timing": trainer.timing_meta(),
             "fspgen_version": __version__, "args": a.settings()}
-    return Policy(legs=a.legs, expressions=expressions, dimx=ctx.dimx, phases=best.phases, period=a.period,
-                  torque_cost=a.torque_cost, meta=meta)
+    return ctx.policy(expressions, best.phases, meta)
 
 
 class FSPTrainer(ContextIteration, Trainer):
