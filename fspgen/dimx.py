@@ -19,7 +19,7 @@ import numpy as np
 from .errors import FspgenError
 from .spec import CLOCK, LEG_ACT_DIM, LEG_INPUT_NAMES, LEG_OBS_DIM, clock_angle, input_group, input_names, leg_gather_index
 
-PATTERNS = ("alternating", "wave", "zero")
+PATTERNS = ("alternating", "wave", "zero", "sides")
 __all__ = ["DimX", "LEG_ACT_DIM", "LEG_INPUT_NAMES", "LEG_OBS_DIM", "PATTERNS", "input_group", "input_names",
            "phase_pattern"]
 
@@ -28,7 +28,12 @@ def phase_pattern(pattern: str | Sequence[float], legs: int) -> np.ndarray:
     """Per-leg phase offsets in radians, from a pattern name or an explicit list.
 
     ``alternating``: 0, pi, 0, pi, ... (the two legs of a pair in anti-phase);
-    ``wave``: 2*pi*i/N (a travelling wave along the body); ``zero``: all in phase.
+    ``wave``: 2*pi*i/N (a travelling wave along the body); ``zero``: all in phase;
+    ``sides``: +pi/2, -pi/2, +pi/2, ... With the still clock (``period`` = ``spec.MAX_PERIOD``) each leg's clock
+    input is then a constant, +1 or -1 within 1e-4 over a 1600-step episode: the leg's side of the pair, which
+    lets one shared law hold the two legs of a pair differently (the asymmetric gaits BipedalWalker-v3's light
+    solutions use; docs/leg-identity-2026-12-18.md). With the 60-step clock it is ``alternating`` a quarter
+    period on.
     """
     if isinstance(pattern, str):
         if pattern == "alternating":
@@ -37,6 +42,8 @@ def phase_pattern(pattern: str | Sequence[float], legs: int) -> np.ndarray:
             return 2 * math.pi * np.arange(legs) / legs
         if pattern == "zero":
             return np.zeros(legs)
+        if pattern == "sides":
+            return np.where(np.arange(legs) % 2 == 0, math.pi / 2, -math.pi / 2)
         raise FspgenError(f"unknown phase pattern {pattern!r}; use one of {PATTERNS} or a list of {legs} numbers")
     phases = np.asarray(pattern, dtype=np.float64)
     if phases.shape != (legs,):

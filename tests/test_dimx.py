@@ -12,6 +12,7 @@ from fspgen.dimx import DimX, phase_pattern
 def test_phase_patterns():
     assert phase_pattern("alternating", 4).tolist() == [0.0, math.pi, 0.0, math.pi]
     assert phase_pattern("wave", 4).tolist() == [0.0, math.pi / 2, math.pi, 3 * math.pi / 2]
+    assert phase_pattern("sides", 4).tolist() == [math.pi / 2, -math.pi / 2, math.pi / 2, -math.pi / 2]
     assert phase_pattern([0.1, 0.2], 2).tolist() == [0.1, 0.2]
     with pytest.raises(FspgenError, match="one value per leg"):
         phase_pattern([0.1], 2)
@@ -45,3 +46,13 @@ def test_batched_observations_and_period():
 def test_global_action_order():
     per_leg = np.array([[1, 2], [3, 4], [5, 6]])
     assert DimX.global_action(per_leg).tolist() == [1, 2, 3, 4, 5, 6]
+
+
+def test_sides_on_the_still_clock_tell_each_leg_its_side():
+    """The leg identity a shared law needs for an asymmetric gait: +1 / -1, constant over a stock episode."""
+    from fspgen.spec import MAX_PERIOD
+
+    d = DimX(4, period=MAX_PERIOD, phases="sides")
+    clocks = d.clock(np.arange(1600))
+    assert clocks.shape == (1600, 4)
+    assert np.allclose(clocks, [1.0, -1.0, 1.0, -1.0], atol=1e-4)
