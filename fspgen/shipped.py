@@ -1,7 +1,8 @@
 """The policies shipped in ``exports/``; ``python -m fspgen.shipped [REPO]`` regenerates their exports.
 
 Three kinds: the hand-written example gaits (``hand_gait_<N>/``, policy.json included, all
-generated here), the trained zoo (``fsp-dimx-legs<N>/``: the policy.json is a training
+generated here), the trained zoo (``fsp-dimx-legs<N>/``, and ``fsp-dimx-sides-legs<N>/`` trained with a side for
+each leg, docs/leg-identity-2026-12-18.md: the policy.json is a training
 result copied in by ``bench/zoo.py``; its C and Python exports are generated here) and the trained
 TD3 networks it is measured against (``nn-legs<N>/``, ``nn-dimx-legs<N>/``: copied in by
 ``bench/nn_zoo.py``, exported here like the zoo), and the linear baselines' trained laws (``linear-legs<N>/``,
@@ -25,14 +26,14 @@ if TYPE_CHECKING:
     from .nn_policy import NNPolicy
 
 SHIPPED_LEGS = (2, 8, 32)
-ZOO_GLOB = "exports/fsp-dimx-legs*/policy.json"
+ZOO_GLOBS = ("exports/fsp-dimx-legs*/policy.json", "exports/fsp-dimx-sides-legs*/policy.json")
 NETWORK_GLOBS = ("exports/nn-legs*/policy.json", "exports/nn-dimx-legs*/policy.json")
 LINEAR_GLOBS = ("exports/linear-legs*/policy.json", "exports/linear-dimx-legs*/policy.json")
 
 
 def zoo_policies(root: Path) -> dict[str, Policy]:
     """Folder (relative to the repository ``root``) -> trained policy, for every zoo entry present."""
-    return {str(p.parent.relative_to(root)): Policy.load(p) for p in sorted(root.glob(ZOO_GLOB))}
+    return {str(p.parent.relative_to(root)): Policy.load(p) for glob in ZOO_GLOBS for p in sorted(root.glob(glob))}
 
 
 def linear_policies(root: Path) -> dict[str, Policy]:
