@@ -19,8 +19,10 @@ import numpy as np
 from .errors import FspgenError
 from .spec import CLOCK, LEG_ACT_DIM, LEG_INPUT_NAMES, LEG_OBS_DIM, clock_angle, input_group, input_names, leg_gather_index
 
-PATTERNS = ("alternating", "wave", "zero", "sides")
-__all__ = ["DimX", "LEG_ACT_DIM", "LEG_INPUT_NAMES", "LEG_OBS_DIM", "PATTERNS", "input_group", "input_names",
+GAIT_PATTERNS = ("alternating", "wave", "zero")
+"""The gait clocks: the patterns ``--phases learn`` picks from (``sides`` is a leg identity, not a gait clock)."""
+PATTERNS = (*GAIT_PATTERNS, "sides")
+__all__ = ["DimX", "GAIT_PATTERNS", "LEG_ACT_DIM", "LEG_INPUT_NAMES", "LEG_OBS_DIM", "PATTERNS", "input_group", "input_names",
            "phase_pattern"]
 
 

@@ -21,7 +21,7 @@ import time
 import numpy as np
 import torch
 
-from ...dimx import input_names, phase_pattern
+from ...dimx import GAIT_PATTERNS, input_names, phase_pattern
 from ..evaluator import JointEvaluator, cache_from_json, cache_to_json
 from ..fitting import parametrize
 from ..generator import GeneratorConfig, PolicyGenerator
@@ -31,8 +31,7 @@ from ..queue import PriorityQueue
 from .records import Row, policy_key
 from .shared import RunContext
 
-LEARNABLE = ["alternating", "wave", "zero"]
-"""The patterns --phases learn picks from: the gait clocks (``sides`` is a leg identity, not a gait clock)."""
+LEARNABLE = list(GAIT_PATTERNS)
 
 
 class SearchPhase:
