@@ -4,7 +4,7 @@ The leg-centric observation of leg i has 20 values::
 
     [sin(omega * t + phi_i), hull(4), leg_i(5), lidar(10)]
 
-and the global action is the per-leg actions concatenated in leg order. Both
+and, for a run or policy that reads it, a 21st: the leg's side ``cos(phi_i)`` (``spec.SIDE``). The global action is the per-leg actions concatenated in leg order. Both
 directions are single numpy gathers, with no Python loop over legs, because the
 evaluator calls them once per step for every policy in a batch.
 """
@@ -17,7 +17,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from .errors import FspgenError
-from .spec import CLOCK, LEG_ACT_DIM, LEG_INPUT_NAMES, LEG_OBS_DIM, clock_angle, input_group, input_names, leg_gather_index
+from .spec import (CLOCK, LEG_ACT_DIM, LEG_INPUT_NAMES, LEG_OBS_DIM, SIDE, clock_angle, input_group, input_names,
+                   leg_gather_index, leg_side)
 
 GAIT_PATTERNS = ("alternating", "wave", "zero")
 """The gait clocks: the patterns ``--phases learn`` picks from (``sides`` is a leg identity, not a gait clock)."""
@@ -56,24 +57,31 @@ def phase_pattern(pattern: str | Sequence[float], legs: int) -> np.ndarray:
 
 
 class DimX:
-    """The leg-centric transform for one walker size and one set of phases."""
+    """The leg-centric transform for one walker size and one set of phases; with ``side`` its rows carry the side
+    input as a 21st value (a run that does not offer it keeps the 20-value rows it always had)."""
 
-    def __init__(self, legs: int, period: int, phases: Sequence[float] | np.ndarray | str):
+    def __init__(self, legs: int, period: int, phases: Sequence[float] | np.ndarray | str, side: bool = False):
         self.legs = legs
         self.period = period
         self.phases = phase_pattern(phases, legs) if isinstance(phases, str) else np.asarray(phases, np.float64)
         if self.phases.shape != (legs,):
             raise FspgenError(f"phases must have one value per leg ({legs}), got {self.phases.size}")
         self._index = leg_gather_index(legs)
+        self.side = side
+        if side:
+            self._index = np.concatenate([self._index, np.full((legs, 1), CLOCK, dtype=np.intp)], axis=1)
+            self._sides = np.array([leg_side(float(p)) for p in self.phases])
 
     def clock(self, t: int | np.ndarray) -> np.ndarray:
         """sin(omega * (t mod P) + phi_i) per leg."""
         return np.sin(clock_angle(np.asarray(t), self.period)[..., None] + self.phases)
 
     def leg_obs(self, obs: np.ndarray, t: int | np.ndarray) -> np.ndarray:
-        """(..., obs_dim) global observations -> (..., legs, 20) leg-centric observations."""
+        """(..., obs_dim) global observations -> (..., legs, 20 or 21) leg-centric observations."""
         out = np.asarray(obs, dtype=np.float64)[..., self._index]
         out[..., CLOCK] = self.clock(t)
+        if self.side:
+            out[..., SIDE] = self._sides
         return out
 
     @staticmethod

@@ -115,6 +115,11 @@ class NNPolicy(PolicyFile):
             return spec.finish(self.forward(obs[None, :])[0])
         return spec.finish(DimX.global_action(self.forward(self._dimx.leg_obs(obs, t))))
 
+    @property
+    def input_dim(self) -> int:
+        """A network reads the 20-value leg row with Dim-X (no side input: the TD3 actor's width), else all."""
+        return spec.LEG_OBS_DIM if self.dimx else self.obs_dim
+
     # -- the file ---------------------------------------------------------------------------------
     def to_dict(self) -> dict[str, Any]:
         return {"format": FORMAT, "version": VERSION, **self.envelope(),

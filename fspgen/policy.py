@@ -18,7 +18,7 @@ from .dimx import DimX
 from .envelope import PolicyFile, check_phases, policy_from_dict, read_dimx, read_env_fields, register
 from .errors import FspgenError
 from .reading import MAX_POLICY_BYTES, decode_utf8, load_json_file, parse_json, read_bounded
-from .spec import DEFAULT_PERIOD, check_legs
+from .spec import DEFAULT_PERIOD, SIDE, check_legs
 from .symbolic import Program, compile_program
 
 FORMAT = "fspgen-policy"
@@ -52,12 +52,18 @@ class Policy(PolicyFile):
             raise FspgenError(f"expressions: {len(self.expressions)} expressions, need {n_out} ({what})")
         self.program = Program.from_lists(self.expressions, n_in)
         self.expressions = [list(e) for e in self.program.expressions]
-        self._dimx = DimX(self.legs, self.period, self.phases) if self.dimx else None
+        self._dimx = DimX(self.legs, self.period, self.phases, side=True) if self.dimx else None
         self._vector = compile_program(self.program, "numpy")
         # a global policy reads one row a step: scalar Python beats numpy's per-call overhead ~50x at 64 outputs
         self._row = None if self.dimx else compile_program(self.program, "math")
 
     # -- shape ------------------------------------------------------------------------------------
+    @property
+    def reads_side(self) -> bool:
+        """Whether a Dim-X policy's expressions read the side input ``s20`` (``spec.SIDE``)."""
+        side = f"s{SIDE}"
+        return self.dimx and any(tok == side for e in self.expressions for tok in e)
+
     # -- behaviour --------------------------------------------------------------------------------
     def program_rows(self, obs: np.ndarray, t: int) -> np.ndarray:
         """The rows the expressions read at step t: the raw observation (one row), or with Dim-X one leg-centric

@@ -16,10 +16,13 @@ Observation (global, ``obs_dim(N) = 15 + 5N`` values)
 
 Action (``act_dim(N) = 2N`` values): ``[hip_0, knee_0, hip_1, knee_1, ...]`` in [-1, 1].
 
-Leg-centric observation (Dim-X, ``LEG_OBS_DIM = 20`` values)
--------------------------------------------------------------
-``[clock with the leg's phase, hull(4), leg_i(5), lidar(10)]``; inputs ``LEG_LOCAL_INPUTS``
-differ between legs, the others are the same for every leg of a step.
+Leg-centric observation (Dim-X, ``LEG_OBS_DIM = 20`` values, and the side: ``LEG_INPUT_DIM = 21``)
+--------------------------------------------------------------------------------------------------
+``[clock with the leg's phase, hull(4), leg_i(5), lidar(10)]``, then ``[SIDE]`` = cos(phi_i), the leg's
+side (+1 / -1 for the alternating gait's legs 0 / 1): a constant per leg that lets one shared law hold
+the legs of a pair differently (docs/leg-identity-2026-12-18.md). Appended, so a policy written before it
+reads the same 20 values; a symbolic Dim-X policy may read ``s20``, a TD3 actor reads the first 20. Inputs
+``LEG_LOCAL_INPUTS`` differ between legs, the others are the same for every leg of a step.
 
 Clock
 -----
@@ -104,16 +107,30 @@ LEG_OBS_HULL = 1
 LEG_OBS_LEG = LEG_OBS_HULL + HULL_DIM
 LEG_OBS_LIDAR = LEG_OBS_LEG + LEG_DIM
 LEG_OBS_DIM = LEG_OBS_LIDAR + LIDAR_DIM
+"""The leg row gathered from the observation (and the phased clock): what a TD3 actor reads."""
+SIDE = LEG_OBS_DIM
+"""The side input ``s20 = cos(phi_i)``: a constant per leg, from its phase alone."""
+LEG_INPUT_DIM = SIDE + 1
+"""What a symbolic Dim-X expression may read: the leg row and the side."""
 LEG_ACT_DIM = JOINTS_PER_LEG
-LEG_LOCAL_INPUTS = frozenset({CLOCK, *range(LEG_OBS_LEG, LEG_OBS_LIDAR)})
-"""Leg-centric inputs that differ between legs: the phased clock and the leg's joint state."""
+LEG_LOCAL_INPUTS = frozenset({CLOCK, *range(LEG_OBS_LEG, LEG_OBS_LIDAR), SIDE})
+"""Leg-centric inputs that differ between legs: the phased clock, the leg's joint state and its side."""
+PHASE_INPUTS = frozenset({CLOCK, SIDE})
+"""The leg-centric inputs that depend on the leg through its phase alone (the same for legs that share one)."""
+
+
+def leg_side(phase: float) -> float:
+    """The side input of a leg with phase ``phase``: cos(phi), one definition for every evaluator and exporter."""
+    return math.cos(phase)
 
 
 def leg_input_source(k: int, legs: int) -> tuple[str, int]:
-    """Where leg-centric input ``k`` comes from: ("clock", 0), ("shared", global index) or
+    """Where leg-centric input ``k`` comes from: ("clock", 0), ("side", 0), ("shared", global index) or
     ("leg", offset within the leg's block)."""
     if k == CLOCK:
         return "clock", 0
+    if k == SIDE:
+        return "side", 0
     if k < LEG_OBS_LEG:
         return "shared", HULL_START + (k - LEG_OBS_HULL)
     if k < LEG_OBS_LIDAR:
@@ -124,7 +141,8 @@ def leg_input_source(k: int, legs: int) -> tuple[str, int]:
 def leg_gather_index(legs: int) -> np.ndarray:
     """(legs, 20) index that gathers every leg-centric row from a global observation.
 
-    Column 0 (the clock) is a placeholder: the phased clock is computed, not gathered.
+    Column 0 (the clock) is a placeholder: the phased clock is computed, not gathered (and so is the side,
+    which is no observation at all and has no column here).
     """
     idx = np.empty((legs, LEG_OBS_DIM), dtype=np.intp)
     idx[:, CLOCK] = CLOCK
@@ -139,7 +157,7 @@ HULL_NAMES = ("hull_angle", "hull_angvel", "hull_vx", "hull_vy")
 LEG_NAMES = ("hip_angle", "hip_speed", "knee_angle", "knee_speed", "contact")
 LIDAR_NAMES = tuple(f"lidar{i}" for i in range(LIDAR_DIM))
 JOINT_NAMES = ("hip", "knee")
-LEG_INPUT_NAMES = ("clock", *HULL_NAMES, *LEG_NAMES, *LIDAR_NAMES)
+LEG_INPUT_NAMES = ("clock", *HULL_NAMES, *LEG_NAMES, *LIDAR_NAMES, "side")
 
 
 def input_names(dimx: bool, legs: int) -> list[str]:
@@ -170,13 +188,13 @@ def input_ranges(dimx: bool, legs: int) -> list[tuple[float, float]]:
     """
     per_leg = list(LEG_RANGES)
     legs_part = per_leg if dimx else per_leg * legs
-    return [(-1.0, 1.0), *HULL_RANGES, *legs_part, *([LIDAR_RANGE] * LIDAR_DIM)]
+    return [(-1.0, 1.0), *HULL_RANGES, *legs_part, *([LIDAR_RANGE] * LIDAR_DIM), *([(-1.0, 1.0)] if dimx else [])]
 
 
 def input_group(name: str) -> str:
-    """clock / hull / leg / lidar: the sensor an input comes from."""
-    if name == "clock":
-        return "clock"
+    """clock / side / hull / leg / lidar: the sensor an input comes from."""
+    if name in ("clock", "side"):
+        return name
     if name.startswith("hull"):
         return "hull"
     return "lidar" if name.startswith("lidar") else "leg"
@@ -256,8 +274,9 @@ class PolicyShape:
 
     @property
     def input_dim(self) -> int:
-        """Inputs the policy's expressions or network read: the leg-centric 20 with Dim-X, else all."""
-        return LEG_OBS_DIM if self.dimx else obs_dim(self.legs)
+        """Inputs the policy's expressions read: the leg-centric 21 (the side included) with Dim-X, else all
+        (a network reads the 20 of the leg row: ``NNPolicy`` says so)."""
+        return LEG_INPUT_DIM if self.dimx else obs_dim(self.legs)
 
     @property
     def output_dim(self) -> int:

@@ -16,6 +16,13 @@ FEEDBACK = Policy(legs=8, dimx=True, phases=phase_pattern("alternating", 8).toli
     ["add", "add", "add", "0.3", "mul", "-0.31", "s1", "add", "mul", "-4.2", "s10", "mul", "2.6", "s2",
      "add", "mul", "-0.04", "s5", "sin", "add", "mul", "2.0", "s0", "add", "mul", "0.8", "s12", "s6"],
     ["add", "mul", "1.5", "s13", "mul", "0.7", "cos", "mul", "s7", "s0"]])
+# The side input s20 = cos(phi_i): with the clock and a joint (two distinct phases: the phase loop computes it),
+# and alone beside per-leg phases (no phase shared: read per leg from the cosine table, no sine table).
+SIDE = Policy(legs=4, dimx=True, phases=phase_pattern("alternating", 4).tolist(), expressions=[
+    ["add", "mul", "0.47", "s20", "sin", "add", "s0", "mul", "0.3", "s20"],
+    ["add", "mul", "-0.2", "s20", "mul", "s7", "add", "1.0", "s20"]])
+SIDE_WAVE = Policy(legs=4, dimx=True, phases=phase_pattern("wave", 4).tolist(), expressions=[
+    ["mul", "s20", "s5"], ["add", "s2", "mul", "0.5", "s20"]])
 GLOBAL = Policy(legs=2, dimx=False, expressions=[["mul", "5.0", "sub", "s0", "s5"], ["div", "s1", "s7"],
                                                  ["log", "s16"], ["exp", "s10"]])
 

@@ -7,6 +7,7 @@ import pytest
 
 from fspgen import FspgenError
 from fspgen.dimx import DimX, phase_pattern
+from fspgen.spec import LEG_OBS_DIM, SIDE, obs_dim
 
 
 def test_phase_patterns():
@@ -56,3 +57,15 @@ def test_sides_on_the_still_clock_tell_each_leg_its_side():
     clocks = d.clock(np.arange(1600))
     assert clocks.shape == (1600, 4)
     assert np.allclose(clocks, [1.0, -1.0, 1.0, -1.0], atol=1e-4)
+
+
+def test_the_side_is_each_leg_s_phase_cosine_after_the_20_values_of_its_row():
+    """``side=True`` appends s20 = cos(phi_i) (``spec.leg_side``) to every row; without it the rows are the 20
+    values they always were, so runs that do not offer the side simulate what they did before it existed."""
+    obs = np.random.default_rng(1).normal(size=obs_dim(4))
+    plain, sided = (DimX(4, 60, "alternating", side=s).leg_obs(obs, 7) for s in (False, True))
+    assert plain.shape == (4, LEG_OBS_DIM) and sided.shape == (4, LEG_OBS_DIM + 1)
+    np.testing.assert_array_equal(sided[:, :LEG_OBS_DIM], plain)
+    np.testing.assert_array_equal(sided[:, SIDE], [1.0, -1.0, 1.0, -1.0])
+    wave = DimX(4, 60, "wave", side=True).leg_obs(np.stack([obs, obs]), np.array([0, 5]))
+    np.testing.assert_array_equal(wave[..., SIDE], np.broadcast_to([math.cos(p) for p in phase_pattern("wave", 4)], (2, 4)))

@@ -15,13 +15,13 @@ from fspgen.policy import Policy
 from fspgen.harness.toolchain import STRICT_FLAGS, HostController, build_shared
 from fspgen.harness.recording import T_MAX, build_controller, record
 from fspgen.harness.verify import closed_loop
-from cases import FEEDBACK, GLOBAL, PROTECTED, probe_observations
+from cases import FEEDBACK, GLOBAL, PROTECTED, SIDE, SIDE_WAVE, probe_observations
 
 ROOT = Path(__file__).resolve().parents[1]
 
 @pytest.mark.parametrize("math", MATHS)
-@pytest.mark.parametrize("policy", [PROTECTED, GLOBAL, hand_gait(8), FEEDBACK],
-                         ids=["protected", "global", "gait8", "feedback"])
+@pytest.mark.parametrize("policy", [PROTECTED, GLOBAL, hand_gait(8), FEEDBACK, SIDE, SIDE_WAVE],
+                         ids=["protected", "global", "gait8", "feedback", "side", "side-wave"])
 def test_host_c_and_python_match_reference(tmp_path, policy, math):
     """Observations that sit on and beside every protected operator's threshold, at clocks near 0, 2^31 and
     2^32 - 1: the C export with each math library and the Python export give the reference's actions."""
@@ -83,12 +83,24 @@ def test_generated_files_are_deterministic_and_documented():
     ("avr-gcc", ["-mmcu=atmega328p"]),
 ])
 @pytest.mark.parametrize("math", MATHS)
-@pytest.mark.parametrize("policy", [PROTECTED, GLOBAL], ids=["dimx", "global"])
+@pytest.mark.parametrize("policy", [PROTECTED, GLOBAL, SIDE_WAVE], ids=["dimx", "global", "side"])
 def test_compiles_warning_free_with_strict_flags(tmp_path, cc, flags, policy, math):
     export(policy, "c", tmp_path, math=math)
     r = subprocess.run([cc, *STRICT_FLAGS, "-O2", *flags, "-c", str(tmp_path / "fsp_policy.c"), "-o",
                         str(tmp_path / "p.o")], capture_output=True, text=True)
     assert r.returncode == 0 and r.stderr == "", r.stderr
+
+
+def test_the_side_input_is_read_from_the_baked_cosine_table():
+    """s20 is cos(phi_i) of the policy's own phases, baked: once per distinct phase when legs share phases, per
+    leg from the cosine table otherwise (and then no sine table, which only the clock needs)."""
+    c = render(SIDE, "c")["fsp_policy.c"]
+    assert "const float s20 = FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE_COS[phase]);" in c and "PHASE_SIN[2]" in c
+    wave = render(SIDE_WAVE, "c")["fsp_policy.c"]
+    assert "s20 = FSP_POLICY_ROM_FLOAT(&FSP_POLICY_PHASE_COS[leg]);" in wave and "PHASE_SIN" not in wave
+    assert "cosf" not in wave.split("void fsp_policy_step", 1)[1]
+    py = render(SIDE_WAVE, "python")["fsp_policy.py"]
+    assert "s20 = SIDE[leg]" in py and "SIDE = (" in py
 
 
 def test_python_export_is_stdlib_only():

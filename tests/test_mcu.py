@@ -6,7 +6,7 @@ import subprocess
 import numpy as np
 import pytest
 
-from cases import GLOBAL, PROTECTED, probe_observations
+from cases import GLOBAL, PROTECTED, SIDE, probe_observations
 from fspgen.errors import FspgenError
 from fspgen.gaits import hand_gait
 from fspgen.harness.mcu.project import project, run_project
@@ -28,6 +28,15 @@ def test_every_protected_branch_and_huge_t_pass_on_target(tmp_path, target, poli
     assert result["pass"], result
     assert result["vectors"] == len(obs) and result["max_abs_error"] < 1e-4
     assert 0 < result["controller_flash"] < result["firmware_flash"]
+
+
+@pytest.mark.parametrize("target", ["atmega328p", "cortex-m0"])
+def test_the_side_input_passes_on_target(tmp_path, target):
+    """The side table in PROGMEM on the AVR (read with pgm_read) and in flash on a Cortex-M give the reference."""
+    obs = probe_observations(SIDE, n=16)
+    project(SIDE, target, tmp_path, obs=obs, ts=np.arange(len(obs)) * 7)
+    result = run_project(tmp_path, target)
+    assert result["pass"] and result["max_abs_error"] < 1e-4, result
 
 
 @pytest.mark.parametrize("target", ALL_TARGETS)

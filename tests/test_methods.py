@@ -228,3 +228,30 @@ def test_a_linear_run_starts_from_a_dimx_law_un_shared(tmp_path, cli):
     r = cli("train", "--method", "linear-dimx", *LINEAR, "--legs", "2", "--ars-steps", "1", "--start-from",
             "exports/fsp-dimx-legs2/policy.json", "-o", str(tmp_path / "refused"))
     assert r.returncode != 0 and "is not a linear law" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_side_gives_the_shared_law_a_weight_on_each_leg_s_side(tmp_path, cli):
+    """--side: the linear-dimx law and the FSP generator read s20 = cos(phi_i), the policy file says so by reading
+    it, and the C export verifies; without the flag nothing reads it, and the flag is refused where a method has
+    no shared leg row to add it to (a global law, the TD3 actor of 20 inputs) or a run cannot read it."""
+    from fspgen.train.fsp.config import FSPConfig
+    from fspgen.train.fsp.shared import RunContext
+
+    out = tmp_path / "side"
+    r = cli("train", "--method", "linear-dimx", *LINEAR, "--legs", "2", "--ars-steps", "2", "--side", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    law = Policy.load(out / "policy.json")
+    assert law.reads_side and all("s20" in e for e in law.expressions)
+    assert cli("verify", "--lang", "c", str(out / "policy.json")).returncode == 0
+    plain = tmp_path / "plain"
+    assert cli("train", "--method", "linear-dimx", *LINEAR, "--legs", "2", "--ars-steps", "1", "-o",
+               str(plain)).returncode == 0
+    assert not Policy.load(plain / "policy.json").reads_side
+    r = cli("train", "--method", "linear-dimx", *LINEAR, "--legs", "2", "--ars-steps", "1", "--start-from",
+            str(out / "policy.json"), "-o", str(tmp_path / "blind"))
+    assert r.returncode == 2 and "reads the side input s20; train with --side" in r.stderr
+    for method, why in (("linear", "Dim-X methods only"), ("nn-dimx", "does not apply")):
+        r = cli("train", "--method", method, "--legs", "2", "--side", "-o", str(tmp_path / method))
+        assert r.returncode == 2 and why in r.stderr and "Traceback" not in r.stderr, r.stderr
+    on, off = (RunContext(FSPConfig(legs=2, side=s, output=str(tmp_path / "x")), lambda: None) for s in (True, False))
+    assert "s20" in on.library.tokens and "s20" not in off.library.tokens and "s19" in off.library.tokens

@@ -35,6 +35,26 @@ def test_the_unshared_policy_acts_as_the_shared_one(source):
             break
 
 
+def test_the_side_input_unshares_into_each_leg_s_constant():
+    """Leg i's copy reads s20 as the number cos(phi_i), written so that it parses to the same float: the copy
+    acts as the shared policy on the walker's own trajectory (up to the observation's float32 clock, as above); a
+    policy that reads the side but not the clock un-shares whatever its phases."""
+    from cases import SIDE
+
+    flat = unshare(SIDE)
+    assert [e[3] for e in flat.expressions[:4:2]] == ["1.0", "-1.0"]
+    env = MultiLegWalker(legs=SIDE.legs)
+    obs, _ = env.reset(seed=2)
+    for t in range(200):
+        a = SIDE.act(obs, t)
+        np.testing.assert_allclose(flat.act(obs, t), a, atol=1e-6)
+        obs, _, terminated, _, _ = env.step(a.astype(np.float32))
+        if terminated:
+            break
+    quarter = Policy(legs=2, expressions=[["mul", "s20", "s5"], ["s20"]], phases=[math.pi / 2, -math.pi / 2])
+    assert unshare(quarter).expressions[1] == [repr(math.cos(math.pi / 2))]
+
+
 def test_a_phase_the_global_clock_cannot_give_is_refused():
     policy = Policy(legs=2, expressions=[["s0"], ["s5"]], phases=[0.0, math.pi / 2])
     with pytest.raises(FspgenError, match="leg 1's phase .* only phases of 0 and pi"):

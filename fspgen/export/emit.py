@@ -66,7 +66,7 @@ def _file_context(policy: Policy, target: ExportTarget, prefix: str, source: str
         "digest": low.digest, "legs": policy.legs, "obs_dim": policy.obs_dim, "act_dim": policy.act_dim,
         "joints_per_leg": spec.JOINTS_PER_LEG, "period": policy.period, "omega": number(policy.omega),
         "theta": target.theta(prefix), "action_low": number(spec.ACTION_LOW), "action_high": number(spec.ACTION_HIGH),
-        "dimx": policy.dimx, "clock_used": spec.CLOCK in low.inputs,
+        "dimx": policy.dimx, "clock_used": spec.CLOCK in low.inputs, "side_used": policy.dimx and spec.SIDE in low.inputs,
         "raw_equations": low.raw_equations, "simplified_equations": low.simplified_equations,
         "tokens_before": low.tokens_before, "tokens_after": low.tokens_after,
         "notes": [f"a{', a'.join(map(str, low.by_terms))}: simplified one additive term at a time (the whole is "
@@ -105,8 +105,9 @@ def context(policy: Policy, target: ExportTarget, prefix: str, source: str, low:
     for i in low.inputs:
         names[sp.Symbol(f"s{i}", real=True)] = f"s{i}"
         per_leg = policy.dimx and i in spec.LEG_LOCAL_INPUTS
-        if hoisted and i == spec.CLOCK:
-            phase_lines.append(target.decl("s0", target.leg_clock(prefix, "phase")[1]))
+        if hoisted and i in spec.PHASE_INPUTS:
+            phase_read = target.leg_clock(prefix, "phase")[1] if i == spec.CLOCK else target.leg_side(prefix, "phase")
+            phase_lines.append(target.decl(f"s{i}", phase_read))
             continue
         read = target.input_expr(policy, i, prefix, leg_clock)
         line = target.decl(f"s{i}", read)
@@ -124,7 +125,7 @@ def context(policy: Policy, target: ExportTarget, prefix: str, source: str, low:
     table = distinct if hoisted else phases
     return _file_context(policy, target, prefix, source, low) | {
         "phase_rows": table_rows([number(p) for p in phases]),
-        "phase_cos_rows": table_rows([number(math.cos(p)) for p in table]),
+        "phase_cos_rows": table_rows([number(spec.leg_side(p)) for p in table]),  # the side input, and the clock's
         "phase_sin_rows": table_rows([number(math.sin(p)) for p in table]),
         "hoisted": hoisted, "n_phases": len(table), "n_phase_values": max(1, len(looked_up)),
         "phase_index_rows": table_rows([f"{distinct.index(p)}u" for p in phases], per_row=16) if hoisted else [],

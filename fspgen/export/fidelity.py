@@ -34,14 +34,20 @@ _F32_MODULE = {fn.__name__: (lambda name: lambda *a: _numpy_apply(name, [np.asar
                for name, fn in PROTECTED_FUNCTIONS.items()}
 
 
-def sample_inputs(dimx: bool, legs: int, rows: int = SAMPLES, seed: int = 0) -> np.ndarray:
-    """float32-representable inputs: uniform in the box, a quarter of them on its faces."""
-    box = np.array(spec.input_ranges(dimx, legs))
+def sample_inputs(dimx: bool, legs: int, width: int, rows: int = SAMPLES, seed: int = 0) -> np.ndarray:
+    """``width`` float32-representable inputs: uniform in the box, a quarter of them on its faces. The side input
+    (a Dim-X row's 21st) is drawn after the 20 of the leg row, so their sample is the one it was before the side."""
+    box = np.array(spec.input_ranges(dimx, legs))[:width]
     rng = np.random.default_rng(seed)
-    X = rng.uniform(box[:, 0], box[:, 1], (rows, len(box)))
-    faces = rng.integers(0, 2, (rows // 4, len(box)))
-    X[: rows // 4] = np.where(faces, box[:, 1], box[:, 0])
-    return X.astype(np.float32)
+
+    def draw(part: np.ndarray) -> np.ndarray:
+        X = rng.uniform(part[:, 0], part[:, 1], (rows, len(part)))
+        faces = rng.integers(0, 2, (rows // 4, len(part)))
+        X[: rows // 4] = np.where(faces, part[:, 1], part[:, 0])
+        return X
+
+    row = min(width, spec.LEG_OBS_DIM) if dimx else width
+    return np.concatenate([draw(box[:row]), draw(box[row:])], axis=1).astype(np.float32)
 
 
 def float32_actions(low: Lowered, X: np.ndarray) -> np.ndarray:
@@ -79,7 +85,8 @@ def recorded_inputs(policy, seeds: int = RECORDED_SEEDS) -> np.ndarray:
         ep = rollout(env, policy.act, seed=seed, record=True)
         for t, obs in enumerate(ep.observations):
             o = np.asarray(obs, np.float32).astype(np.float64)
-            rows.append(DimX(policy.legs, policy.period, policy.phases).leg_obs(o, t) if policy.dimx else o[None, :])
+            rows.append(DimX(policy.legs, policy.period, policy.phases, side=policy.input_dim > spec.LEG_OBS_DIM)
+                        .leg_obs(o, t) if policy.dimx else o[None, :])
     return np.concatenate(rows).astype(np.float32)
 
 
@@ -87,7 +94,7 @@ def check_float32(low: Lowered) -> str | None:
     """None when float32 matches on the whole box; a note when only on the recorded states; else a FspgenError."""
     policy = low.policy
     names = spec.action_names(policy.dimx, policy.legs)
-    X = sample_inputs(policy.dimx, policy.legs)
+    X = sample_inputs(policy.dimx, policy.legs, policy.input_dim)
     worst, row, j = _worst(low, X)
     if worst <= TOLERANCE:
         return None
@@ -123,7 +130,7 @@ def check_network_float32(policy) -> str | None:
         err = np.abs(network_float32_actions(policy, X) - ref)
         return float(err.max()), int(np.unravel_index(int(err.argmax()), err.shape)[1])
 
-    box, _ = worst(sample_inputs(policy.dimx, policy.legs))
+    box, _ = worst(sample_inputs(policy.dimx, policy.legs, policy.input_dim))
     if box <= TOLERANCE:
         return None
     on_path, j = worst(recorded_inputs(policy))

@@ -6,8 +6,8 @@ same for every leg (hull, lidar: computed once per step) and those that depend o
 the leg (clock with phase, joint state: computed inside the leg loop).
 
 With Dim-X, ``hoist_phases`` goes one step further: the subexpressions that depend on the
-leg only through its clock ``s0`` (``sin(s0)``, ``exp(1.2*s0)``, ``1.5*s0``) are the same for
-every leg that shares a phase, so they become *phase temporaries*, computed once per distinct
+leg only through its phase, its clock ``s0`` and its side ``s20`` (``sin(s0)``, ``exp(1.2*s0)``,
+``1.5*s0 + 0.4*s20``), are the same for every leg that shares a phase, so they become *phase temporaries*, computed once per distinct
 phase (2 for the alternating gait, whatever the leg count) and looked up per leg; and
 ``hoist_step_invariant`` moves the parts of a per-leg expression that read only step-wide values
 (the hull and lidar terms of a trained policy's feedback law) out of the leg loop.
@@ -22,7 +22,7 @@ from dataclasses import dataclass, field, replace
 import sympy as sp
 
 from ..policy import Policy
-from ..spec import LEG_LOCAL_INPUTS
+from ..spec import LEG_LOCAL_INPUTS, PHASE_INPUTS
 from ..symbolic.sympy_bridge import input_symbols, simplify_program
 
 
@@ -122,9 +122,8 @@ MAX_PHASE_TABLE = 64
 
 
 def phase_table(low: Lowered) -> tuple[list[float], list[sp.Symbol]]:
-    """(distinct phases, the phase values the per-leg code reads: ``s0`` and phase temporaries)."""
-    s0 = sp.Symbol("s0", real=True)
-    values = [s0] + [sym for sym, _ in low.phase]
+    """(distinct phases, the phase values the per-leg code reads: ``s0``, ``s20`` and phase temporaries)."""
+    values = [sp.Symbol(f"s{i}", real=True) for i in sorted(PHASE_INPUTS)] + [sym for sym, _ in low.phase]
     used = set().union(*(e.free_symbols for _, e in low.local), *(e.free_symbols for e in low.outputs))
     return list(dict.fromkeys(low.policy.phases)), [v for v in values if v in used]
 
@@ -132,20 +131,19 @@ def phase_table(low: Lowered) -> tuple[list[float], list[sp.Symbol]]:
 def hoist_phases(low: Lowered) -> Lowered:
     """Move the clock-only work of every leg into phase temporaries ``q0, q1, ...`` (see the module doc).
 
-    A subexpression is clock-only when its free symbols are ``s0``, step-wide values (inputs and
-    temporaries computed once per step) or earlier phase temporaries, and it depends on ``s0``.
+    A subexpression is clock-only when its free symbols are ``s0`` and ``s20``, step-wide values (inputs and
+    temporaries computed once per step) or earlier phase temporaries, and it depends on one of the first two.
     Maximal such subtrees are replaced; inside a sum or product the clock-only operands are
     grouped into one temporary (a regrouping that changes float rounding only, ~1 ulp; the C
     target's float32 check runs on the hoisted program).
     """
     policy = low.policy
-    if not policy.dimx or 0 not in low.inputs:
+    if not policy.dimx or not PHASE_INPUTS & set(low.inputs):
         return low
-    s0 = sp.Symbol("s0", real=True)
     syms = input_symbols(policy.input_dim)
-    leg_inputs = {syms[i] for i in LEG_LOCAL_INPUTS if i != 0}
+    leg_inputs = {syms[i] for i in LEG_LOCAL_INPUTS - PHASE_INPUTS}
     local_syms = {sym for sym, _ in low.local}
-    clocky = {s0}
+    clocky = {syms[i] for i in PHASE_INPUTS}
     phase: list[tuple[sp.Symbol, sp.Expr]] = []
     names = sp.numbered_symbols("q")
 

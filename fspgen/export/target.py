@@ -99,6 +99,11 @@ class ExportTarget(ABC):
         """(per-step lines, expression) of the clock sin(theta + phi) of the phase at ``index`` in the phase
         tables (per leg, or per distinct phase when the program is hoisted)."""
 
+    @abstractmethod
+    def leg_side(self, prefix: str, index: str = "leg") -> str:
+        """The side input ``cos(phi)`` of the phase at ``index`` (per leg, or per distinct phase when hoisted): a
+        read of the baked table, never a cosine computed on the target."""
+
     def prepare(self, lowered: "Lowered") -> "Lowered":
         """Target-specific rewriting of the lowered program before it is checked and printed (default: none)."""
         return lowered
@@ -140,6 +145,8 @@ class ExportTarget(ABC):
         kind, where = spec.leg_input_source(i, policy.legs)
         if kind == "clock":
             return leg_clock
+        if kind == "side":
+            return self.leg_side(prefix)
         if kind == "shared":
             return self.obs(str(where))
         return self.obs(f"{self.index(spec.LEGS_START)} + {self.index(spec.LEG_DIM)} * leg + {self.index(where)}")

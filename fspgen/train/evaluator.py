@@ -25,16 +25,24 @@ import numpy as np
 
 from ..dimx import DimX
 from ..envs import MultiLegWalker
-from ..spec import DEFAULT_PERIOD, FILE_TORQUE_COST, LEG_OBS_DIM, MAX_EPISODE_STEPS
+from ..spec import DEFAULT_PERIOD, FILE_TORQUE_COST, LEG_INPUT_DIM, LEG_OBS_DIM, MAX_EPISODE_STEPS
 from ..symbolic import Program, compile_program
 from ..symbolic.program import canonical_tokens
 
 
 @dataclass(frozen=True)
 class EnvSpec:
+    """The walker a run simulates and what its Dim-X rows carry (``side``: the 21st input, ``spec.SIDE``)."""
+
     legs: int
     period: int = DEFAULT_PERIOD
     torque_cost: str = FILE_TORQUE_COST
+    side: bool = False
+
+    @property
+    def leg_inputs(self) -> int:
+        """The width of the run's Dim-X rows: the expressions it evaluates read s0 … s(leg_inputs - 1)."""
+        return LEG_INPUT_DIM if self.side else LEG_OBS_DIM
 
 
 @dataclass(frozen=True)
@@ -60,7 +68,7 @@ class Result:
     moments: tuple[float, ...] = ()  # with Task.moments: (count, sum of each input, sum of its square)
 
 
-_ENVS: dict[EnvSpec, MultiLegWalker] = {}
+_ENVS: dict[tuple[int, int, str], MultiLegWalker] = {}
 ANCHORS: dict[str, object] = {}
 """DSP's anchor networks (NNPolicy) by key, in every worker: ``Backend.share`` puts them there (a pool's
 workers inherit them at fork, a Ray actor reads them from the object store); a task names its anchor by key."""
@@ -76,19 +84,20 @@ MATH_ROWS = 16
 
 
 def _env(spec: EnvSpec) -> MultiLegWalker:
-    env = _ENVS.get(spec)
+    key = (spec.legs, spec.period, spec.torque_cost)  # the side is the rows', not the walker's
+    env = _ENVS.get(key)
     if env is None:
-        env = _ENVS[spec] = MultiLegWalker(legs=spec.legs, period=spec.period, torque_cost=spec.torque_cost,
-                                           fresh_world=True)
+        env = _ENVS[key] = MultiLegWalker(legs=spec.legs, period=spec.period, torque_cost=spec.torque_cost,
+                                          fresh_world=True)
     return env
 
 
 def run_task(task: Task) -> Result:
     """Simulate one policy for its episodes (runs inside a worker)."""
     env = _env(task.env)
-    n_in = LEG_OBS_DIM if task.phases is not None else env.obs_dim
+    n_in = task.env.leg_inputs if task.phases is not None else env.obs_dim
     program = Program(task.expressions, n_in)
-    dimx = DimX(env.legs, env.period, np.array(task.phases)) if task.phases is not None else None
+    dimx = DimX(env.legs, env.period, np.array(task.phases), task.env.side) if task.phases is not None else None
     if dimx is None or env.legs <= MATH_ROWS:
         # few rows (a global policy has one): scalar Python per row beats numpy's per-call overhead
         # (bench/expr_speed.py; a 2-leg global linear law: 149 us a step in numpy, a few in math)
@@ -257,7 +266,7 @@ def measure_moments(spec: EnvSpec, seeds: tuple[int, ...], expressions: Sequence
 def cache_to_json(cache: dict[Task, Result]) -> str:
     """The evaluation cache as JSON text (checkpoints hold no pickles: they are read back on --resume)."""
     return json.dumps([[[list(e) for e in t.expressions], None if t.phases is None else list(t.phases),
-                        [t.env.legs, t.env.period, t.env.torque_cost], list(t.seeds), t.max_steps, t.stall_steps,
+                        [t.env.legs, t.env.period, t.env.torque_cost, t.env.side], list(t.seeds), t.max_steps, t.stall_steps,
                         t.stall_distance, [r.ret, r.distance, r.steps, r.falls, *r.moments], t.anchor, list(t.slots),
                         t.moments]
                        for t, r in cache.items()])
@@ -269,7 +278,7 @@ def cache_from_json(text: str) -> dict[Task, Result]:
     for exprs, phases, env, seeds, max_steps, stall_steps, stall_distance, res, anchor, slots, *rest in json.loads(text):
         task = Task(tuple(tuple(str(tok) for tok in e) for e in exprs),
                     None if phases is None else tuple(float(p) for p in phases),
-                    EnvSpec(int(env[0]), int(env[1]), str(env[2])), tuple(int(x) for x in seeds), int(max_steps),
+                    EnvSpec(int(env[0]), int(env[1]), str(env[2]), bool(env[3]) if len(env) > 3 else False), tuple(int(x) for x in seeds), int(max_steps),
                     int(stall_steps), float(stall_distance), None if anchor is None else str(anchor),
                     tuple(int(x) for x in slots), bool(rest[0]) if rest else False)  # older checkpoints: no moments
         out[task] = Result(float(res[0]), float(res[1]), int(res[2]), float(res[3]), tuple(float(x) for x in res[4:]))

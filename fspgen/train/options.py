@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from ..dimx import PATTERNS
 from ..errors import FspgenError
 from ..policy import Policy
-from ..spec import DEFAULT_PERIOD, MAX_PERIOD, TORQUE_COST_HELP, TORQUE_COSTS, TRAINING_TORQUE_COST
+from ..spec import DEFAULT_PERIOD, MAX_PERIOD, SIDE, TORQUE_COST_HELP, TORQUE_COSTS, TRAINING_TORQUE_COST
 from .config import at_least, option
 from .objectives import CONFIRM_EPISODES, CONFIRM_HELP
 
@@ -28,10 +28,15 @@ class WalkerConfig:
                          "or (FSP) 'learn'", fixed=True)
     period: int = option(DEFAULT_PERIOD, "clock period in steps", fixed=True)
     torque_cost: str = option(TRAINING_TORQUE_COST, TORQUE_COST_HELP, choices=TORQUE_COSTS, fixed=True)
+    side: bool = option(False, "Dim-X: offer each leg its side, s20 = cos(phi_i) (+1/-1 on the alternating "
+                        "gait's two legs), so one shared law can hold the legs of a pair differently", fixed=True)
 
     def check(self) -> None:
         super().check()  # type: ignore[misc]  (the next part of the composed config)
         at_least(self, 2, "period")
+        if self.side and not self.dimx:
+            raise FspgenError(f"--side applies to Dim-X methods only (a global law reads every leg's joints and "
+                              f"tells the legs apart; --method {self.method})")
         if not self.dimx and self.phases != DEFAULT_PHASES:
             raise FspgenError(f"--phases applies to Dim-X methods only (--method {self.method} gives the legs no "
                               "phases)")
@@ -53,12 +58,15 @@ class HeldOutConfig:
         at_least(self, 0, "validate_episodes", "confirm_episodes", "stall_steps")
 
 
-def read_start_policy(path: str, legs: int, dimx: bool, period: int, flag: str = "--start-from") -> Policy:
-    """``--start-from``'s (or ``flag``'s) policy, read and checked against the run (its legs, Dim-X and clock).
+def read_start_policy(path: str, legs: int, dimx: bool, period: int, flag: str = "--start-from",
+                      side: bool = False) -> Policy:
+    """``--start-from``'s (or ``flag``'s) policy, read and checked against the run (its legs, Dim-X, side and clock).
 
     A Dim-X policy given to a global run is un-shared (each leg an exact copy, ``fspgen/unshare.py``), so the
     run can tune the legs apart and read one leg's joints in another's law."""
     policy = Policy.load(path)
+    if policy.reads_side and dimx and not side:
+        raise FspgenError(f"{flag} {path}: the policy reads the side input s{SIDE}; train with --side")
     if policy.dimx and not dimx and policy.legs == legs:
         from ..unshare import unshare
 

@@ -202,11 +202,11 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
 
     def start_policy(self) -> Policy:
         """The policy of ``--start-from``, read and checked against the run (its legs, Dim-X and clock)."""
-        return read_start_policy(self.start_from, self.legs, self.dimx, self.period)
+        return read_start_policy(self.start_from, self.legs, self.dimx, self.period, side=self.side)
 
     def base_policy(self) -> Policy:
         """The policy of ``--base``, read and checked against the run (its legs, Dim-X and clock)."""
-        return read_start_policy(self.base, self.legs, self.dimx, self.period, flag="--base")
+        return read_start_policy(self.base, self.legs, self.dimx, self.period, flag="--base", side=self.side)
 
     def feedback_inputs_of(self, n_inputs: int) -> tuple[str, ...]:
         """``--polish-feedback`` as input tokens of a policy that reads ``n_inputs`` inputs."""

@@ -57,7 +57,7 @@ class SearchPhase:
         ctx, c = self.ctx, self.ctx.config
         self.generator = PolicyGenerator(ctx.library, n, GeneratorConfig(
             hidden=c.hidden, cell=c.cell, min_len=c.min_len, max_len=c.search_max_len(), soft_len=c.soft_len,
-            token_log_prior=input_prior(ctx.library, input_names(ctx.dimx, c.legs), c.input_prior)))
+            token_log_prior=input_prior(ctx.library, input_names(ctx.dimx, c.legs)[: ctx.n_inputs], c.input_prior)))
         params = list(self.generator.parameters()) + ([self.phase_logits] if ctx.phases_mode == "learn" else [])
         self.optim = torch.optim.Adam(params, lr=c.lr)
         self.queue = PriorityQueue(c.pq_size)

@@ -14,7 +14,7 @@ import numpy as np
 from ...dimx import PATTERNS, phase_pattern
 from ...errors import FspgenError
 from ...policy import Policy
-from ...spec import LEG_ACT_DIM, LEG_OBS_DIM, MAX_EPISODE_STEPS, act_dim, obs_dim
+from ...spec import LEG_ACT_DIM, MAX_EPISODE_STEPS, act_dim, obs_dim
 from ...symbolic import Library
 from ...symbolic.tokens import parse_input
 from ..evaluator import EnvSpec, InlineBackend, JointEvaluator, Result, cache_from_json, cache_to_json
@@ -60,7 +60,8 @@ class RunContext:
         self.dimx = config.dimx
         self.phases_mode = phases_arg(cfg.phases, cfg.legs) if self.dimx else None
         constants = tuple(c.strip() for c in cfg.constants.split(",") if c.strip())
-        self.n_inputs = LEG_OBS_DIM if self.dimx else obs_dim(cfg.legs)
+        self.spec = EnvSpec(cfg.legs, cfg.period, cfg.torque_cost, cfg.side)
+        self.n_inputs = self.spec.leg_inputs if self.dimx else obs_dim(cfg.legs)
         self.n_outputs = LEG_ACT_DIM if self.dimx else act_dim(cfg.legs)
         self.library = Library(n_inputs=self.n_inputs, constants=constants)
         self.feedback_inputs = cfg.feedback_inputs_of(self.n_inputs)
@@ -68,7 +69,6 @@ class RunContext:
             if parse_input(tok) >= self.n_inputs:
                 raise FspgenError(f"--polish-feedback: {tok} is no input here (the policy reads "
                                   f"s0…s{self.n_inputs - 1})")
-        self.spec = EnvSpec(cfg.legs, cfg.period, cfg.torque_cost)
         self.held_out = HeldOut(self.spec, cfg.seed, cfg.validate_episodes, cfg.confirm_episodes, cfg.stall_steps,
                                 cfg.objective)  # the search's fall cost; the polish's from its start on
         self.ars = ARSConfig(cfg.fit_directions, cfg.fit_keep, cfg.fit_step_size, cfg.fit_noise)

@@ -27,7 +27,7 @@ from ...errors import FspgenError
 from ...reading import load_json_file
 from ...policy import Policy
 from ...writing import replace_atomically
-from ...spec import LEG_ACT_DIM, LEG_OBS_DIM, MAX_EPISODE_STEPS, act_dim, obs_dim
+from ...spec import LEG_ACT_DIM, MAX_EPISODE_STEPS, act_dim, obs_dim
 from ..base import Trainer
 from ..backends import make_backend
 from ..evaluator import EnvSpec, JointEvaluator, measure_moments
@@ -69,7 +69,7 @@ class LinearTrainer(Trainer):
         super().__init__(config)
         c = self.config
         self.phases = _phases(c.phases, c.legs) if c.dimx else None
-        n_in = LEG_OBS_DIM if c.dimx else obs_dim(c.legs)
+        n_in = EnvSpec(c.legs, side=c.side).leg_inputs if c.dimx else obs_dim(c.legs)
         n_out = LEG_ACT_DIM if c.dimx else act_dim(c.legs)
         self.terms: list[list[int]] = [list(range(n_in))] * n_out  # the inputs each joint's law reads
         template, theta, self.laws = law_template(self.terms)
@@ -79,7 +79,7 @@ class LinearTrainer(Trainer):
         self._use_moments()
         self.start_law: np.ndarray | None = None  # --start-from's numbers, until the first step takes them
         if c.start_from and not c.resume:  # a resumed run's fitter holds the law (and it may have moved)
-            policy = read_start_policy(c.start_from, c.legs, c.dimx, c.period)
+            policy = read_start_policy(c.start_from, c.legs, c.dimx, c.period, side=c.side)
             law = coefficients(policy.expressions, n_in, f"--start-from {c.start_from}")
             if law.shape != self.shape:
                 raise FspgenError(f"--start-from {c.start_from}: {law.shape[0]} expressions, this run's law has "
@@ -87,7 +87,7 @@ class LinearTrainer(Trainer):
             self.start_law = law.ravel()  # the bias, then the weights, per joint: linear_law's slot order
             if c.dimx:
                 self.phases = [float(p) for p in policy.phases]
-        self.spec = EnvSpec(c.legs, c.period, c.torque_cost)
+        self.spec = EnvSpec(c.legs, c.period, c.torque_cost, c.side)
         self.held_out = HeldOut(self.spec, c.seed, c.validate_episodes, c.confirm_episodes, c.stall_steps, SELECTION)
         self.backend = None
         self.best: dict | None = None

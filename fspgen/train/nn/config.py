@@ -27,7 +27,7 @@ hundred thousand steps (rl-zoo trains 1M, ``--budget paper``)."""
 class NNConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     """NN: TD3 on SBX or Stable-Baselines3 (rl-zoo's BipedalWalker-v3 hyper-parameters by default)."""
 
-    NOT_APPLICABLE = frozenset({"confirm_episodes", "stall_steps"})
+    NOT_APPLICABLE = frozenset({"confirm_episodes", "stall_steps", "side"})  # the actor reads the 20-value row
     """TD3 validates its actor on --validate-episodes alone and trains on full episodes."""
 
     dimx: bool = option(True, "one actor shared by every leg (set by --method)", cli=False, fixed=True)

@@ -84,6 +84,10 @@ class CTarget(ExportTarget):
                 f"clock_sin * {P}_ROM_FLOAT(&{P}_PHASE_COS[{index}]) + "
                 f"clock_cos * {P}_ROM_FLOAT(&{P}_PHASE_SIN[{index}])")
 
+    def leg_side(self, prefix: str, index: str = "leg") -> str:
+        P = prefix.upper()
+        return f"{P}_ROM_FLOAT(&{P}_PHASE_COS[{index}])"
+
     def prepare(self, lowered):
         from ...lowering import hoist_phases, hoist_step_invariant
 

@@ -55,6 +55,9 @@ class PythonTarget(ExportTarget):
     def leg_clock(self, prefix: str, index: str = "leg") -> tuple[list[str], str]:
         return [], f"math.sin(theta + PHASE[{index}])"
 
+    def leg_side(self, prefix: str, index: str = "leg") -> str:
+        return f"SIDE[{index}]"
+
     def prepare(self, lowered):
         from ...lowering import hoist_step_invariant
 
