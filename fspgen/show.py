@@ -7,7 +7,7 @@ import math
 import sympy as sp
 
 from .policy import Policy
-from .spec import LEG_INPUT_NAMES, action_names
+from .spec import LEG_INPUT_NAMES, action_names, leg_side
 from .symbolic.sympy_bridge import simplify_program, to_latex
 
 
@@ -41,7 +41,8 @@ def show(policy: Policy, latex: bool = False) -> str:
         if latex:
             lines.append(f"{'':>8s}   LaTeX: {to_latex(simp)}")
     if policy.dimx:
-        lines.append("per-leg clock: s0 = sin(omega*t + phi_i)")
+        lines.append("per-leg clock: s0 = sin(omega*t + phi_i)" + ("; side: s20 = cos(phi_i)" if policy.reads_side else ""))
         for i, phi in enumerate(policy.phases):
-            lines.append(f"  leg {i:3d}: phi = {phi:.6f} rad ({math.degrees(phi):7.2f} deg)")
+            side = f", s20 = {leg_side(phi):+.6f}" if policy.reads_side else ""
+            lines.append(f"  leg {i:3d}: phi = {phi:.6f} rad ({math.degrees(phi):7.2f} deg){side}")
     return "\n".join(lines)

@@ -431,6 +431,31 @@ def test_fit_scale_effect_caps_the_noise_of_the_numbers_that_move_the_action_mos
     assert np.any(scale[own] < 0.9 * magnitude[own])  # the hand gait's clock gains move its hips past the cap
 
 
+def test_base_steps_trains_the_base_law_first_in_the_same_command(tmp_path, cli):
+    """--base-steps N: the linear law of N ARS steps is trained into RUN/base (the very run --method linear-dimx
+    would give with the run's seed, walker, side and judge), the search goes on top of it, and a resumed run
+    keeps the law and does not train it again; with --base or --start-from it is refused in one line."""
+    out = tmp_path / "run"
+    args = [*BASE, "--fit-top", "0", "--side", "--base-steps", "2", "--polish-steps", "1", "--validate-every", "1",
+            "--polish-confirm-episodes", "1", "--audit-finalists", "0"]
+    r = cli("train", *args, "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    assert (out / "base" / "done").exists() and "training the base law: linear-dimx, 2 ARS steps" in r.stdout
+    alone = tmp_path / "alone"
+    r = cli("train", "--method", "linear-dimx", "--legs", "2", "--side", "--ars-steps", "2", "--validate-episodes",
+            "1", "--confirm-episodes", "2", "--workers", "1", "--stall-steps", "30", "-o", str(alone))
+    assert r.returncode == 0, r.stderr
+    law = Policy.load(out / "base" / "policy.json")
+    assert law.reads_side and law.expressions == Policy.load(alone / "policy.json").expressions
+    rows = list(csv.DictReader((out / "metrics.csv").open()))
+    assert [x["phase"] for x in rows] == ["search", "search", "polish"]
+    assert all(float(x["best_validation_score"]) >= float(rows[0]["best_validation_score"]) for x in rows)
+    r = cli("train", "--resume", "--polish-steps", "2", "-o", str(out))
+    assert r.returncode == 0 and "training the base law" not in r.stdout, r.stderr
+    r = cli("train", *args, "--base", str(alone / "policy.json"), "-o", str(tmp_path / "both"))
+    assert r.returncode == 2 and "--base-steps trains the run's base law itself" in r.stderr
+
+
 def test_base_searches_on_top_of_a_linear_law_and_polishes_it_on(tmp_path, cli):
     """--base LAW: the law alone is judged first and is the best a sample must beat, every sample is evaluated on
     top of it, and the polish starts from the best with the law as its feedback law (unfolded with moments measured

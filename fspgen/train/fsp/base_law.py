@@ -7,11 +7,16 @@ symbolic terms that make a walking law walk better, its selection starts at the 
 run's best can only improve on it), and the polish goes on from the best structure with the law as its
 feedback law, started where linear ARS left it (its weights unfolded to ARS V2's normalised units with moments
 measured on the policy's own rollouts), not at zero.
+
+``--base-steps N`` trains that law first, in the same command (``train_base_law``): the linear baseline's trainer
+into ``RUN/base``, resumable like any run, then the search on top of it.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,6 +24,9 @@ from ...errors import FspgenError
 from ...symbolic.tokens import parse_input
 from ..fitting import Feedback
 from ..linear.law import coefficients
+
+if TYPE_CHECKING:
+    from .config import FSPConfig
 
 ZERO_CORE = ["0.0"]
 """The structure of a best that is the base law alone: a constant the polish may tune (an extra bias)."""
@@ -76,3 +84,29 @@ class BaseLaw:
     @classmethod
     def from_state(cls, state: dict) -> "BaseLaw":
         return cls(tuple(tuple(e) for e in state["expressions"]), np.array(state["rows"], dtype=np.float64))
+
+
+def train_base_law(config: "FSPConfig", folder: Path) -> str:
+    """Train (or resume, or find done) the base stage of ``--base-steps`` in ``folder``; its policy.json's path.
+
+    The linear law gets the run's seed, walker (legs, phases, clock, torque charge, side), held-out judge and
+    workers, and ``--base-steps`` ARS steps; every other setting is linear ARS's default, so the stage is the
+    run ``fspgen train --method linear-dimx --ars-steps N`` with those flags would be, to the bit."""
+    from ..base import run
+    from ..linear.config import LinearConfig
+    from ..linear.trainer import LinearTrainer
+
+    c = config
+    done = folder / "done"
+    if not done.exists():
+        method = "linear-dimx" if c.dimx else "linear"
+        print(f"training the base law: {method}, {c.base_steps} ARS steps -> {folder}")
+        law = LinearConfig(method=method, dimx=c.dimx, legs=c.legs, output=str(folder), seed=c.seed,
+                           resume=(folder / LinearTrainer.checkpoint_name).exists(), workers=c.workers,
+                           backend=c.backend, address=c.address, phases=c.phases, period=c.period,
+                           torque_cost=c.torque_cost, side=c.side, validate_episodes=c.validate_episodes,
+                           confirm_episodes=c.confirm_episodes, stall_steps=c.stall_steps, ars_steps=c.base_steps)
+        if run(LinearTrainer, law) != 0:
+            raise KeyboardInterrupt  # the stage was interrupted (it checkpointed): --resume goes on with it
+        done.write_text("base law trained\n")
+    return str(folder / "policy.json")

@@ -71,6 +71,10 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                        "without Dim-X; its phases must be the run's): every sampled expression is added to it, the "
                        "law itself is the first best, and the polish goes on with it as its feedback law "
                        "(train/fsp/base_law.py)", fixed=True, metavar="POLICY")
+    base_steps: int = option(0, "train the base first, in one command: a linear law (linear-dimx with Dim-X, else "
+                             "linear) of this many ARS steps, with the run's seed, walker, side and clock and the "
+                             "method's other defaults, trained into RUN/base (resumable) and used as --base (0: none)",
+                             fixed=True)
     max_tokens: int | None = option(None, "a compact policy: every expression, as policy.json stores it, has at "
                                     "most this many tokens. The search samples no longer ones; the polish fits "
                                     "the structure's own numbers (its gains where they fit) and, at --prune-at, keeps "
@@ -175,7 +179,10 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                 raise FspgenError(f"--constants: {tok.strip()!r} is not a finite decimal number")
         if self.start_from:
             self.start_policy()
-        if self.base:
+        at_least(self, 0, "base_steps")
+        if self.base_steps and (self.base or self.start_from):
+            raise FspgenError("--base-steps trains the run's base law itself: drop --base / --start-from, or it")
+        if self.base or self.base_steps:
             if self.start_from:
                 raise FspgenError("--base searches on top of a law, --start-from skips the search: give one")
             if self.fit_top:
@@ -183,7 +190,7 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                                   "in the polish: leave --fit-top 0")
             if self.phases == "learn":
                 raise FspgenError("--base: the law was trained with fixed phases; --phases learn would change them")
-            if not self.resume:  # a resumed run's law is in its checkpoint (the file may have moved since)
+            if self.base and not self.resume:  # a resumed run's law is in its checkpoint (the file may have moved)
                 self.base_policy()
         if self.max_tokens is not None and self.max_tokens < self.min_len + COMPACT_ROOM:
             raise FspgenError(f"--max-tokens {self.max_tokens}: leaves no room for the search's shortest expression "
@@ -204,14 +211,15 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
         """The policy of ``--start-from``, read and checked against the run (its legs, Dim-X and clock)."""
         return read_start_policy(self.start_from, self.legs, self.dimx, self.period, side=self.side)
 
-    def base_policy(self) -> Policy:
-        """The policy of ``--base``, read and checked against the run (its legs, Dim-X and clock)."""
-        return read_start_policy(self.base, self.legs, self.dimx, self.period, flag="--base", side=self.side)
+    def base_policy(self, path: str = "") -> Policy:
+        """The policy of ``--base`` (or the base stage's ``path``), read and checked against the run (its legs,
+        Dim-X, side and clock)."""
+        return read_start_policy(path or self.base, self.legs, self.dimx, self.period, flag="--base", side=self.side)
 
     def feedback_inputs_of(self, n_inputs: int) -> tuple[str, ...]:
         """``--polish-feedback`` as input tokens of a policy that reads ``n_inputs`` inputs."""
         text = self.polish_feedback.strip()
-        if text == "all" or (text == "auto" and (self.dimx or self.base)):  # --base: the law reads them all
+        if text == "all" or (text == "auto" and (self.dimx or self.base or self.base_steps)):  # a base reads them all
             return tuple(f"s{k}" for k in range(n_inputs))
         if text == "auto":  # a global policy reads hundreds of inputs from 16 legs: not measured, not on
             return ()

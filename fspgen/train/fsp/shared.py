@@ -80,10 +80,15 @@ class RunContext:
         self._on_best = on_best
         self.base = self._read_base() if cfg.base and not cfg.resume else None  # resumed: from the checkpoint
 
-    def _read_base(self) -> BaseLaw:
-        """``--base``'s law, checked: the run's phases and the polish's feedback inputs are the law's."""
-        cfg, where = self.config, f"--base {self.config.base}"
-        policy = cfg.base_policy()
+    def adopt_base_stage(self, path: str) -> None:
+        """The law ``--base-steps`` trained (``base_law.train_base_law``) as the run's base."""
+        self.base = self._read_base(path)
+
+    def _read_base(self, path: str = "") -> BaseLaw:
+        """``--base``'s law (or the base stage's at ``path``), checked: the run's phases and the polish's feedback
+        inputs are the law's."""
+        cfg, where = self.config, f"--base {path or self.config.base}"
+        policy = cfg.base_policy(path)
         if self.dimx:  # the phases are fixed: never "learn" with --base (config.check)
             mine = self.run_phases()
             if policy.phases is None or not np.allclose(policy.phases, mine):

@@ -25,6 +25,7 @@ from ...spec import MAX_EPISODE_STEPS
 from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
 from ..backends import make_backend
 from .audit import AuditPhase
+from .base_law import train_base_law
 from .checkpoint import CHECKPOINT_VERSION, upgrade
 from .config import FSPConfig
 from .polish import PolishPhase, best_finalist
@@ -67,6 +68,8 @@ class FSPTrainer(ContextIteration, Trainer):
     # -- the run loop's hooks (train/base.py) -------------------------------------------------------
     def start(self) -> None:
         c, ctx = self.config, self.ctx
+        if c.base_steps and ctx.base is None:  # a resumed run past this stage has its law in the checkpoint
+            ctx.adopt_base_stage(train_base_law(c, self.dir / "base"))
         ctx.backend = self.search.evaluator.backend = ctx.held_out.backend = \
             make_backend(c.workers, c.backend, c.address or None)
 
