@@ -21,7 +21,7 @@ def test_stock_bipedal_scores_an_export_on_gymnasium_s_own_walker():
 
 def test_zoo_size_draws_figure_8_from_the_shipped_zoo(tmp_path):
     out = _bench("bench/zoo_size.py", "--out", str(tmp_path))
-    assert "| fsp-dimx-legs2 | 2 | 96+95 |" in out
+    assert "| fsp-dimx-legs2 | 2 | 114+92 |" in out
     assert (tmp_path / "fig8_size_distance.png").stat().st_size > 1000
 
 

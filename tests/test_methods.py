@@ -225,7 +225,7 @@ def test_a_linear_run_starts_from_a_dimx_law_un_shared(tmp_path, cli):
     (dimx / "policy.json").unlink()  # a resumed run needs its checkpoint, not the law it started from
     r = cli("train", "--method", "linear", "--resume", "--ars-steps", "3", "-o", str(out))
     assert r.returncode == 0, r.stderr
-    r = cli("train", "--method", "linear-dimx", *LINEAR, "--legs", "2", "--ars-steps", "1", "--start-from",
+    r = cli("train", "--method", "linear-dimx", *LINEAR, "--legs", "2", "--ars-steps", "1", "--side", "--start-from",
             "exports/fsp-dimx-legs2/policy.json", "-o", str(tmp_path / "refused"))
     assert r.returncode != 0 and "is not a linear law" in r.stderr and "Traceback" not in r.stderr
 

@@ -205,8 +205,8 @@ def test_polish_ends_with_an_audit_on_fresh_terrains(tmp_path, cli):
     screen, confirm, fresh = (held_out_seeds(1, stream, n) for stream, n in
                               ((SCREEN_STREAM, 1), (CONFIRM_STREAM, 2), (AUDIT_STREAM, 3)))
     assert not set(fresh) & (set(screen) | set(confirm))
-    again = JointEvaluator(EnvSpec(2, policy.period, policy.torque_cost), screen + confirm + fresh, max_steps=1000,
-                           stall_steps=30)
+    again = JointEvaluator(EnvSpec(2, policy.period, policy.torque_cost, policy.reads_side), screen + confirm + fresh,
+                           max_steps=1000, stall_steps=30)
     [res] = again.results([policy.expressions], [list(policy.phases)])
     assert policy.meta["validation_episodes"] == 6
     assert (res.distance, res.falls) == pytest.approx((policy.meta["validation_distance"],
@@ -231,7 +231,7 @@ def test_the_audit_unseats_a_lucky_record():
     from pathlib import Path
 
     gait = Policy.load(Path(__file__).parent.parent / "exports" / "fsp-dimx-legs2" / "policy.json")
-    held = HeldOut(EnvSpec(2, gait.period, gait.torque_cost), seed=0, episodes=1, confirm=0, stall_steps=0,
+    held = HeldOut(EnvSpec(2, gait.period, gait.torque_cost, gait.reads_side), seed=0, episodes=1, confirm=0, stall_steps=0,
                    kind="walk", fall_cost=200.0)
     walker = JointEvaluator(held.screen.env, (123,), max_steps=1000, stall_steps=0).results(
         [gait.expressions], [list(gait.phases)])[0]
@@ -508,7 +508,10 @@ def test_base_searches_on_top_of_a_linear_law_and_polishes_it_on(tmp_path, cli):
     solo = config_from_argv(["--method", "fsp", "--legs", "2", "--base", str(law / "policy.json"), "-o",
                              str(tmp_path / "solo")]).resolved()  # the Dim-X law un-shared: every global input
     assert solo.feedback_inputs_of(25) == tuple(f"s{k}" for k in range(25))
-    r = cli("train", *BASE, "--fit-top", "0", "--base", "exports/fsp-dimx-legs2/policy.json", "-o", str(tmp_path / "x"))
+    zoo = "exports/fsp-dimx-legs2/policy.json"  # reads the side input: a run without --side cannot take it
+    r = cli("train", *BASE, "--fit-top", "0", "--base", zoo, "-o", str(tmp_path / "x"))
+    assert r.returncode == 2 and "reads the side input s20; train with --side" in r.stderr
+    r = cli("train", *BASE, "--fit-top", "0", "--side", "--base", zoo, "-o", str(tmp_path / "x"))
     assert r.returncode == 2 and "is not a linear law" in r.stderr and "Traceback" not in r.stderr
     r = cli("train", *BASE, "--base", str(law / "policy.json"), "-o", str(tmp_path / "x"))
     assert r.returncode == 2 and "--fit-top" in r.stderr
