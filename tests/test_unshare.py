@@ -25,9 +25,14 @@ def test_the_unshared_policy_acts_as_the_shared_one(source):
     shared = Policy.load(ROOT / source)
     flat = unshare(shared)
     assert not flat.dimx and len(flat.expressions) == 2 * shared.legs and flat.meta["unshared_from"]
+    _assert_acts_alike(shared, flat, seed=5, steps=300)
+
+
+def _assert_acts_alike(shared: Policy, flat: Policy, seed: int, steps: int) -> None:
+    """The two give the same actions along the shared policy's own trajectory (up to the float32 clock)."""
     env = MultiLegWalker(legs=shared.legs)
-    obs, _ = env.reset(seed=5)
-    for t in range(300):
+    obs, _ = env.reset(seed=seed)
+    for t in range(steps):
         a = shared.act(obs, t)
         np.testing.assert_allclose(flat.act(obs, t), a, atol=1e-6)
         obs, _, terminated, truncated, _ = env.step(a.astype(np.float32))
@@ -43,14 +48,7 @@ def test_the_side_input_unshares_into_each_leg_s_constant():
 
     flat = unshare(SIDE)
     assert [e[3] for e in flat.expressions[:4:2]] == ["1.0", "-1.0"]
-    env = MultiLegWalker(legs=SIDE.legs)
-    obs, _ = env.reset(seed=2)
-    for t in range(200):
-        a = SIDE.act(obs, t)
-        np.testing.assert_allclose(flat.act(obs, t), a, atol=1e-6)
-        obs, _, terminated, _, _ = env.step(a.astype(np.float32))
-        if terminated:
-            break
+    _assert_acts_alike(SIDE, flat, seed=2, steps=200)
     quarter = Policy(legs=2, expressions=[["mul", "s20", "s5"], ["s20"]], phases=[math.pi / 2, -math.pi / 2])
     assert unshare(quarter).expressions[1] == [repr(math.cos(math.pi / 2))]
 
