@@ -4,7 +4,8 @@ The leg-centric observation of leg i has 20 values::
 
     [sin(omega * t + phi_i), hull(4), leg_i(5), lidar(10)]
 
-and, for a run or policy that reads it, a 21st: the leg's side ``cos(phi_i)`` (``spec.SIDE``). The global action is the per-leg actions concatenated in leg order. Both
+and, for a run or policy that reads it, a 21st: the leg's side ``cos(phi_i)`` (``spec.SIDE``). The global
+action is the per-leg actions concatenated in leg order. Both
 directions are single numpy gathers, with no Python loop over legs, because the
 evaluator calls them once per step for every policy in a batch.
 """

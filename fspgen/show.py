@@ -41,7 +41,8 @@ def show(policy: Policy, latex: bool = False) -> str:
         if latex:
             lines.append(f"{'':>8s}   LaTeX: {to_latex(simp)}")
     if policy.dimx:
-        lines.append("per-leg clock: s0 = sin(omega*t + phi_i)" + ("; side: s20 = cos(phi_i)" if policy.reads_side else ""))
+        side_rule = "; side: s20 = cos(phi_i)" if policy.reads_side else ""
+        lines.append(f"per-leg clock: s0 = sin(omega*t + phi_i){side_rule}")
         for i, phi in enumerate(policy.phases):
             side = f", s20 = {leg_side(phi):+.6f}" if policy.reads_side else ""
             lines.append(f"  leg {i:3d}: phi = {phi:.6f} rad ({math.degrees(phi):7.2f} deg){side}")

@@ -66,7 +66,8 @@ def _file_context(policy: Policy, target: ExportTarget, prefix: str, source: str
         "digest": low.digest, "legs": policy.legs, "obs_dim": policy.obs_dim, "act_dim": policy.act_dim,
         "joints_per_leg": spec.JOINTS_PER_LEG, "period": policy.period, "omega": number(policy.omega),
         "theta": target.theta(prefix), "action_low": number(spec.ACTION_LOW), "action_high": number(spec.ACTION_HIGH),
-        "dimx": policy.dimx, "clock_used": spec.CLOCK in low.inputs, "side_used": policy.dimx and spec.SIDE in low.inputs,
+        "dimx": policy.dimx, "clock_used": spec.CLOCK in low.inputs,
+        "side_used": policy.dimx and spec.SIDE in low.inputs,
         "raw_equations": low.raw_equations, "simplified_equations": low.simplified_equations,
         "tokens_before": low.tokens_before, "tokens_after": low.tokens_after,
         "notes": [f"a{', a'.join(map(str, low.by_terms))}: simplified one additive term at a time (the whole is "

@@ -7,7 +7,8 @@ the leg (clock with phase, joint state: computed inside the leg loop).
 
 With Dim-X, ``hoist_phases`` goes one step further: the subexpressions that depend on the
 leg only through its phase, its clock ``s0`` and its side ``s20`` (``sin(s0)``, ``exp(1.2*s0)``,
-``1.5*s0 + 0.4*s20``), are the same for every leg that shares a phase, so they become *phase temporaries*, computed once per distinct
+``1.5*s0 + 0.4*s20``), are the same for every leg that shares a phase, so they become
+*phase temporaries*, computed once per distinct
 phase (2 for the alternating gait, whatever the leg count) and looked up per leg; and
 ``hoist_step_invariant`` moves the parts of a per-leg expression that read only step-wide values
 (the hull and lidar terms of a trained policy's feedback law) out of the leg loop.

@@ -266,7 +266,8 @@ def measure_moments(spec: EnvSpec, seeds: tuple[int, ...], expressions: Sequence
 def cache_to_json(cache: dict[Task, Result]) -> str:
     """The evaluation cache as JSON text (checkpoints hold no pickles: they are read back on --resume)."""
     return json.dumps([[[list(e) for e in t.expressions], None if t.phases is None else list(t.phases),
-                        [t.env.legs, t.env.period, t.env.torque_cost, t.env.side], list(t.seeds), t.max_steps, t.stall_steps,
+                        [t.env.legs, t.env.period, t.env.torque_cost, t.env.side], list(t.seeds), t.max_steps,
+                        t.stall_steps,
                         t.stall_distance, [r.ret, r.distance, r.steps, r.falls, *r.moments], t.anchor, list(t.slots),
                         t.moments]
                        for t, r in cache.items()])
@@ -278,7 +279,8 @@ def cache_from_json(text: str) -> dict[Task, Result]:
     for exprs, phases, env, seeds, max_steps, stall_steps, stall_distance, res, anchor, slots, *rest in json.loads(text):
         task = Task(tuple(tuple(str(tok) for tok in e) for e in exprs),
                     None if phases is None else tuple(float(p) for p in phases),
-                    EnvSpec(int(env[0]), int(env[1]), str(env[2]), bool(env[3]) if len(env) > 3 else False), tuple(int(x) for x in seeds), int(max_steps),
+                    EnvSpec(int(env[0]), int(env[1]), str(env[2]), bool(env[3]) if len(env) > 3 else False),  # older: no side
+                    tuple(int(x) for x in seeds), int(max_steps),
                     int(stall_steps), float(stall_distance), None if anchor is None else str(anchor),
                     tuple(int(x) for x in slots), bool(rest[0]) if rest else False)  # older checkpoints: no moments
         out[task] = Result(float(res[0]), float(res[1]), int(res[2]), float(res[3]), tuple(float(x) for x in res[4:]))
