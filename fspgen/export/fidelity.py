@@ -80,13 +80,14 @@ def recorded_inputs(policy, seeds: int = RECORDED_SEEDS) -> np.ndarray:
     from ..rollout import rollout
 
     env = policy.make_env()
+    dimx = DimX(policy.legs, policy.period, policy.phases, side=policy.input_dim > spec.LEG_OBS_DIM) \
+        if policy.dimx else None  # once, not per recorded step
     rows = []
     for seed in range(seeds):
         ep = rollout(env, policy.act, seed=seed, record=True)
         for t, obs in enumerate(ep.observations):
             o = np.asarray(obs, np.float32).astype(np.float64)
-            rows.append(DimX(policy.legs, policy.period, policy.phases, side=policy.input_dim > spec.LEG_OBS_DIM)
-                        .leg_obs(o, t) if policy.dimx else o[None, :])
+            rows.append(dimx.leg_obs(o, t) if dimx is not None else o[None, :])
     return np.concatenate(rows).astype(np.float32)
 
 

@@ -20,6 +20,7 @@ import json
 import signal
 from abc import ABC, abstractmethod
 from pathlib import Path
+from collections.abc import Callable
 from typing import Any
 
 from tqdm import tqdm
@@ -355,3 +356,17 @@ def run(trainer_cls: type[Trainer], config: TrainConfig, given: set[str] | None 
           f"distance ≥ {walk} m, paper Table I)" if trainer.walked_at is not None
           else f"held-out distance never reached {walk} m (paper Table I)")
     return 0
+
+
+def run_stage(trainer_cls: type[Trainer], config_for: Callable[[bool], TrainConfig], folder: Path, what: str,
+              announce: str) -> None:
+    """Train the run another run needs first (DSP's anchor, FSP's ``--base-steps`` law) into ``folder``, once:
+    resumed where an interrupt left it (``config_for(resume)`` builds its config), skipped once its ``done`` marker
+    is there. An interrupt of the stage stops the outer run too (it checkpointed: ``--resume`` goes on with it)."""
+    done = folder / "done"
+    if done.exists():
+        return
+    print(announce)
+    if run(trainer_cls, config_for((folder / trainer_cls.checkpoint_name).exists())) != 0:
+        raise KeyboardInterrupt
+    done.write_text(f"{what} trained\n")

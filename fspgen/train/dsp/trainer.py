@@ -68,21 +68,18 @@ class DSPTrainer(ContextIteration, Trainer):
         return policy
 
     def _train_anchor(self) -> None:
-        from ..base import run
+        from ..base import run_stage
         from ..nn.config import NNConfig
         from ..nn.trainer import NNTrainer
 
         c = self.config
         folder = self.dir / "anchor"
-        print(f"training the anchor: {'nn-dimx' if c.dimx else 'nn'}, {c.anchor_timesteps} steps -> {folder}")
-        resume = (folder / "checkpoint.pt").exists()
-        anchor = NNConfig(method="nn-dimx" if c.dimx else "nn", legs=c.legs, output=str(folder), resume=resume,
-                          seed=c.seed, time_budget=c.time_budget, dimx=c.dimx, timesteps=c.anchor_timesteps, net=c.anchor_net,
-                          learning_starts=min(10000, c.anchor_timesteps // 2), phases=c.phases, period=c.period,
-                          torque_cost=c.torque_cost)
-        if run(NNTrainer, anchor) != 0:
-            raise KeyboardInterrupt  # the anchor run was interrupted (it printed how to resume)
-        (folder / "done").write_text("anchor trained\n")
+        run_stage(NNTrainer, lambda resume: NNConfig(
+            method="nn-dimx" if c.dimx else "nn", legs=c.legs, output=str(folder), resume=resume, seed=c.seed,
+            time_budget=c.time_budget, dimx=c.dimx, timesteps=c.anchor_timesteps, net=c.anchor_net,
+            learning_starts=min(10000, c.anchor_timesteps // 2), phases=c.phases, period=c.period,
+            torque_cost=c.torque_cost), folder, "anchor",
+            f"training the anchor: {'nn-dimx' if c.dimx else 'nn'}, {c.anchor_timesteps} steps -> {folder}")
 
     # -- the run loop's hooks ---------------------------------------------------------------------
     def start(self) -> None:

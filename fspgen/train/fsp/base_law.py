@@ -92,21 +92,16 @@ def train_base_law(config: "FSPConfig", folder: Path) -> str:
     The linear law gets the run's seed, walker (legs, phases, clock, torque charge, side), held-out judge and
     workers, and ``--base-steps`` ARS steps; every other setting is linear ARS's default, so the stage is the
     run ``fspgen train --method linear-dimx --ars-steps N`` with those flags would be, to the bit."""
-    from ..base import run
+    from ..base import run_stage
     from ..linear.config import LinearConfig
     from ..linear.trainer import LinearTrainer
 
     c = config
-    done = folder / "done"
-    if not done.exists():
-        method = "linear-dimx" if c.dimx else "linear"
-        print(f"training the base law: {method}, {c.base_steps} ARS steps -> {folder}")
-        law = LinearConfig(method=method, dimx=c.dimx, legs=c.legs, output=str(folder), seed=c.seed,
-                           resume=(folder / LinearTrainer.checkpoint_name).exists(), workers=c.workers,
-                           backend=c.backend, address=c.address, phases=c.phases, period=c.period,
-                           torque_cost=c.torque_cost, side=c.side, validate_episodes=c.validate_episodes,
-                           confirm_episodes=c.confirm_episodes, stall_steps=c.stall_steps, ars_steps=c.base_steps)
-        if run(LinearTrainer, law) != 0:
-            raise KeyboardInterrupt  # the stage was interrupted (it checkpointed): --resume goes on with it
-        done.write_text("base law trained\n")
+    method = "linear-dimx" if c.dimx else "linear"
+    run_stage(LinearTrainer, lambda resume: LinearConfig(
+        method=method, dimx=c.dimx, legs=c.legs, output=str(folder), seed=c.seed, resume=resume, workers=c.workers,
+        backend=c.backend, address=c.address, phases=c.phases, period=c.period, torque_cost=c.torque_cost,
+        side=c.side, validate_episodes=c.validate_episodes, confirm_episodes=c.confirm_episodes,
+        stall_steps=c.stall_steps, ars_steps=c.base_steps), folder, "base law",
+        f"training the base law: {method}, {c.base_steps} ARS steps -> {folder}")
     return str(folder / "policy.json")
