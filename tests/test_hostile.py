@@ -14,7 +14,7 @@ from fspgen.gaits import hand_gait
 from fspgen.policy import Policy
 from fspgen.symbolic import Program
 
-TINY = ["--legs", "2", "--iterations", "1", "--batch-size", "4", "--episode-steps", "20", "--episodes", "1",
+TINY = ["--legs", "2", "--base-steps", "0", "--iterations", "1", "--batch-size", "4", "--episode-steps", "20", "--episodes", "1",
         "--workers", "1", "--max-len", "8", "--validate-episodes", "1", "--confirm-episodes", "2", "--fit", "none"]
 
 

@@ -55,7 +55,7 @@ def test_installed_wheel_trains_exports_verifies_and_builds(installed):
     where = _run([python, "-c", "import fspgen, fspgen.export; print(fspgen.__file__)"], cwd=work).stdout.strip()
     assert where.startswith(str(site)), where
     fsp = [python, "-m", "fspgen"]
-    _run([*fsp, "train", "--legs", "2", "--iterations", "1", "--batch-size", "4", "--episode-steps", "30",
+    _run([*fsp, "train", "--legs", "2", "--base-steps", "0", "--iterations", "1", "--batch-size", "4", "--episode-steps", "30",
           "--episodes", "1", "--workers", "1", "--max-len", "8", "--validate-episodes", "1", "--confirm-episodes", "2", "--fit", "none",
           "-o", "run"], cwd=work)
     _run([*fsp, "export", "--lang", "c", "run/policy.json", "-o", "out"], cwd=work)

@@ -23,7 +23,7 @@ time.perf_counter = lambda: _p0 + (_perf() - _p0) * 1000.0
 time.time = lambda: _w0 + (_wall() - _w0) * 1000.0
 """
 TIMING_COLUMNS = {"seconds", "wall_seconds"}
-RUN = ["--legs", "2", "--seed", "5", "--iterations", "2", "--batch-size", "8", "--episode-steps", "60", "--episodes", "1",
+RUN = ["--legs", "2", "--base-steps", "0", "--seed", "5", "--iterations", "2", "--batch-size", "8", "--episode-steps", "60", "--episodes", "1",
        "--workers", "1", "--max-len", "12", "--validate-episodes", "1", "--confirm-episodes", "1", "--fit-top", "1",
        "--fit-steps", "1", "--fit-directions", "2", "--fit-keep", "1", "--stall-steps", "30", "--polish-steps", "2",
        "--validate-every", "1", "--polish-confirm-episodes", "1", "--audit-episodes", "1"]

@@ -73,7 +73,7 @@ def test_a_polish_killed_and_resumed_matches_an_uninterrupted_one(tmp_path, cli)
     assert args["polish_steps"] == 6 and args["fit_episodes"] == 2 and args["time_budget"] is None
 
 
-V1 = ["--legs", "2", "--seed", "4", "--batch-size", "16", "--episode-steps", "80", "--episodes", "1", "--workers", "1",
+V1 = ["--legs", "2", "--base-steps", "0", "--seed", "4", "--batch-size", "16", "--episode-steps", "80", "--episodes", "1", "--workers", "1",
       "--max-len", "14", "--validate-episodes", "2", "--confirm-episodes", "2", "--fit-top", "1", "--fit-steps", "1",
       "--fit-directions", "2", "--fit-keep", "1", "--stall-steps", "30", "--validate-every", "1",
       "--polish-confirm-episodes", "2", "--audit-episodes", "2", "--polish-structures", "2"]
@@ -92,6 +92,8 @@ def test_a_version_1_checkpoint_resumes_into_the_same_run(tmp_path, cli):
     r = cli("train", *V1, *more, "--resume", "-o", str(old))
     assert r.returncode == 0, r.stderr[-1500:]
     whole = tmp_path / "whole"
-    assert cli("train", *V1, *more, "-o", str(whole)).returncode == 0
+    # the old run saved no side, base steps or objectives: it resumes with what it ran with, not the 2-leg recipe
+    former = ["--no-side", "--polish-objective", "", "--fit-objective", "steady"]
+    assert cli("train", *V1, *more, *former, "-o", str(whole)).returncode == 0
     assert _rows(old) == _rows(whole)
     assert _policy(old) == _policy(whole)

@@ -15,7 +15,8 @@ from fspgen.train.selection import AUDIT_STREAM, CONFIRM_STREAM, SCREEN_STREAM, 
 from fspgen.gaits import HIP, KNEE
 from fspgen.policy import Policy
 
-BASE = ["--legs", "2", "--iterations", "2", "--batch-size", "8", "--episode-steps", "60", "--episodes", "1",
+# 2 legs without the 2-leg recipe's base law and course objective (TWO_LEG_RECIPE; tested on their own below)
+BASE = ["--legs", "2", "--base-steps", "0", "--polish-objective", "", "--iterations", "2", "--batch-size", "8", "--episode-steps", "60", "--episodes", "1",
         "--workers", "1", "--checkpoint-every", "1", "--max-len", "12", "--validate-episodes", "1", "--confirm-episodes", "2",
         "--fit-top", "1", "--fit-steps", "1", "--fit-directions", "2", "--fit-keep", "1", "--stall-steps", "30"]
 TINY = BASE + ["--polish-steps", "0"]  # search only: the iteration count alone ends the run
@@ -90,7 +91,8 @@ def test_bad_training_arguments(tmp_path, cli):
 def test_best_policy_is_chosen_on_held_out_episodes(tmp_path):
     """Screened on 2 held-out seeds, confirmed on 2 more: the best's numbers are those of all 4."""
     args = config_from_argv([*TINY, "--iterations", "3", "--validate-episodes", "2", "--confirm-episodes", "2",
-                             "--fit", "none", "--fall-cost", "120", "--polish-confirm-episodes", "3", "-o", str(tmp_path)])
+                             "--fit", "none", "--fall-cost", "120", "--polish-confirm-episodes", "3",
+                             "--polish-objective", "", "-o", str(tmp_path)])
     trainer = FSPTrainer(args)
     rows = [trainer.search.step() for _ in range(3)]
     assert sum(r.validated for r in rows) >= 1 and rows[-1].confirmed >= 1
@@ -341,6 +343,29 @@ def test_steady_objective_charges_the_hull_pitch():
         objective([Result(0.0, 1.0, 10)], "steady")
 
 
+def test_course_objective_projects_the_benchmark_score_from_shorter_episodes():
+    """``course`` scores an episode as BipedalWalker-v3 would over its whole course: the shipped 2-leg controller's
+    first 1000 steps project the return its 1600-step episode on the same terrain ends with (it finishes), and
+    the projection charges torque per metre: of two gaits with one charge per metre, the faster scores no more."""
+    from fspgen.train.objectives import COURSE_M, COURSE_STEPS, PROGRESS_PER_M, course_return, objective
+
+    policy = Policy.load("exports/fsp-dimx-legs2/policy.json")
+    spec = EnvSpec(legs=2, side=policy.reads_side)
+    short, = JointEvaluator(spec, (11,), max_steps=1000, stall_steps=0).results([policy.expressions], [policy.phases])
+    whole, = JointEvaluator(spec, (11,), max_steps=COURSE_STEPS, stall_steps=0).results([policy.expressions],
+                                                                                       [policy.phases])
+    assert whole.falls == 0 and whole.steps < COURSE_STEPS and whole.distance >= COURSE_M  # it finished
+    assert objective([short], "course")[0] == pytest.approx(whole.ret, abs=4.0)
+    assert objective([short], "course")[0] > short.ret + 80  # the 1000-step return misses the rest of the course
+    # charge per metre 0.7: a gait at 0.06 m a step and one at 0.08 finish alike, and the faster one pays no less
+    slow, fast = (Result(PROGRESS_PER_M * d - 0.7 * d, d, 1000) for d in (60.0, 80.0))
+    assert course_return(slow) == pytest.approx(course_return(fast)) == pytest.approx((PROGRESS_PER_M - 0.7) * COURSE_M)
+    crawl = Result(PROGRESS_PER_M * 20 - 10, 20.0, 1000)  # 32 m in 1600 steps: does not finish
+    assert course_return(crawl) == pytest.approx((PROGRESS_PER_M * 0.02 - 0.01) * COURSE_STEPS)
+    assert course_return(Result(-90.0, 3.0, 200, 1.0)) == -90.0  # every episode fell: its own return
+    assert course_return(Result(130.0, 40.0, 2000, 0.0, (), 2)) == course_return(Result(130.0, 40.0, 1000))
+
+
 def test_start_from_polishes_a_given_policy_under_its_own_objective(tmp_path, cli):
     """--start-from skips the search: the given policy is judged on the held-out seeds and is the best the
     polish starts from; --polish-objective return picks by the env's return (torque charged), in the polish
@@ -431,6 +456,28 @@ def test_fit_scale_effect_caps_the_noise_of_the_numbers_that_move_the_action_mos
     assert np.any(scale[own] < 0.9 * magnitude[own])  # the hand gait's clock gains move its hips past the cap
 
 
+def test_two_legs_with_dim_x_default_to_the_benchmark_recipe():
+    """``fspgen train --legs 2`` is TWO_LEG_RECIPE (side, a 350-step base law, the course objective in the polish);
+    every part is still a flag, a run with its own start trains no base, and nothing else changes."""
+    from fspgen.train.fsp.config import TWO_LEG_RECIPE
+
+    def resolved(*argv: str):
+        return config_from_argv([*argv, "-o", "x"]).resolved()
+
+    two = resolved("--legs", "2")
+    assert {k: getattr(two, k) for k in TWO_LEG_RECIPE} == TWO_LEG_RECIPE == \
+        {"side": True, "base_steps": 350, "polish_objective": "course", "fit_objective": "course"}
+    plain = {"side": False, "base_steps": 0, "polish_objective": "", "fit_objective": "steady"}
+    for argv in (["--legs", "4"], ["--legs", "2", "--method", "fsp"], ["--legs", "2", "--method", "dsp-dimx"]):
+        c = resolved(*argv)
+        assert {k: getattr(c, k) for k in plain} == plain, argv
+    assert resolved("--legs", "2", "--base", "exports/fsp-dimx-legs2/policy.json").base_steps == 0
+    assert resolved("--legs", "2", "--fit", "none").base_steps == 0
+    assert resolved("--legs", "2", "--no-side").side is False and resolved("--legs", "4", "--side").side is True
+    assert resolved("--legs", "2", "--polish-objective", "", "--fit-objective", "steady").polish_objective == ""
+    assert resolved("--legs", "2", "--method", "linear-dimx").side is False
+
+
 def test_base_steps_trains_the_base_law_first_in_the_same_command(tmp_path, cli):
     """--base-steps N: the linear law of N ARS steps is trained into RUN/base (the very run --method linear-dimx
     would give with the run's seed, walker, side and judge), the search goes on top of it, and a resumed run
@@ -498,8 +545,9 @@ def test_base_searches_on_top_of_a_linear_law_and_polishes_it_on(tmp_path, cli):
         trainer.polish.begin([])
         fitter = trainer.polish.runs[0]["fitter"]
         mean, std = trainer.polish.moments.mean_std()  # inputs that never moved on the rollouts stay at their value
-        rows_in = mean + np.where(np.isfinite(std), std, 0.0) * np.random.default_rng(0).uniform(-2, 2, (64, 20))
-        act = lambda e: compile_program(Program(e, 20), "numpy")(rows_in)  # noqa: E731
+        n = ctx.spec.leg_inputs  # 21: 2 legs take the side by default (a law without it reads 20 of them)
+        rows_in = mean + np.where(np.isfinite(std), std, 0.0) * np.random.default_rng(0).uniform(-2, 2, (64, n))
+        act = lambda e: compile_program(Program(e, n), "numpy")(rows_in)  # noqa: E731
         assert np.allclose(act(fitter.policy()), act(wrapped), atol=1e-4)
         assert BaseLaw.from_state(ctx.base.state()).expressions == ctx.base.expressions
     finally:
@@ -508,8 +556,8 @@ def test_base_searches_on_top_of_a_linear_law_and_polishes_it_on(tmp_path, cli):
     solo = config_from_argv(["--method", "fsp", "--legs", "2", "--base", str(law / "policy.json"), "-o",
                              str(tmp_path / "solo")]).resolved()  # the Dim-X law un-shared: every global input
     assert solo.feedback_inputs_of(25) == tuple(f"s{k}" for k in range(25))
-    zoo = "exports/fsp-dimx-legs2/policy.json"  # reads the side input: a run without --side cannot take it
-    r = cli("train", *BASE, "--fit-top", "0", "--base", zoo, "-o", str(tmp_path / "x"))
+    zoo = "exports/fsp-dimx-legs2/policy.json"  # reads the side input: a run without it cannot take it
+    r = cli("train", *BASE, "--fit-top", "0", "--no-side", "--base", zoo, "-o", str(tmp_path / "x"))
     assert r.returncode == 2 and "reads the side input s20; train with --side" in r.stderr
     r = cli("train", *BASE, "--fit-top", "0", "--side", "--base", zoo, "-o", str(tmp_path / "x"))
     assert r.returncode == 2 and "is not a linear law" in r.stderr and "Traceback" not in r.stderr

@@ -29,6 +29,9 @@ from ..spec import check_legs
 
 MAX_RAY_WORKERS = 4096
 """Ray actors one run may ask for (a cluster's CPUs, not this machine's)."""
+FORMER_DEFAULTS: dict[str, Any] = {"side": False, "base_steps": 0, "polish_objective": "", "fit_objective": "steady"}
+"""What a run that saved no value for these fields (one started before they existed) ran with: they have
+leg-count defaults now, which a resumed older run must not pick up mid-run."""
 GIVEN = "_given"
 """The parsed namespace's attribute holding the names of the flags on the command line."""
 
@@ -112,8 +115,10 @@ class TrainConfig:
         for name, f in known.items():
             mine = getattr(self, name)
             was_given = name in given if given is not None else mine != _default(f)
-            if name in ("resume", "output") or name not in saved:
+            if name in ("resume", "output"):
                 out[name] = mine
+            elif name not in saved:
+                out[name] = mine if was_given or name not in FORMER_DEFAULTS else FORMER_DEFAULTS[name]
             elif f.metadata.get("fixed"):
                 if f.metadata.get("cli", True) and was_given and mine != saved[name]:
                     raise FspgenError(f"--resume: {flag_name(name)} {mine} contradicts the run in {self.output} "
@@ -141,7 +146,7 @@ def at_least(config: Any, low: float, *names: str) -> None:
 
 def _arg_type(f: dataclasses.Field) -> type:
     value = _default(f)
-    if isinstance(value, bool):
+    if isinstance(value, bool) or f.type == "bool | None":
         return bool
     for t in (int, float, str):
         if f.type in (t, t.__name__) or isinstance(value, t):
@@ -198,6 +203,9 @@ def add_arguments(parser: argparse.ArgumentParser, classes: list[type[TrainConfi
                 kwargs["metavar"] = f.metadata["metavar"]
             if kind is bool:
                 group.add_argument(*names, action=_Given, nargs=0, const=True, **kwargs)
+                if kwargs["default"] is None:  # on or off by leg count: the user can say either
+                    group.add_argument(flag_name("no_" + f.name), action=_Given, nargs=0, const=False, dest=f.name,
+                                       default=None, help=f"turn {names[0]} off")
             else:
                 group.add_argument(*names, action=_Given, type=kind, **kwargs)
 

@@ -66,6 +66,7 @@ class Result:
     steps: int
     falls: float = 0.0  # fraction of the episodes that ended in a fall
     moments: tuple[float, ...] = ()  # with Task.moments: (count, sum of each input, sum of its square)
+    episodes: int = 1  # how many episodes the means are over (``steps`` is their total)
 
 
 _ENVS: dict[tuple[int, int, str], MultiLegWalker] = {}
@@ -139,7 +140,7 @@ def run_task(task: Task) -> Result:
         falls += env.fell
     k = len(task.seeds)
     moments = () if sums is None else (float(rows_read), *sums.ravel().tolist())
-    return Result(total_ret / k, total_dist / k, steps, falls / k, moments)
+    return Result(total_ret / k, total_dist / k, steps, falls / k, moments, k)
 
 
 def _anchored(fn, anchor, slots: list[int], dimx: DimX | None):
@@ -283,5 +284,6 @@ def cache_from_json(text: str) -> dict[Task, Result]:
                     tuple(int(x) for x in seeds), int(max_steps),
                     int(stall_steps), float(stall_distance), None if anchor is None else str(anchor),
                     tuple(int(x) for x in slots), bool(rest[0]) if rest else False)  # older checkpoints: no moments
-        out[task] = Result(float(res[0]), float(res[1]), int(res[2]), float(res[3]), tuple(float(x) for x in res[4:]))
+        out[task] = Result(float(res[0]), float(res[1]), int(res[2]), float(res[3]), tuple(float(x) for x in res[4:]),
+                           max(1, len(task.seeds)))
     return out

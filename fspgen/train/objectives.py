@@ -6,17 +6,23 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..spec import FALL_REWARD
+from ..envs.terrain import SCALE, TERRAIN_GRASS, TERRAIN_LENGTH, TERRAIN_STARTPAD, TERRAIN_STEP
+from ..spec import FALL_REWARD, MAX_EPISODE_STEPS
 
 if TYPE_CHECKING:
     from .evaluator import Result
 
-OBJECTIVES = ("walk", "return", "progress", "distance", "return30", "upright")
+OBJECTIVES = ("walk", "return", "progress", "distance", "return30", "upright", "course")
 FIT_OBJECTIVES = OBJECTIVES + ("steady",)
 """What the polish may maximise besides: ``steady`` reads the inputs' moments, which only ARS rollouts carry."""
 SOFT_FALL_REWARD = -30.0
 """``return30``: the env's return with a fall costing 30 instead of 100 (ARS on linear laws learns to walk
 with it where the full penalty makes standing still the optimum and no penalty rewards lunging)."""
+COURSE_M = (TERRAIN_LENGTH - TERRAIN_GRASS - TERRAIN_STARTPAD / 2) * TERRAIN_STEP
+COURSE_STEPS = 1600
+"""``course``: BipedalWalker-v3's course, start to finish (84 m), and its step limit."""
+PROGRESS_PER_M = 130.0 / SCALE
+"""The env's reward for a metre of progress (its shaping, ``130 * x / SCALE``)."""
 CONFIRM_EPISODES = 24
 POLISH_CONFIRM_EPISODES = 56
 """FSP's polish confirms on 56 (commit f0d1af4): with 8 + 24 held-out episodes a 2-leg polish picked an iterate with
@@ -63,9 +69,33 @@ def objective(results: "list[Result]", kind: str) -> np.ndarray:
         return objective(results, "walk") * np.maximum(0.0, 1.0 - PITCH_WEIGHT * pitch)
     if kind == "progress":
         return np.array([r.ret - FALL_REWARD * r.falls for r in results])
+    if kind == "course":
+        return np.array([course_return(r) for r in results])
     if kind == "return30":
         return np.array([r.ret + (SOFT_FALL_REWARD - FALL_REWARD) * r.falls for r in results])
     return np.array([r.ret for r in results])
+
+
+def course_return(result: "Result") -> float:
+    """The return the gait would score on BipedalWalker-v3's course (``COURSE_M`` within ``COURSE_STEPS``) at the
+    pace and the charge per step (torque and posture: the progress reward minus the return) of its episodes.
+
+    Why: BipedalWalker-v3 is scored over its 1600 steps, and a gait that finishes earns the course's full progress
+    reward, so its score is that reward minus the torque it spends *per metre*. Over a fixed 1000-step episode the
+    return rewards pace instead: of two side laws, the one that walked 61 m a thousand steps for a return of 216 scored
+    297 on the stock env, the 55 m one with a return of ~203 scored 308. The projection reads off the same episodes
+    (the 61 m gait projects to 297.5). A falling episode is scored at the episodes' mean return (a Result holds means),
+    an upright one as projected; a record without its steps (an older checkpoint's) is taken to have run full episodes.
+    """
+    per_episode = max(1.0, result.steps / result.episodes if result.steps else MAX_EPISODE_STEPS)
+    upright = result.ret - FALL_REWARD * result.falls
+    charge = max(0.0, PROGRESS_PER_M * result.distance - upright) / per_episode
+    pace = result.distance / per_episode
+    if pace * COURSE_STEPS >= COURSE_M:
+        finish = PROGRESS_PER_M * COURSE_M - charge * COURSE_M / pace
+    else:
+        finish = (PROGRESS_PER_M * pace - charge) * COURSE_STEPS
+    return (1.0 - result.falls) * finish + result.falls * result.ret
 
 
 def mean_square(result: "Result", index: int) -> float:

@@ -28,8 +28,13 @@ class WalkerConfig:
                          "or (FSP) 'learn'", fixed=True)
     period: int = option(DEFAULT_PERIOD, "clock period in steps", fixed=True)
     torque_cost: str = option(TRAINING_TORQUE_COST, TORQUE_COST_HELP, choices=TORQUE_COSTS, fixed=True)
-    side: bool = option(False, "Dim-X: offer each leg its side, s20 = cos(phi_i) (+1/-1 on the alternating "
-                        "gait's two legs), so one shared law can hold the legs of a pair differently", fixed=True)
+    side: bool | None = option(None, "Dim-X: offer each leg its side, s20 = cos(phi_i) (+1/-1 on the alternating "
+                               "gait's two legs), so one shared law can hold the legs of a pair differently "
+                               "(default: off; on in FSP w/ Dim-X's 2-leg recipe, TWO_LEG_RECIPE in train/fsp/config.py)",
+                               fixed=True)
+
+    def leg_defaults(self) -> dict:
+        return super().leg_defaults() | {"side": False}  # type: ignore[misc]  (the next part of the composed config)
 
     def check(self) -> None:
         super().check()  # type: ignore[misc]  (the next part of the composed config)

@@ -42,7 +42,7 @@ def pooled(a: Result, n_a: int, b: Result, n_b: int) -> Result:
     def mean(x: float, y: float) -> float:
         return (x * n_a + y * n_b) / n
 
-    return Result(mean(a.ret, b.ret), mean(a.distance, b.distance), a.steps + b.steps, mean(a.falls, b.falls))
+    return Result(mean(a.ret, b.ret), mean(a.distance, b.distance), a.steps + b.steps, mean(a.falls, b.falls), (), n)
 
 
 class HeldOut:
@@ -139,8 +139,9 @@ class Finalist:
 
     @classmethod
     def from_state(cls, state: dict) -> "Finalist":
-        r = state["result"]
-        return cls(**{**state, "result": Result(**{**r, "moments": tuple(r.get("moments", ()))})})
+        r = state["result"]  # older checkpoints: no episodes in the Result (the finalist's own count)
+        r = {"episodes": state["episodes"], **r, "moments": tuple(r.get("moments", ()))}
+        return cls(**{**state, "result": Result(**r)})
 
 
 def keep_finalist(finalists: list[Finalist], entry: Finalist, k: int, key) -> list[Finalist]:

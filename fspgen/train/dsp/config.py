@@ -29,6 +29,9 @@ class DSPConfig(FSPConfig):
     anchor_net: str = option("400,300", "hidden widths of the anchor trained when --anchor is not given "
                              "(rl-zoo's TD3)", fixed=True)
 
+    def recipe(self) -> dict[str, Any]:
+        return {}  # DSP as published: no base law, no side, no polish
+
     def leg_defaults(self) -> dict[str, Any]:
         """``--iterations`` is per dimension: twice FSP's search iterations for the leg count, shared out over
         the dimensions (the search of a 20-minute wall-clock run, as it was), at least 3 each."""

@@ -8,7 +8,7 @@ BUDGETS = {
     # make demo's: 4 legs seed 0 in about 3 minutes on 2 cores, 20.98 ± 1.35 m with 0 falls in 100 (fspgen eval)
     "demo": {"iterations": 21, "polish_steps": 34, "validate_every": 2, "audit_episodes": 16, "fit_objective": "walk",
              "fall_cost": 50.0, "polish_confirm_episodes": 24},
-    "smoke": {"iterations": 3, "polish_steps": 2, "fit_episodes": 1, "fit_directions": 4, "fit_keep": 2,
+    "smoke": {"iterations": 3, "polish_steps": 2, "base_steps": 0, "fit_episodes": 1, "fit_directions": 4, "fit_keep": 2,
               "audit_episodes": 4, "batch_size": 32, "validate_episodes": 2,
               "confirm_episodes": 4, "polish_confirm_episodes": 4},
     "default": {},  # fspgen train's own defaults (per leg count): the README's tables are what a user gets

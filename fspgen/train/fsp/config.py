@@ -26,6 +26,16 @@ and 10-minute polishes elsewhere (steps from each leg count's measured steps per
 about a tenth of the run. With one worker per core a default run takes about half as long."""
 
 
+TWO_LEG_RECIPE: dict[str, Any] = {"side": True, "base_steps": 350, "polish_objective": "course", "fit_objective": "course"}
+"""FSP w/ Dim-X's defaults at 2 legs, where the walker is BipedalWalker-v3 and its score is the currency: each leg
+its side (one shared law holds the two legs differently), a linear base law first (the linear-dimx baseline's
+350 ARS steps: the search then adds expressions to a walking law instead of finding a gait from nothing), and a
+polish that fits and picks by the return on the benchmark's course (``objectives.course_return``: the torque per
+metre, not the pace of a 1000-step episode). Every field is still a flag (``--no-side``, ``--base-steps 0``, ...);
+a run given its own start (``--base``, ``--start-from``), ``--fit-top``, ``--fit none`` or learned phases trains no
+base.
+Measured: docs/benchmark-recipe-2026-12-18.md."""
+
 COMPACT_ROOM = 4
 """``--max-tokens N``: the search samples at most N - 4 tokens, so an output gain and a feedback bias fit."""
 
@@ -59,7 +69,7 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     audit_episodes: int | None = option(None, f"fresh episodes per finalist in the audit (default: {AUDIT_EPISODES}, "
                                         "fewer from 16 legs on, where an episode costs more: FSP_BUDGETS)",
                                         fixed=True)
-    polish_objective: str = option("", "what picks the policy in the polish and the audit, on held-out episodes: '' "
+    polish_objective: str | None = option(None, "what picks the policy in the polish and the audit, on held-out episodes: '' "
                                    "(--objective; walk: distance, a fall counting --fall-cost), return (the env's "
                                    "return, torque charged: BipedalWalker-v3's score at 2 legs) or any --objective",
                                    choices=("",) + OBJECTIVES, fixed=True)
@@ -71,10 +81,11 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                        "without Dim-X; its phases must be the run's): every sampled expression is added to it, the "
                        "law itself is the first best, and the polish goes on with it as its feedback law "
                        "(train/fsp/base_law.py)", fixed=True, metavar="POLICY")
-    base_steps: int = option(0, "train the base first, in one command: a linear law (linear-dimx with Dim-X, else "
-                             "linear) of this many ARS steps, with the run's seed, walker, side and clock and the "
-                             "method's other defaults, trained into RUN/base (resumable) and used as --base (0: none)",
-                             fixed=True)
+    base_steps: int | None = option(None, "train the base first, in one command: a linear law (linear-dimx with "
+                                    "Dim-X, else linear) of this many ARS steps, with the run's seed, walker, side and "
+                                    "clock and the method's other defaults, trained into RUN/base (resumable) and used "
+                                    "as --base (0: none; the default, but 350 at 2 legs with Dim-X: TWO_LEG_RECIPE)",
+                                    fixed=True)
     max_tokens: int | None = option(None, "a compact policy: every expression, as policy.json stores it, has at "
                                     "most this many tokens. The search samples no longer ones; the polish fits "
                                     "the structure's own numbers (its gains where they fit) and, at --prune-at, keeps "
@@ -114,10 +125,11 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                             "action by more than a feedback weight's does, FEEDBACK_SCALE RMS over a rollout of the "
                             "policy the polish starts from; train/fitting.py cap_effects)",
                             choices=("magnitude", "effect"), fixed=True)
-    fit_objective: str = option("steady", "what the ARS fits (and the polish) maximise: steady (walk times 1 - 0.5 "
-                                "x the hull's mean squared pitch in rad²: a dense signal of the falls one rollout "
-                                "rarely shows), '' (--objective), upright (distance, an episode that falls counting "
-                                "-50 m) or any --objective", choices=("",) + FIT_OBJECTIVES, fixed=True)
+    fit_objective: str | None = option(None, "what the ARS fits (and the polish) maximise: steady (the default: walk "
+                                       "times 1 - 0.5 x the hull's mean squared pitch in rad²: a dense signal of the "
+                                       "falls one rollout rarely shows), '' (--objective), upright (distance, an "
+                                       "episode that falls counting -50 m) or any --objective (course at 2 legs with "
+                                       "Dim-X: TWO_LEG_RECIPE)", choices=("",) + FIT_OBJECTIVES, fixed=True)
     fit_episodes: int | None = option(None, "full episodes per ARS candidate (default: 2 at 2 legs, else 1)",
                                       fixed=True)
     polish_steps: int | None = option(None, "ARS steps of the polish, after the search (0: no polish; default: "
@@ -140,8 +152,17 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
         b = for_legs(FSP_BUDGETS, self.legs)
         polish = b.polish_steps if self.iterations is None else \
             max(1, round(b.polish_steps * self.iterations / b.iterations))
-        return super().leg_defaults() | {"iterations": b.iterations, "polish_steps": polish,
-                                         "audit_episodes": b.audit_episodes, "fit_episodes": 2 if self.legs == 2 else 1}
+        recipe = self.recipe()
+        own_start = bool(self.base or self.start_from or self.fit_top or self.fit == "none" or self.phases == "learn")
+        return super().leg_defaults() | {
+            "iterations": b.iterations, "polish_steps": polish, "audit_episodes": b.audit_episodes,
+            "fit_episodes": 2 if self.legs == 2 else 1, "side": recipe.get("side", False),
+            "base_steps": 0 if own_start else recipe.get("base_steps", 0),
+            "polish_objective": recipe.get("polish_objective", ""), "fit_objective": recipe.get("fit_objective", "steady")}
+
+    def recipe(self) -> dict[str, Any]:
+        """The defaults that differ for this run's walker: ``TWO_LEG_RECIPE`` at 2 legs with Dim-X."""
+        return TWO_LEG_RECIPE if self.legs == 2 and self.dimx else {}
 
     def check(self) -> None:
         super().check()

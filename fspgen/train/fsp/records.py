@@ -34,13 +34,15 @@ class HeldOutRecord:
     distance: float
     falls: float
     episodes: int
+    steps: int = 0  # their environment steps (0: a record from before they were kept)
 
     @classmethod
     def of(cls, score: float, result: Result, episodes: int) -> "HeldOutRecord":
-        return cls(float(score), float(result.ret), float(result.distance), float(result.falls), int(episodes))
+        return cls(float(score), float(result.ret), float(result.distance), float(result.falls), int(episodes),
+                   int(result.steps))
 
     def result(self) -> Result:
-        return Result(self.ret, self.distance, 0, self.falls)
+        return Result(self.ret, self.distance, self.steps, self.falls, (), self.episodes)
 
 
 @dataclass

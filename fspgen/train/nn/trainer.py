@@ -123,7 +123,7 @@ class NNTrainer(Trainer):
         from ..evaluator import Result
 
         res = Result(float(np.mean([e.ret for e in eps])), float(np.mean([e.distance for e in eps])),
-                     sum(e.steps for e in eps), float(np.mean([e.fell for e in eps])))
+                     sum(e.steps for e in eps), float(np.mean([e.fell for e in eps])), (), len(eps))
         return {"policy": policy, "result": res, "score": float(selection_score([res], "walk")[0])}
 
     # -- the run loop's hooks ---------------------------------------------------------------------
