@@ -29,7 +29,8 @@ def test_a_leg_count_has_its_own_work_budget_and_a_resumed_run_keeps_its_own():
     alone scales the polish with it; a flag given wins even where it equals a default; --resume keeps the
     checkpoint's values unless a flag is on the command line, whatever its value."""
     two, four, many = (config_from_argv(["--legs", n]).resolved() for n in ("2", "4", "128"))
-    assert (two.iterations, two.polish_steps, two.audit_episodes, two.fit_episodes) == (91, 160, 64, 2)
+    assert (two.iterations, two.polish_steps, two.audit_episodes, two.fit_episodes) == (91, 160, 64, 1)  # on its base
+    assert config_from_argv(["--legs", "2", "--base-steps", "0"]).resolved().fit_episodes == 2
     assert (four.iterations, four.polish_steps, four.audit_episodes, four.fit_episodes) == (65, 110, 64, 1)
     assert (many.iterations, many.polish_steps, many.audit_episodes) == (3, 9, 9)
     assert two.time_budget is None and four.time_budget is None

@@ -457,9 +457,11 @@ def test_fit_scale_effect_caps_the_noise_of_the_numbers_that_move_the_action_mos
 
 
 def test_two_legs_with_dim_x_default_to_the_benchmark_recipe():
-    """``fspgen train --legs 2`` is TWO_LEG_RECIPE (side, a 350-step base law, the course objective in the polish);
-    every part is still a flag, a run with its own start trains no base, and nothing else changes."""
-    from fspgen.train.fsp.config import TWO_LEG_RECIPE
+    """``fspgen train --legs 2`` is TWO_LEG_RECIPE (side, a 350-step base law, the course objective in the polish, and
+    on a base the law's own ARS settings in the polish: BASE_POLISH); every part is still a flag, a run with its own
+    start trains no base, and nothing else changes."""
+    from fspgen.train.fsp.config import BASE_POLISH, TWO_LEG_RECIPE
+    from fspgen.train.linear.config import LinearConfig
 
     def resolved(*argv: str):
         return config_from_argv([*argv, "-o", "x"]).resolved()
@@ -467,7 +469,15 @@ def test_two_legs_with_dim_x_default_to_the_benchmark_recipe():
     two = resolved("--legs", "2")
     assert {k: getattr(two, k) for k in TWO_LEG_RECIPE} == TWO_LEG_RECIPE == \
         {"side": True, "base_steps": 350, "polish_objective": "course", "fit_objective": "course"}
-    plain = {"side": False, "base_steps": 0, "polish_objective": "", "fit_objective": "steady"}
+    law = LinearConfig()  # on its base law the polish goes on with the law's own ARS settings
+    assert {k: getattr(two, k) for k in BASE_POLISH} == {"fit_directions": law.ars_directions, "fit_keep": law.ars_keep,
+                                                         "fit_step_size": law.ars_step_size, "fit_noise": law.ars_noise,
+                                                         "fit_episodes": law.ars_episodes}
+    coarse = {"fit_directions": 8, "fit_keep": 4, "fit_step_size": 0.05, "fit_noise": 0.05, "fit_episodes": 2}
+    no_base = resolved("--legs", "2", "--base-steps", "0")
+    assert {k: getattr(no_base, k) for k in coarse} == coarse and no_base.polish_objective == "course"
+    assert resolved("--legs", "2", "--base", "x.json").fit_noise == law.ars_noise
+    plain = {"side": False, "base_steps": 0, "polish_objective": "", "fit_objective": "steady", "fit_noise": 0.05}
     for argv in (["--legs", "4"], ["--legs", "2", "--method", "fsp"], ["--legs", "2", "--method", "dsp-dimx"]):
         c = resolved(*argv)
         assert {k: getattr(c, k) for k in plain} == plain, argv

@@ -3,14 +3,15 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any
 
 from ...errors import FspgenError
 from ...policy import Policy
 from ..budgets import LegBudget, for_legs
 from ...symbolic.tokens import parse_constant, parse_input
-from ..config import TrainConfig, at_least, option
+from ..config import TrainConfig, _default, at_least, option
+from ..linear.config import LinearConfig
 from ..options import HeldOutConfig, WalkerConfig, read_start_policy
 from ..objectives import AUDIT_EPISODES, AUDIT_FINALISTS, FIT_OBJECTIVES, OBJECTIVES, POLISH_CONFIRM_EPISODES, SELECTION_FALL_COST_M
 
@@ -26,6 +27,7 @@ and 10-minute polishes elsewhere (steps from each leg count's measured steps per
 about a tenth of the run. With one worker per core a default run takes about half as long."""
 
 
+LINEAR = {f.name: f for f in fields(LinearConfig)}
 TWO_LEG_RECIPE: dict[str, Any] = {"side": True, "base_steps": 350, "polish_objective": "course", "fit_objective": "course"}
 """FSP w/ Dim-X's defaults at 2 legs, where the walker is BipedalWalker-v3 and its score is the currency: each leg
 its side (one shared law holds the two legs differently), a linear base law first (the linear-dimx baseline's
@@ -35,6 +37,15 @@ metre, not the pace of a 1000-step episode). Every field is still a flag (``--no
 a run given its own start (``--base``, ``--start-from``), ``--fit-top``, ``--fit none`` or learned phases trains no
 base.
 Measured: docs/benchmark-recipe-2026-12-18.md."""
+
+BASE_POLISH: dict[str, Any] = {
+    "fit_directions": _default(LINEAR["ars_directions"]), "fit_keep": _default(LINEAR["ars_keep"]),
+    "fit_step_size": _default(LINEAR["ars_step_size"]), "fit_noise": _default(LINEAR["ars_noise"]),
+    "fit_episodes": _default(LINEAR["ars_episodes"])}
+"""The 2-leg recipe's polish when the run has a base law: ARS goes on with the law's own settings (linear's
+defaults: 16 directions, the best 8, alpha 0.02, nu 0.03, one episode a candidate) instead of FSP's coarser ones
+(8, 4, 0.05, 0.05, two), at the same environment steps a step. With the coarse ones no iterate of a 160-step polish
+validated above the law + search's best on either seed measured; with these it climbs from the first steps."""
 
 COMPACT_ROOM = 4
 """``--max-tokens N``: the search samples at most N - 4 tokens, so an output gain and a feedback bias fit."""
@@ -116,10 +127,13 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     fit_top: int = option(0, "new structures of each batch to fit during the search (0: none; fitting inside "
                           "the search costs iterations: docs/notebook.md)", fixed=True)
     fit_steps: int = option(8, "ARS steps per fitted structure during the search", fixed=True)
-    fit_directions: int = option(8, "ARS antithetic directions per step", fixed=True)
-    fit_keep: int = option(4, "ARS directions kept per step (top b)", fixed=True)
-    fit_step_size: float = option(0.05, "ARS alpha, relative to each parameter's scale", fixed=True)
-    fit_noise: float = option(0.05, "ARS nu, relative to each parameter's scale", fixed=True)
+    fit_directions: int | None = option(None, "ARS antithetic directions per step (default: 8; BASE_POLISH's on a "
+                                        "base law at 2 legs)", fixed=True)
+    fit_keep: int | None = option(None, "ARS directions kept per step (top b; default: 4, or BASE_POLISH's)", fixed=True)
+    fit_step_size: float | None = option(None, "ARS alpha, relative to each parameter's scale (default: 0.05, or "
+                                         "BASE_POLISH's)", fixed=True)
+    fit_noise: float | None = option(None, "ARS nu, relative to each parameter's scale (default: 0.05, or BASE_POLISH's)",
+                                     fixed=True)
     fit_scale: str = option("magnitude", "how ARS sizes each number's noise and step: magnitude (max(1, |value|)) "
                             "or effect (that, cut for every number of the structure whose unit of noise moves the "
                             "action by more than a feedback weight's does, FEEDBACK_SCALE RMS over a rollout of the "
@@ -130,8 +144,8 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                                        "falls one rollout rarely shows), '' (--objective), upright (distance, an "
                                        "episode that falls counting -50 m) or any --objective (course at 2 legs with "
                                        "Dim-X: TWO_LEG_RECIPE)", choices=("",) + FIT_OBJECTIVES, fixed=True)
-    fit_episodes: int | None = option(None, "full episodes per ARS candidate (default: 2 at 2 legs, else 1)",
-                                      fixed=True)
+    fit_episodes: int | None = option(None, "full episodes per ARS candidate (default: 2 at 2 legs, else 1; "
+                                      "BASE_POLISH's on a base law at 2 legs)", fixed=True)
     polish_steps: int | None = option(None, "ARS steps of the polish, after the search (0: no polish; default: "
                                       "per leg count, FSP_BUDGETS; with --iterations N alone, in proportion to N)")
     polish_structures: int = option(1, "the polish first tries this many of the best distinct validated "
@@ -154,11 +168,14 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
             max(1, round(b.polish_steps * self.iterations / b.iterations))
         recipe = self.recipe()
         own_start = bool(self.base or self.start_from or self.fit_top or self.fit == "none" or self.phases == "learn")
+        base_steps = 0 if own_start else recipe.get("base_steps", 0)
+        on_base = bool(self.base or (base_steps if self.base_steps is None else self.base_steps))
         return super().leg_defaults() | {
             "iterations": b.iterations, "polish_steps": polish, "audit_episodes": b.audit_episodes,
-            "fit_episodes": 2 if self.legs == 2 else 1, "side": recipe.get("side", False),
-            "base_steps": 0 if own_start else recipe.get("base_steps", 0),
-            "polish_objective": recipe.get("polish_objective", ""), "fit_objective": recipe.get("fit_objective", "steady")}
+            "side": recipe.get("side", False), "base_steps": base_steps,
+            "polish_objective": recipe.get("polish_objective", ""), "fit_objective": recipe.get("fit_objective", "steady"),
+            "fit_directions": 8, "fit_keep": 4, "fit_step_size": 0.05, "fit_noise": 0.05,
+            "fit_episodes": 2 if self.legs == 2 else 1} | (BASE_POLISH if recipe and on_base else {})
 
     def recipe(self) -> dict[str, Any]:
         """The defaults that differ for this run's walker: ``TWO_LEG_RECIPE`` at 2 legs with Dim-X."""
