@@ -3,14 +3,14 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Any
 
 from ...errors import FspgenError
 from ...policy import Policy
 from ..budgets import LegBudget, for_legs
 from ...symbolic.tokens import parse_constant, parse_input
-from ..config import TrainConfig, _default, at_least, option
+from ..config import TrainConfig, at_least, option
 from ..linear.config import LinearConfig
 from ..options import HeldOutConfig, WalkerConfig, read_start_policy
 from ..objectives import AUDIT_EPISODES, AUDIT_FINALISTS, FIT_OBJECTIVES, OBJECTIVES, POLISH_CONFIRM_EPISODES, SELECTION_FALL_COST_M
@@ -27,7 +27,6 @@ and 10-minute polishes elsewhere (steps from each leg count's measured steps per
 about a tenth of the run. With one worker per core a default run takes about half as long."""
 
 
-LINEAR = {f.name: f for f in fields(LinearConfig)}
 TWO_LEG_RECIPE: dict[str, Any] = {"side": True, "base_steps": 350, "polish_objective": "course", "fit_objective": "course"}
 """FSP w/ Dim-X's defaults at 2 legs, where the walker is BipedalWalker-v3 and its score is the currency: each leg
 its side (one shared law holds the two legs differently), a linear base law first (the linear-dimx baseline's
@@ -38,10 +37,12 @@ a run given its own start (``--base``, ``--start-from``), ``--fit-top``, ``--fit
 base.
 Measured: docs/benchmark-recipe-2026-12-18.md."""
 
-BASE_POLISH: dict[str, Any] = {
-    "fit_directions": _default(LINEAR["ars_directions"]), "fit_keep": _default(LINEAR["ars_keep"]),
-    "fit_step_size": _default(LINEAR["ars_step_size"]), "fit_noise": _default(LINEAR["ars_noise"]),
-    "fit_episodes": _default(LINEAR["ars_episodes"])}
+FSP_POLISH: dict[str, Any] = {"fit_directions": 8, "fit_keep": 4, "fit_step_size": 0.05, "fit_noise": 0.05}
+"""The polish's ARS by default: coarse steps on the numbers a search sampled (sized by ``--fit-scale``)."""
+_LAW = LinearConfig()
+BASE_POLISH: dict[str, Any] = {"fit_directions": _LAW.ars_directions, "fit_keep": _LAW.ars_keep,
+                               "fit_step_size": _LAW.ars_step_size, "fit_noise": _LAW.ars_noise,
+                               "fit_episodes": _LAW.ars_episodes}
 """The 2-leg recipe's polish when the run has a base law: ARS goes on with the law's own settings (linear's
 defaults: 16 directions, the best 8, alpha 0.02, nu 0.03, one episode a candidate) instead of FSP's coarser ones
 (8, 4, 0.05, 0.05, two), at the same environment steps a step. With the coarse ones no iterate of a 160-step polish
@@ -82,8 +83,9 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                                         fixed=True)
     polish_objective: str | None = option(None, "what picks the policy in the polish and the audit, on held-out episodes: '' "
                                    "(--objective; walk: distance, a fall counting --fall-cost), return (the env's "
-                                   "return, torque charged: BipedalWalker-v3's score at 2 legs) or any --objective",
-                                   choices=("",) + OBJECTIVES, fixed=True)
+                                   "return, torque charged), course (that return projected onto BipedalWalker-v3's 84 m "
+                                   "course in 1600 steps: its score; the default at 2 legs with Dim-X, TWO_LEG_RECIPE) "
+                                   "or any --objective", choices=("",) + OBJECTIVES, fixed=True)
     start_from: str = option("", "no search: polish the expressions of this policy.json (an FSP w/ Dim-X or FSP "
                              "policy for the same legs; its phases kept), e.g. to retune a zoo policy for "
                              "another objective; a Dim-X policy in an fsp run is un-shared first (each leg its own "
@@ -162,7 +164,8 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
         """The work budget of ``FSP_BUDGETS`` for the leg count, and 2 episodes per ARS candidate at 2 legs
         (1 elsewhere): at 2 legs the polish is the slow part (its gaits fell in 1-16 % of episodes after half
         the polish; a second episode per candidate shows the rare fall one rollout misses; docs/training-history.md).
-        ``--iterations N`` alone scales the polish with it, so a short search is not followed by a long polish."""
+        ``--iterations N`` alone scales the polish with it, so a short search is not followed by a long polish.
+        At 2 legs with Dim-X, ``TWO_LEG_RECIPE`` (and ``BASE_POLISH`` once the run has a base law)."""
         b = for_legs(FSP_BUDGETS, self.legs)
         polish = b.polish_steps if self.iterations is None else \
             max(1, round(b.polish_steps * self.iterations / b.iterations))
@@ -174,8 +177,7 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
             "iterations": b.iterations, "polish_steps": polish, "audit_episodes": b.audit_episodes,
             "side": recipe.get("side", False), "base_steps": base_steps,
             "polish_objective": recipe.get("polish_objective", ""), "fit_objective": recipe.get("fit_objective", "steady"),
-            "fit_directions": 8, "fit_keep": 4, "fit_step_size": 0.05, "fit_noise": 0.05,
-            "fit_episodes": 2 if self.legs == 2 else 1} | (BASE_POLISH if recipe and on_base else {})
+            "fit_episodes": 2 if self.legs == 2 else 1} | FSP_POLISH | (BASE_POLISH if recipe and on_base else {})
 
     def recipe(self) -> dict[str, Any]:
         """The defaults that differ for this run's walker: ``TWO_LEG_RECIPE`` at 2 legs with Dim-X."""
