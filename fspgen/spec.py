@@ -61,6 +61,9 @@ constant, and the C's ``t % P`` and ``omega`` would lose the period in float32 a
 
 FALL_REWARD = -100.0
 """BipedalWalker-v3's reward for the step that falls (it replaces that step's reward)."""
+PROGRESS_REWARD = 130
+"""BipedalWalker-v3's shaping for progress: ``PROGRESS_REWARD * x / SCALE`` for the hull at x (an int, so the
+walker's reward is the stock env's to the bit)."""
 TORQUE_COSTS = ("sum", "per_pair")
 """How the torque cost is charged: "sum" over every joint (paper eq. 17), "per_pair" divided by N/2."""
 FILE_TORQUE_COST = "sum"

@@ -247,7 +247,7 @@ class MultiLegWalker(gym.Env):
         legs[:, 4] = self.ground_contact
         obs[lidar:] = self.terrain.lidar(px, py)
 
-        shaping = 130 * px / T.SCALE
+        shaping = spec.PROGRESS_REWARD * px / T.SCALE
         shaping -= 5.0 * abs(angle)
         reward = 0.0 if self._prev_shaping is None else shaping - self._prev_shaping
         self._prev_shaping = shaping

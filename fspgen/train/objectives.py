@@ -7,7 +7,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 
 from ..envs.terrain import SCALE, TERRAIN_GRASS, TERRAIN_LENGTH, TERRAIN_STARTPAD, TERRAIN_STEP
-from ..spec import FALL_REWARD, MAX_EPISODE_STEPS
+from ..spec import FALL_REWARD, MAX_EPISODE_STEPS, PROGRESS_REWARD
 
 if TYPE_CHECKING:
     from .evaluator import Result
@@ -21,8 +21,8 @@ with it where the full penalty makes standing still the optimum and no penalty r
 COURSE_M = (TERRAIN_LENGTH - TERRAIN_GRASS - TERRAIN_STARTPAD / 2) * TERRAIN_STEP
 COURSE_STEPS = 1600
 """``course``: BipedalWalker-v3's course, start to finish (84 m), and its step limit."""
-PROGRESS_PER_M = 130.0 / SCALE
-"""The env's reward for a metre of progress (its shaping, ``130 * x / SCALE``)."""
+PROGRESS_PER_M = PROGRESS_REWARD / SCALE
+"""The env's reward for a metre of progress (its shaping, ``spec.PROGRESS_REWARD * x / SCALE``)."""
 CONFIRM_EPISODES = 24
 POLISH_CONFIRM_EPISODES = 56
 """FSP's polish confirms on 56 (commit f0d1af4): with 8 + 24 held-out episodes a 2-leg polish picked an iterate with
