@@ -169,14 +169,15 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
         b = for_legs(FSP_BUDGETS, self.legs)
         polish = b.polish_steps if self.iterations is None else \
             max(1, round(b.polish_steps * self.iterations / b.iterations))
+        recipe = self.recipe()
         out = super().leg_defaults() | {
             "iterations": b.iterations, "polish_steps": polish, "audit_episodes": b.audit_episodes,
             "base_steps": 0, "polish_objective": "", "fit_objective": "steady",
-            "fit_episodes": 2 if self.legs == 2 else 1} | FSP_POLISH | self.recipe()
+            "fit_episodes": 2 if self.legs == 2 else 1} | FSP_POLISH | recipe
         if self.base or self.start_from or self.fit_top or self.fit == "none" or self.phases == "learn":
             out["base_steps"] = 0  # the run has its own start (or the search fits): no base law of the recipe's
-        on_base = bool(self.base or (out["base_steps"] if self.base_steps is None else self.base_steps))
-        return out | (BASE_POLISH if self.recipe() and on_base else {})
+        base_steps = out["base_steps"] if self.base_steps is None else self.base_steps  # a flag given wins
+        return out | (BASE_POLISH if recipe and (self.base or base_steps) else {})
 
     def recipe(self) -> dict[str, Any]:
         """The defaults that differ for this run's walker: ``TWO_LEG_RECIPE`` at 2 legs with Dim-X."""
