@@ -30,7 +30,7 @@ class DSPConfig(FSPConfig):
                              "(rl-zoo's TD3)", fixed=True)
 
     def recipe(self) -> dict[str, Any]:
-        return {}  # DSP as published: no base law, no side, no polish
+        return {}  # DSP as published: no base law, no side, no polish, the paper's objective
 
     def leg_defaults(self) -> dict[str, Any]:
         """``--iterations`` is per dimension: twice FSP's search iterations for the leg count, shared out over

@@ -37,6 +37,15 @@ a run given its own start (``--base``, ``--start-from``), ``--fit-top``, ``--fit
 base.
 Measured: docs/benchmark-recipe-2026-12-18.md."""
 
+DIMX_RECIPE: dict[str, Any] = {"objective": "return30", "polish_objective": "walk"}
+"""FSP w/ Dim-X's defaults from 4 to 16 legs: a search that charges the torque (the env's return with a fall costing
+30, as the linear baseline's ARS has it) where ``walk`` counts distance alone, and a polish that still picks by
+distance with a fall costing ``--fall-cost``. Under ``walk`` the search's gaits hold their hips saturated, where the
+polish's feedback moves nothing once the action clips. Measured (one seed each, the default budget):
+4 legs 24.39 -> 34.84 m, 8 legs 69.83 -> 85.62 m, 16 legs 52.13 -> 102.86 m (docs/fsp-dimx-recipe-2026-12-22.md).
+32-128 legs keep ``walk`` (not measured; their zoo entries were trained with it)."""
+DIMX_RECIPE_LEGS = range(4, 17)
+
 FSP_POLISH: dict[str, Any] = {"fit_directions": 8, "fit_keep": 4, "fit_step_size": 0.05, "fit_noise": 0.05}
 """The polish's ARS by default: coarse steps on the numbers a search sampled (sized by ``--fit-scale``)."""
 _LAW = LinearConfig()
@@ -64,10 +73,12 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     batch_size: int = option(128, "policies sampled per iteration", fixed=True)
     episodes: int = option(2, "episodes per policy (N_E)", fixed=True)
     episode_steps: int = option(500, "training episode length (evaluation uses the full episode)", fixed=True)
-    objective: str = option("walk", "what the gradient and the selection maximise: walk (distance, halved for an "
-                            "episode that falls; in the held-out selection a fall counts as -50 m), the env's "
-                            "return (the paper), progress (the return without the fall penalty; a fall still "
-                            "ends the episode), or distance", choices=OBJECTIVES, fixed=True)
+    objective: str | None = option(None, "what the gradient and the selection maximise: walk (distance, halved for "
+                                   "an episode that falls; in the held-out selection a fall counts as -50 m; the "
+                                   "default, but return30 from 4 to 16 legs with Dim-X: DIMX_RECIPE), the env's "
+                                   "return (the paper), return30 (the return with a fall costing 30), progress (the "
+                                   "return without the fall penalty; a fall still ends the episode), or distance",
+                                   choices=OBJECTIVES, fixed=True)
     polish_confirm_episodes: int = option(POLISH_CONFIRM_EPISODES, "--confirm-episodes of the polish, whose "
                                           "iterates differ by a few falls in 100 (see train/objectives.py)",
                                           fixed=True)
@@ -172,7 +183,7 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
         recipe = self.recipe()
         out = super().leg_defaults() | {
             "iterations": b.iterations, "polish_steps": polish, "audit_episodes": b.audit_episodes,
-            "base_steps": 0, "polish_objective": "", "fit_objective": "steady",
+            "base_steps": 0, "objective": "walk", "polish_objective": "", "fit_objective": "steady",
             "fit_episodes": 2 if self.legs == 2 else 1} | FSP_POLISH | recipe
         if self.base or self.start_from or self.fit_top or self.fit == "none" or self.phases == "learn":
             out["base_steps"] = 0  # the run has its own start (or the search fits): no base law of the recipe's
@@ -180,8 +191,11 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
         return out | (BASE_POLISH if recipe and (self.base or base_steps) else {})
 
     def recipe(self) -> dict[str, Any]:
-        """The defaults that differ for this run's walker: ``TWO_LEG_RECIPE`` at 2 legs with Dim-X."""
-        return TWO_LEG_RECIPE if self.legs == 2 and self.dimx else {}
+        """The defaults that differ for this run's walker: with Dim-X, ``TWO_LEG_RECIPE`` at 2 legs and
+        ``DIMX_RECIPE`` from 4 to 16."""
+        if not self.dimx:
+            return {}
+        return TWO_LEG_RECIPE if self.legs == 2 else DIMX_RECIPE if self.legs in DIMX_RECIPE_LEGS else {}
 
     def check(self) -> None:
         super().check()
