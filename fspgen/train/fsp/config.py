@@ -38,12 +38,13 @@ base.
 Measured: docs/benchmark-recipe-2026-12-18.md."""
 
 DIMX_RECIPE: dict[str, Any] = {"objective": "return30", "polish_objective": "walk"}
-"""FSP w/ Dim-X's defaults from 4 to 16 legs: a search that charges the torque (the env's return with a fall costing
-30, as the linear baseline's ARS has it) where ``walk`` counts distance alone, and a polish that still picks by
-distance with a fall costing ``--fall-cost``. Under ``walk`` the search's gaits hold their hips saturated, where the
-polish's feedback moves nothing once the action clips. Measured (one seed each, the default budget):
-4 legs 24.39 -> 34.84 m, 8 legs 69.83 -> 85.62 m, 16 legs 52.13 -> 102.86 m (docs/fsp-dimx-recipe-2026-12-22.md).
-32-128 legs keep ``walk`` (not measured; their zoo entries were trained with it)."""
+"""FSP w/ Dim-X's defaults from 4 to 16 legs: a search by the env's return with a fall costing 30 (as the linear
+baseline's ARS has it), which scores progress every step and charges a tilted hull, where ``walk`` counts the
+distance at the end; the polish still picks by distance with a fall costing ``--fall-cost``. The search ends on
+farther gaits and the polish goes on from them. Measured (one seed each, the default budget): 4 legs 24.96 -> 35.39 m,
+8 legs 69.83 -> 85.62 m, 16 legs 52.13 -> 101.97 m (``fspgen eval --episodes 100``); another 4-leg seed falls in 17 %
+of episodes (docs/fsp-dimx-recipe-2026-12-22.md). 32-128 legs keep ``walk`` (not measured; their zoo entries
+were trained with it)."""
 DIMX_RECIPE_LEGS = range(4, 17)
 
 FSP_POLISH: dict[str, Any] = {"fit_directions": 8, "fit_keep": 4, "fit_step_size": 0.05, "fit_noise": 0.05}
