@@ -44,6 +44,7 @@ def test_a_leg_count_has_its_own_work_budget_and_a_resumed_run_keeps_its_own():
     assert config_from_argv(["--method", "dsp", "--legs", "8"]).resolved().iterations == 4  # 16 dimensions
     demo = config_from_argv(["--legs", "4", "--budget", "demo", "--polish-steps", "7"]).resolved()
     assert (demo.iterations, demo.polish_steps, demo.fit_objective) == (21, 7, "walk")  # a flag beats the budget
+    assert (demo.objective, demo.polish_objective) == ("walk", "")  # the demo keeps walk (DIMX_RECIPE's note)
     saved = dataclasses.asdict(config_from_argv(["--legs", "4", "--iterations", "40", "--lr", "0.01"]).resolved())
     config, flags = parse_train_argv(["--legs", "4", "--resume"])
     resumed = config.merged_with_saved(saved, flags).resolved()
