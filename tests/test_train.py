@@ -479,7 +479,7 @@ def test_two_legs_with_dim_x_default_to_the_benchmark_recipe():
     assert resolved("--legs", "2", "--base", "x.json").fit_noise == law.ars_noise
     plain = {"side": False, "base_steps": 0, "objective": "walk", "polish_objective": "", "fit_objective": "steady",
              "fit_noise": 0.05}
-    for argv in (["--legs", "32"], ["--legs", "2", "--method", "fsp"], ["--legs", "2", "--method", "dsp-dimx"]):
+    for argv in (["--legs", "4"], ["--legs", "2", "--method", "fsp"], ["--legs", "2", "--method", "dsp-dimx"]):
         c = resolved(*argv)
         assert {k: getattr(c, k) for k in plain} == plain, argv
     assert resolved("--legs", "2", "--base", "exports/fsp-dimx-legs2/policy.json").base_steps == 0
@@ -489,25 +489,26 @@ def test_two_legs_with_dim_x_default_to_the_benchmark_recipe():
     assert resolved("--legs", "2", "--method", "linear-dimx").side is False
 
 
-def test_dim_x_from_4_to_16_legs_defaults_to_a_torque_charged_search():
-    """DIMX_RECIPE: from 4 to 16 legs FSP w/ Dim-X's search maximises return30 and its polish picks by distance
-    (walk); 32 legs, FSP without Dim-X and DSP keep walk, a flag wins, and the work budget is FSP_BUDGETS'."""
+def test_dim_x_from_8_to_16_legs_defaults_to_a_torque_charged_search():
+    """DIMX_RECIPE: from 8 to 16 legs FSP w/ Dim-X's search maximises return30 and its polish picks by distance
+    (walk); 4 and 32 legs, FSP without Dim-X and DSP keep walk, a flag wins, and the work budget is FSP_BUDGETS'."""
     from fspgen.train.fsp.config import DIMX_RECIPE, FSP_BUDGETS
 
     def resolved(*argv: str):
         return config_from_argv([*argv, "-o", "x"]).resolved()
 
-    for legs in (4, 6, 8, 16):
+    for legs in (8, 12, 16):
         c = resolved("--legs", str(legs))
         assert (c.objective, c.polish_objective) == (DIMX_RECIPE["objective"], DIMX_RECIPE["polish_objective"]) \
             == ("return30", "walk"), legs
         assert not c.side and c.base_steps == 0 and c.fit_objective == "steady"  # the rest as before
-    for argv in (["--legs", "32"], ["--legs", "4", "--method", "fsp"], ["--legs", "4", "--method", "dsp-dimx"]):
-        assert resolved(*argv).objective == "walk", argv
+    for argv in (["--legs", "4"], ["--legs", "6"], ["--legs", "32"], ["--legs", "8", "--method", "fsp"],
+                 ["--legs", "8", "--method", "dsp-dimx"]):
+        assert (resolved(*argv).objective, resolved(*argv).polish_objective) == ("walk", ""), argv
     assert resolved("--legs", "8", "--objective", "walk").objective == "walk"
     assert resolved("--legs", "8", "--polish-objective", "").polish_objective == ""
-    four = resolved("--legs", "4")
-    assert (four.iterations, four.polish_steps) == FSP_BUDGETS[4][:2] == (65, 110)
+    eight = resolved("--legs", "8")
+    assert (eight.iterations, eight.polish_steps) == FSP_BUDGETS[8][:2] == (30, 65)
 
 
 def test_base_steps_trains_the_base_law_first_in_the_same_command(tmp_path, cli):

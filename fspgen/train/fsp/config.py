@@ -38,14 +38,15 @@ base.
 Measured: docs/benchmark-recipe-2026-12-18.md."""
 
 DIMX_RECIPE: dict[str, Any] = {"objective": "return30", "polish_objective": "walk"}
-"""FSP w/ Dim-X's defaults from 4 to 16 legs: a search by the env's return with a fall costing 30 (as the linear
+"""FSP w/ Dim-X's defaults from 8 to 16 legs: a search by the env's return with a fall costing 30 (as the linear
 baseline's ARS has it), which scores progress every step and charges a tilted hull, where ``walk`` counts the
 distance at the end; the polish still picks by distance with a fall costing ``--fall-cost``. The search ends on
-farther gaits and the polish goes on from them. Measured (one seed each, the default budget): 4 legs 24.96 -> 35.39 m,
-8 legs 69.83 -> 85.62 m, 16 legs 52.13 -> 101.97 m (``fspgen eval --episodes 100``); another 4-leg seed falls in 17 %
-of episodes (docs/fsp-dimx-recipe-2026-12-22.md). 32-128 legs keep ``walk`` (not measured; their zoo entries
-were trained with it)."""
-DIMX_RECIPE_LEGS = range(4, 17)
+farther gaits and the polish goes on from them. Measured (the default budget, ``fspgen eval --episodes 100``):
+8 legs 69.83 -> 85.62 m (seed 0), 16 legs 52.13 -> 101.97 m (seed 1) and 98.75 -> 93.91 m (seed 0), no fall in any.
+At 4 legs it walked farther and fell more (seed 0: 24.96 -> 35.39 m, 0 -> 3 falls; seed 1: 20.99 -> 40.17 m, 0 -> 17
+falls), so 4 legs keep ``walk``, as do 32-128 (not measured; their zoo entries were trained with it).
+docs/fsp-dimx-recipe-2026-12-22.md."""
+DIMX_RECIPE_LEGS = range(8, 17)
 
 FSP_POLISH: dict[str, Any] = {"fit_directions": 8, "fit_keep": 4, "fit_step_size": 0.05, "fit_noise": 0.05}
 """The polish's ARS by default: coarse steps on the numbers a search sampled (sized by ``--fit-scale``)."""
@@ -76,7 +77,7 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     episode_steps: int = option(500, "training episode length (evaluation uses the full episode)", fixed=True)
     objective: str | None = option(None, "what the gradient and the selection maximise: walk (distance, halved for "
                                    "an episode that falls; in the held-out selection a fall counts as -50 m; the "
-                                   "default, but return30 from 4 to 16 legs with Dim-X: DIMX_RECIPE), the env's "
+                                   "default, but return30 from 8 to 16 legs with Dim-X: DIMX_RECIPE), the env's "
                                    "return (the paper), return30 (the return with a fall costing 30), progress (the "
                                    "return without the fall penalty; a fall still ends the episode), or distance",
                                    choices=OBJECTIVES, fixed=True)
@@ -193,7 +194,7 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
 
     def recipe(self) -> dict[str, Any]:
         """The defaults that differ for this run's walker: with Dim-X, ``TWO_LEG_RECIPE`` at 2 legs and
-        ``DIMX_RECIPE`` from 4 to 16."""
+        ``DIMX_RECIPE`` from 8 to 16."""
         if not self.dimx:
             return {}
         return TWO_LEG_RECIPE if self.legs == 2 else DIMX_RECIPE if self.legs in DIMX_RECIPE_LEGS else {}
