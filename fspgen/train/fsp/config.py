@@ -190,7 +190,8 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
         if self.base or self.start_from or self.fit_top or self.fit == "none" or self.phases == "learn":
             out["base_steps"] = 0  # the run has its own start (or the search fits): no base law of the recipe's
         base_steps = out["base_steps"] if self.base_steps is None else self.base_steps  # a flag given wins
-        return out | (BASE_POLISH if recipe and (self.base or base_steps) else {})
+        on_base = "base_steps" in recipe and (self.base or base_steps)  # the 2-leg recipe's polish on its law
+        return out | (BASE_POLISH if on_base else {})
 
     def recipe(self) -> dict[str, Any]:
         """The defaults that differ for this run's walker: with Dim-X, ``TWO_LEG_RECIPE`` at 2 legs and
