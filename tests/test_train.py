@@ -504,7 +504,8 @@ def test_dim_x_from_8_to_16_legs_defaults_to_a_torque_charged_search():
         assert not c.side and c.base_steps == 0 and c.fit_objective == "steady"  # the rest as before
     for argv in (["--legs", "4"], ["--legs", "6"], ["--legs", "32"], ["--legs", "8", "--method", "fsp"],
                  ["--legs", "8", "--method", "dsp-dimx"]):
-        assert (resolved(*argv).objective, resolved(*argv).polish_objective) == ("walk", ""), argv
+        c = resolved(*argv)
+        assert (c.objective, c.polish_objective) == ("walk", ""), argv
     assert resolved("--legs", "8", "--objective", "walk").objective == "walk"
     assert resolved("--legs", "8", "--polish-objective", "").polish_objective == ""
     eight = resolved("--legs", "8")
