@@ -31,7 +31,7 @@ def test_experiment_writes_tables_figures_and_skips_finished_cells(tmp_path, cli
     assert size["nn"][0] == "" and int(size["nn"][1]) > 1000
     assert all(int(n) >= 1 for n in size["fsp-dimx"][0].split("+")) and size["fsp-dimx"][1] == ""
     tables = (out / "tables.md").read_text()
-    for title in ("Table I", "Table II", "Table III", "Every cell", "Budgets"):
+    for title in ("Table I", "Table II", "Table III", "Head to head", "Every cell", "Budgets"):
         assert title in tables
     cell = next(ln for ln in tables.splitlines() if ln.startswith("| linear-dimx | 2 | 0 | "))
     assert cell.count("|") == 10 and " tokens |" in cell  # distance, falls, size, walks at (min, steps), steps
@@ -90,3 +90,21 @@ def test_learning_curve_counts_every_row_s_steps_and_keeps_only_records(tmp_path
     curve = learning_curve(tmp_path)
     assert curve.steps == (2000.0, 4000.0) and curve.minutes == (1.0, 2.0) and curve.best == (3.5, 7.25)
     assert learning_curve(tmp_path / "none").best == ()  # a cell with no metrics yet: no points
+
+
+def test_head_to_head_leads_by_distance_among_controllers_that_do_not_fall():
+    from fspgen.experiment.report import leader, tables
+
+    def cell(method, legs, seed, distance, falls):
+        return {"method": method, "legs": legs, "seed": seed, "distance_mean": distance, "distance_std": 1.0,
+                "falls": falls, "episodes": 100, "tokens": [12, 20], "time_to_walk_s": 120.0, "wall_s": 600.0,
+                "budget": "default", "iterations": 3, "env_steps": 1000, "command": "fspgen train"}
+
+    fsp, lin = cell("fsp-dimx", 4, 0, 50.0, 0), cell("linear-dimx", 4, 0, 73.0, 16)
+    assert leader(fsp, lin) == "fsp-dimx (the other falls in over 5%)"  # farther, but it falls in 16 of 100
+    assert leader(dict(fsp, falls=5), dict(lin, falls=5)) == "linear-dimx by 23.0 m"  # 5 in 100 is within the bar
+    assert leader(dict(fsp, falls=9), lin).startswith("neither") and leader(fsp, dict(lin, distance_mean=50.0, falls=0)) == "level"
+    text = tables([fsp, lin, cell("fsp-dimx", 8, 0, 80.0, 0)], "fspgen experiment")
+    rows = [ln for ln in text.split("### Head to head")[1].split("###")[0].splitlines() if ln.startswith("| 4 |")]
+    assert len(rows) == 1 and "50.00 m, 0/100 falls, 20 tokens" in rows[0] and "| 2.0 | 10.0 |" in rows[0]
+    assert "| 8 |" not in text.split("### Head to head")[1].split("###")[0]  # linear did not run at 8 legs

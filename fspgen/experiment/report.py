@@ -101,6 +101,59 @@ def _every_cell(results: list[dict]) -> list[str]:
     return lines + [""]
 
 
+SAFE_FALLS = 0.05
+"""A controller that falls in more than 5 episodes in 100 is not one a user puts on a walker: in the head-to-head
+table it leads only a rival that falls more often too."""
+
+HEAD_TO_HEAD = ("fsp-dimx", "linear-dimx")
+"""The method the product is named for and the baseline it must lead at equal work: the linear leg law by ARS."""
+
+
+def _falls_rate(r: dict) -> float:
+    return r["falls"] / max(1, r["episodes"])
+
+
+def leader(ours: dict, theirs: dict) -> str:
+    """Which of two cells (same legs, seed and budget) leads: the farther of those that fall in at most
+    ``SAFE_FALLS`` of their episodes; when neither does, the farther, marked as such."""
+    safe = [r for r in (ours, theirs) if _falls_rate(r) <= SAFE_FALLS]
+    field = safe or [ours, theirs]
+    best = max(field, key=lambda r: r["distance_mean"])
+    gap = best["distance_mean"] - min(r["distance_mean"] for r in field) if len(field) == 2 else None
+    if not safe:
+        return f"neither (both fall in over {SAFE_FALLS:.0%}); {best['method']} farther"
+    if gap is None:
+        return f"{best['method']} (the other falls in over {SAFE_FALLS:.0%})"
+    return "level" if gap < 0.05 else f"{best['method']} by {gap:.1f} m"
+
+
+def _head_to_head(results: list[dict]) -> list[str]:
+    """FSP w/ Dim-X against linear-dimx, one row per leg count and seed both ran: held-out distance with the
+    falls bar, when each began to walk, and the work and wall time each spent."""
+    a, b = HEAD_TO_HEAD
+    cells = {(r["method"], r["legs"], r["seed"]): r for r in results}
+    pairs = sorted((k[1], k[2]) for k in cells if k[0] == a and (b, k[1], k[2]) in cells)
+    if not pairs:
+        return []
+
+    def side(r: dict) -> str:
+        walked = r.get("time_to_walk_s")
+        wall = r.get("wall_s")
+        return (f"{r['distance_mean']:.2f} m, {r['falls']}/{r['episodes']} falls, {_size([r])} | "
+                f"{'—' if walked is None else f'{walked / 60:.1f}'} | {'—' if wall is None else f'{wall / 60:.1f}'}")
+
+    lines = [f"### Head to head: {a} against {b}", "",
+             f"Leads: the farther of the two among those that fall in at most {SAFE_FALLS:.0%} of the evaluation "
+             "episodes. Walks at: minutes to the first held-out record at the paper's Table I distance; wall: the "
+             "whole run (both on this machine, same budget kind).", "",
+             f"| legs | seed | {a} | walks at (min) | wall (min) | {b} | walks at (min) | wall (min) | leads |",
+             "|---:|---:|---|---:|---:|---|---:|---:|---|"]
+    for legs, seed in pairs:
+        ours, theirs = cells[(a, legs, seed)], cells[(b, legs, seed)]
+        lines.append(f"| {legs} | {seed} | {side(ours)} | {side(theirs)} | {leader(ours, theirs)} |")
+    return lines + [""]
+
+
 def tables(results: list[dict], command: str) -> str:
     lines = ["# fspgen experiment", "", f"Produced by `{command}`.", ""]
     lines += _table("Table I: distance traversed in 1000 steps (m), falls, and size (tokens of the longest "
@@ -111,6 +164,7 @@ def tables(results: list[dict], command: str) -> str:
                   "linearly to 1000 (the physics is linear in the batch); the linear baselines' is one ARS step.", ""]
     lines += _table("Table III: nanoseconds per control step (C export, host gcc -O2)", results,
                     _mean_of("ns_per_step_c", 1), paper.TABLE_III)
+    lines += _head_to_head(results)
     lines += _every_cell(results)
     lines += ["### Budgets", "", "| method | legs | seed | budget | wall (min) | iterations | env steps | evaluation "
               "| command |", "|---|---:|---:|---|---:|---:|---:|---:|---|"]
