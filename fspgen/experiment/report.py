@@ -41,6 +41,10 @@ def _fmt(v: float | None, digits: int = 1) -> str:
     return "—" if v is None else f"{v:.{digits}f}"
 
 
+def _minutes(seconds: float | None) -> str:
+    return _fmt(None if seconds is None else seconds / 60)
+
+
 def _table(title: str, results: list[dict], ours, theirs: dict, digits: int = 1) -> list[str]:
     cells = _by_cell(results)
     head = "| Framework | " + " | ".join(str(n) for n in paper.LEGS) + " |"
@@ -96,7 +100,7 @@ def _every_cell(results: list[dict]) -> list[str]:
         at = r.get("walked_at_env_steps")
         steps = r.get("env_steps")
         lines.append(f"| {r['method']} | {r['legs']} | {r['seed']} | {r['distance_mean']:.2f} ± {r['distance_std']:.2f} "
-                     f"| {r['falls']}/{r['episodes']} | {_size([r])} | {'—' if walked is None else f'{walked / 60:.1f}'} "
+                     f"| {r['falls']}/{r['episodes']} | {_size([r])} | {_minutes(walked)} "
                      f"| {'—' if at is None else f'{at:,}'} | {'—' if steps is None else f'{steps:,}'} |")
     return lines + [""]
 
@@ -117,13 +121,12 @@ def leader(ours: dict, theirs: dict) -> str:
     """Which of two cells (same legs, seed and budget) leads: the farther of those that fall in at most
     ``SAFE_FALLS`` of their episodes; when neither does, the farther, marked as such."""
     safe = [r for r in (ours, theirs) if _falls_rate(r) <= SAFE_FALLS]
-    field = safe or [ours, theirs]
-    best = max(field, key=lambda r: r["distance_mean"])
-    gap = best["distance_mean"] - min(r["distance_mean"] for r in field) if len(field) == 2 else None
+    best = max(safe or (ours, theirs), key=lambda r: r["distance_mean"])
     if not safe:
         return f"neither (both fall in over {SAFE_FALLS:.0%}); {best['method']} farther"
-    if gap is None:
+    if len(safe) == 1:
         return f"{best['method']} (the other falls in over {SAFE_FALLS:.0%})"
+    gap = abs(ours["distance_mean"] - theirs["distance_mean"])
     return "level" if gap < 0.05 else f"{best['method']} by {gap:.1f} m"
 
 
@@ -137,10 +140,8 @@ def _head_to_head(results: list[dict]) -> list[str]:
         return []
 
     def side(r: dict) -> str:
-        walked = r.get("time_to_walk_s")
-        wall = r.get("wall_s")
         return (f"{r['distance_mean']:.2f} m, {r['falls']}/{r['episodes']} falls, {_size([r])} | "
-                f"{'—' if walked is None else f'{walked / 60:.1f}'} | {'—' if wall is None else f'{wall / 60:.1f}'}")
+                f"{_minutes(r.get('time_to_walk_s'))} | {_minutes(r.get('wall_s'))}")
 
     lines = [f"### Head to head: {a} against {b}", "",
              f"Leads: the farther of the two among those that fall in at most {SAFE_FALLS:.0%} of the evaluation "
@@ -169,7 +170,7 @@ def tables(results: list[dict], command: str) -> str:
     lines += ["### Budgets", "", "| method | legs | seed | budget | wall (min) | iterations | env steps | evaluation "
               "| command |", "|---|---:|---:|---|---:|---:|---:|---:|---|"]
     for r in sorted(results, key=lambda r: (r["method"], r["legs"], r["seed"])):
-        wall = "—" if r.get("wall_s") is None else f"{r['wall_s'] / 60:.1f}"
+        wall = _minutes(r.get("wall_s"))
         steps = "—" if r.get("env_steps") is None else f"{r['env_steps']:,}"
         lines.append(f"| {r['method']} | {r['legs']} | {r['seed']} | {r['budget']} | {wall} | {r.get('iterations')} | "
                      f"{steps} | {r['episodes']} episodes | `{r['command']}` |")
