@@ -6,6 +6,7 @@ import json
 import numpy as np
 import pytest
 
+from fspgen.experiment.grid import env_steps
 from fspgen.train import config_from_argv
 from fspgen.train.evaluator import EnvSpec, InlineBackend, JointEvaluator, ProcessBackend, Result, Task, run_task
 from fspgen.train.fsp.trainer import FSPTrainer
@@ -533,8 +534,20 @@ def test_base_steps_trains_the_base_law_first_in_the_same_command(tmp_path, cli)
     rows = list(csv.DictReader((out / "metrics.csv").open()))
     assert [x["phase"] for x in rows] == ["search", "search", "polish"]
     assert all(float(x["best_validation_score"]) >= float(rows[0]["best_validation_score"]) for x in rows)
+    base_rows = list(csv.DictReader((out / "base" / "metrics.csv").open()))
+
+    def steps(rs):
+        return sum(int(float(x["env_steps"])) for x in rs)
+
+    # the command's work is the base law's and the search's: its meta, its rows' wall clock and the experiment's count
+    base_wall = float(base_rows[-1]["wall_seconds"])
+    meta = Policy.load(out / "policy.json").meta
+    assert meta["env_steps"] == steps(base_rows) + steps(rows) == env_steps(out) and steps(base_rows) > 0
+    assert float(rows[0]["wall_seconds"]) > base_wall and meta["timing"]["wall_seconds"] >= round(base_wall, 1)
     r = cli("train", "--resume", "--polish-steps", "2", "-o", str(out))
     assert r.returncode == 0 and "training the base law" not in r.stdout, r.stderr
+    rows = list(csv.DictReader((out / "metrics.csv").open()))
+    assert len(rows) == 4 and Policy.load(out / "policy.json").meta["env_steps"] == steps(base_rows) + steps(rows)
     r = cli("train", *args, "--base", str(alone / "policy.json"), "-o", str(tmp_path / "both"))
     assert r.returncode == 2 and "--base-steps trains the run's base law itself" in r.stderr
 

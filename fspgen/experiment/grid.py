@@ -20,7 +20,7 @@ from ..reading import load_json_file
 from ..writing import replace_atomically
 from ..spec import check_legs
 from ..train import registry
-from ..train.run_folder import metrics_rows
+from ..train.run_folder import metrics_rows, stage_folders
 
 BUDGETS = registry.BUDGETS
 EVAL_EPISODES = {"demo": 100, "smoke": 10, "default": 100, "paper": 100}
@@ -178,10 +178,16 @@ def seconds_per_iteration(folder: Path, batch_field: str | None, config: dict[st
     return mean, "per iteration as run"
 
 
+def work_rows(folder: Path) -> list[dict[str, str]]:
+    """The metrics rows of all the work a cell's command did: those of the stages it trained first (FSP's base
+    law), then its own. The run's own rows' wall seconds already count the stages' (``Trainer.count_stage``)."""
+    return [row for stage in stage_folders(folder) for row in metrics_rows(stage)] + metrics_rows(folder)
+
+
 def env_steps(folder: Path) -> int | None:
-    """Environment steps the run took (every trainer's metrics.csv has an ``env_steps`` column per row):
-    the one budget all methods share, whatever they call an iteration."""
-    rows = metrics_rows(folder)
+    """Environment steps the run took, its stages' included (every trainer's metrics.csv has an ``env_steps``
+    column per row): the one budget all methods share, whatever they call an iteration."""
+    rows = work_rows(folder)
     return int(sum(_number(r, "env_steps") or 0 for r in rows)) if rows else None
 
 
@@ -197,10 +203,10 @@ class Curve:
 
 
 def learning_curve(folder: Path) -> Curve:
-    """The Curve of a cell's (or any run folder's) metrics.csv; rows before the first validation (an empty
+    """The Curve of a cell's (or any run folder's) metrics.csv, after its stages' (``work_rows``); rows before the first validation (an empty
     best) count their steps but are not points."""
     minutes, steps, best, spent = [], [], [], 0.0
-    for row in metrics_rows(folder):
+    for row in work_rows(folder):
         spent += _number(row, "env_steps") or 0.0
         record = _number(row, "best_validation_distance")
         if record is None:

@@ -29,7 +29,7 @@ from ..errors import FspgenError
 from ..paper import walk_distance
 from ..writing import replace_atomically
 from .config import TrainConfig
-from .run_folder import RunLock, metrics_rows, refuse_links
+from .run_folder import STAGE_DONE, RunLock, metrics_rows, refuse_links
 
 CHECKPOINT = "checkpoint.pt"
 
@@ -44,6 +44,7 @@ class Trainer(ABC):
     walked_at: float | None    # wall seconds when the held-out distance first reached Table I
     walked_at_steps: int | None  # the same moment in environment steps (the machine-free measure)
     work_steps: int            # environment steps of the whole run so far, over every resume
+    stages: dict[str, dict[str, Any]]  # the work of the stages the run trained first (count_stage), by folder
     cut: str | None            # why the time budget cut the run short, if it did
     iteration: int
 
@@ -57,6 +58,7 @@ class Trainer(ABC):
         self.walked_at = None
         self.walked_at_steps = None
         self.work_steps = 0
+        self.stages = {}
         self.cut = None
         self.iteration = 0
         self.rows_written = 0  # metrics.csv rows the checkpoint accounts for (saved with it)
@@ -118,15 +120,32 @@ class Trainer(ABC):
         """The run's work, for policy.json's meta (machine-free: two runs of one command agree on it)."""
         return {"env_steps": self.work_steps, "walked_at_env_steps": self.walked_at_steps}
 
+    def count_stage(self, folder: Path) -> None:
+        """Count the work of a stage this run trained first (``run_stage``: FSP's ``--base-steps`` law, DSP's
+        anchor) as the run's own, once: its environment steps and wall time come before the run's first row, and
+        if the stage's held-out record reached Table I the run walked when the stage did. One command's budget,
+        its policy.json and an experiment's head-to-head then count all the work the command did (a 2-leg FSP
+        run spends a quarter of its steps on its base law), and ``--time-budget`` caps the whole command."""
+        if folder.name in self.stages:  # restored from the checkpoint: already counted
+            return
+        work = count_rows(metrics_rows(folder), walk_distance(self.config.legs))
+        self.stages[folder.name] = work
+        self.wall += work["wall"]
+        self.work_steps += work["steps"]
+        if self.walked_at is None and work["walked_at_steps"] is not None:
+            self.walked_at, self.walked_at_steps = work["walked_at"], work["walked_at_steps"]
+
     def run_state(self) -> dict[str, Any]:
         """What the run loop keeps across a resume, for a trainer's checkpoint."""
         return {"wall": self.wall, "walked_at": self.walked_at, "walked_at_steps": self.walked_at_steps,
-                "work_steps": self.work_steps, "rows_written": self.rows_written}
+                "work_steps": self.work_steps, "rows_written": self.rows_written, "stages": self.stages}
 
     def restore_run_state(self, state: dict[str, Any]) -> None:
         self.wall, self.walked_at = float(state["wall"]), state["walked_at"]
         self.walked_at_steps, self.work_steps = state.get("walked_at_steps"), int(state.get("work_steps", 0))
         self.rows_written = int(state["rows_written"])
+        self.stages = {str(k): {"steps": int(v["steps"]), "wall": float(v["wall"]), "walked_at": v["walked_at"],
+                                "walked_at_steps": v["walked_at_steps"]} for k, v in state.get("stages", {}).items()}
 
     @classmethod
     @abstractmethod
@@ -137,6 +156,18 @@ class Trainer(ABC):
     def saved_config(cls, run_dir: Path) -> dict[str, Any]:
         """The configuration stored in a run's checkpoint (for ``--resume``)."""
         return cls.read_checkpoint(run_dir / cls.checkpoint_name)["config"]
+
+
+def count_rows(rows: list[dict[str, str]], walk: float) -> dict[str, Any]:
+    """The work a metrics.csv records: its environment steps and wall seconds, and the steps and seconds spent
+    when its held-out record first reached ``walk`` (None: never). Raises ValueError on a number that is not one."""
+    steps, wall, walked_steps, walked_wall = 0, 0.0, None, None
+    for row in rows:
+        steps += int(float(row.get("env_steps") or 0))
+        wall = float(row.get("wall_seconds") or wall)
+        if walked_steps is None and float(row.get("best_validation_distance") or "nan") >= walk:
+            walked_steps, walked_wall = steps, round(wall, 1)
+    return {"steps": steps, "wall": wall, "walked_at": walked_wall, "walked_at_steps": walked_steps}
 
 
 def read_torch_checkpoint(path: Path, kind: str) -> dict[str, Any]:
@@ -170,23 +201,23 @@ def _truncate_metrics(path: Path, rows: int) -> None:
 
 def _recount_work(trainer: Trainer, path: Path, walk: float) -> None:
     """Set the run's work counters from its metrics.csv, the record they summarise: the environment steps of
-    every row, and those spent when the held-out record first reached ``walk``. A checkpoint from before the
+    every row, and those spent when the held-out record first reached ``walk``, after the work of the stages the run
+    counted first (``Trainer.count_stage``). A checkpoint from before the
     counters existed restores them as 0 and a resumed run would count on from there, so a run trained across
     that change would report a fraction of its work. Kept as restored when the file does not hold exactly the
     rows the checkpoint accounts for (deleted or edited by hand)."""
     rows = metrics_rows(path.parent)
     if len(rows) != trainer.rows_written:
         return
-    steps, walked = 0, None
-    for row in rows:
-        try:
-            steps += int(float(row.get("env_steps") or 0))
-            held_out = float(row.get("best_validation_distance") or "nan")
-        except ValueError:
-            return
-        if walked is None and held_out >= walk:
-            walked = steps
-    trainer.work_steps, trainer.walked_at_steps = steps, walked
+    try:
+        work = count_rows(rows, walk)
+    except ValueError:
+        return
+    before = sum(stage["steps"] for stage in trainer.stages.values())  # the stages' work comes first
+    walked = next((s["walked_at_steps"] for s in trainer.stages.values() if s["walked_at_steps"] is not None), None)
+    if walked is None and work["walked_at_steps"] is not None:
+        walked = before + work["walked_at_steps"]
+    trainer.work_steps, trainer.walked_at_steps = before + work["steps"], walked
 
 
 def _write_metrics_row(path: Path, fields: list[str], row: dict) -> None:
@@ -363,7 +394,7 @@ def run_stage(trainer_cls: type[Trainer], config_for: Callable[[bool], TrainConf
     """Train the run another run needs first (DSP's anchor, FSP's ``--base-steps`` law) into ``folder``, once:
     resumed where an interrupt left it (``config_for(resume)`` builds its config), skipped once its ``done`` marker
     is there. An interrupt of the stage stops the outer run too (it checkpointed: ``--resume`` goes on with it)."""
-    done = folder / "done"
+    done = folder / STAGE_DONE
     if done.exists():
         return
     print(announce)

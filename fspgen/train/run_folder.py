@@ -39,6 +39,16 @@ def metrics_rows(folder: Path) -> list[dict[str, str]]:
     return list(csv.DictReader(io.StringIO(text, newline="")))
 
 
+STAGE_DONE = "done"
+"""The marker a finished stage leaves in its folder: a run another run trains first, inside that run's folder
+(``base.run_stage``: FSP's ``RUN/base`` law, DSP's ``RUN/anchor`` network)."""
+
+
+def stage_folders(folder: Path) -> list[Path]:
+    """The finished stages inside a run folder, in name order: their work is part of the run's."""
+    return sorted(p for p in folder.iterdir() if (p / STAGE_DONE).is_file()) if folder.is_dir() else []
+
+
 def refuse_links(folder: Path, names: tuple[str, ...]) -> None:
     """A run file that is a symbolic link would be written where it points: refused."""
     for name in names + (LOCK,):

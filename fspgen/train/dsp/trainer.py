@@ -29,6 +29,7 @@ from ..fsp.records import METRICS
 from ..fsp.search import SearchPhase
 from ..fsp.shared import ContextIteration, RunContext
 from ..fsp.trainer import best_policy
+from ..run_folder import STAGE_DONE
 from .config import DSPConfig
 
 
@@ -56,8 +57,9 @@ class DSPTrainer(ContextIteration, Trainer):
             path = path / "policy.json" if path.is_dir() else path
         else:
             path = self.dir / "anchor" / "policy.json"
-            if not path.exists() or not (self.dir / "anchor" / "done").exists():
+            if not path.exists() or not (self.dir / "anchor" / STAGE_DONE).exists():
                 self._train_anchor()
+            self.count_stage(self.dir / "anchor")
         policy = load_policy(path)
         if not isinstance(policy, NNPolicy):
             raise FspgenError(f"--anchor {path}: not a neural-network policy (train one with --method nn"
