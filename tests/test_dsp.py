@@ -1,5 +1,6 @@
 """DSP and DSP w/ Dim-X: one dimension at a time beside a TD3 anchor, automated end to end."""
 
+import csv
 import json
 import signal
 import subprocess
@@ -21,6 +22,9 @@ def test_dsp_dimx_trains_its_anchor_then_fixes_both_dimensions(tmp_path, cli):
     doc = json.loads((out / "policy.json").read_text())
     assert doc["format"] == "fspgen-policy" and len(doc["expressions"]) == 2 and doc["dimx"]["enabled"]
     assert doc["meta"]["dimensions_fixed"] == 2 and (out / "anchor" / "policy.json").exists()
+    anchor_steps = json.loads((out / "anchor" / "policy.json").read_text())["meta"]["env_steps"]
+    own = sum(int(row["env_steps"]) for row in csv.DictReader((out / "metrics.csv").open()))
+    assert anchor_steps >= 1200 and doc["meta"]["env_steps"] == anchor_steps + own  # the anchor's work is the run's
     assert cli("eval", str(out / "policy.json"), "--episodes", "1").returncode == 0
     assert cli("bench", str(out / "policy.json"), "--repeats", "2").returncode == 0
 

@@ -203,8 +203,8 @@ class Curve:
 
 
 def learning_curve(folder: Path) -> Curve:
-    """The Curve of a cell's (or any run folder's) metrics.csv, after its stages' (``work_rows``); rows before the first validation (an empty
-    best) count their steps but are not points."""
+    """The Curve of a cell's (or any run folder's) metrics.csv, after its stages' (``work_rows``); rows before
+    the first validation (an empty best) count their steps but are not points."""
     minutes, steps, best, spent = [], [], [], 0.0
     for row in work_rows(folder):
         spent += _number(row, "env_steps") or 0.0

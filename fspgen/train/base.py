@@ -120,15 +120,19 @@ class Trainer(ABC):
         """The run's work, for policy.json's meta (machine-free: two runs of one command agree on it)."""
         return {"env_steps": self.work_steps, "walked_at_env_steps": self.walked_at_steps}
 
-    def count_stage(self, folder: Path) -> None:
+    def count_stage(self, folder: Path, first_best: bool) -> None:
         """Count the work of a stage this run trained first (``run_stage``: FSP's ``--base-steps`` law, DSP's
-        anchor) as the run's own, once: its environment steps and wall time come before the run's first row, and
-        if the stage's held-out record reached Table I the run walked when the stage did. One command's budget,
-        its policy.json and an experiment's head-to-head then count all the work the command did (a 2-leg FSP
-        run spends a quarter of its steps on its base law), and ``--time-budget`` caps the whole command."""
+        anchor) as the run's own, once: its environment steps and wall time come before the run's first row. With
+        ``first_best`` (the stage's policy is the run's first best: FSP's law) the run walked when the stage's
+        held-out record reached Table I; DSP's anchor network is not a policy DSP returns, so its walk is not
+        DSP's. One command's budget, its policy.json and an experiment's head-to-head then count all the work the
+        command did (a 2-leg FSP run spends a fifth of its steps on its base law), and ``--time-budget`` caps the
+        whole command."""
         if folder.name in self.stages:  # restored from the checkpoint: already counted
             return
         work = count_rows(metrics_rows(folder), walk_distance(self.config.legs))
+        if not first_best:
+            work["walked_at"] = work["walked_at_steps"] = None
         self.stages[folder.name] = work
         self.wall += work["wall"]
         self.work_steps += work["steps"]

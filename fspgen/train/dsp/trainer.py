@@ -59,7 +59,7 @@ class DSPTrainer(ContextIteration, Trainer):
             path = self.dir / "anchor" / "policy.json"
             if not path.exists() or not (self.dir / "anchor" / STAGE_DONE).exists():
                 self._train_anchor()
-            self.count_stage(self.dir / "anchor")
+            self.count_stage(self.dir / "anchor", first_best=False)
         policy = load_policy(path)
         if not isinstance(policy, NNPolicy):
             raise FspgenError(f"--anchor {path}: not a neural-network policy (train one with --method nn"

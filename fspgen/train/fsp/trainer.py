@@ -70,7 +70,7 @@ class FSPTrainer(ContextIteration, Trainer):
         c, ctx = self.config, self.ctx
         if c.base_steps and ctx.base is None:  # a resumed run past this stage has its law in the checkpoint
             ctx.adopt_base_stage(train_base_law(c, self.dir / "base"))
-            self.count_stage(self.dir / "base")
+            self.count_stage(self.dir / "base", first_best=True)  # the law is judged first
         ctx.backend = self.search.evaluator.backend = ctx.held_out.backend = \
             make_backend(c.workers, c.backend, c.address or None)
 
