@@ -30,6 +30,7 @@ from ..paper import walk_distance
 from ..writing import replace_atomically
 from .config import TrainConfig
 from .run_folder import STAGE_DONE, RunLock, metrics_rows, refuse_links
+from .work import count_rows, recount_work
 
 CHECKPOINT = "checkpoint.pt"
 
@@ -162,18 +163,6 @@ class Trainer(ABC):
         return cls.read_checkpoint(run_dir / cls.checkpoint_name)["config"]
 
 
-def count_rows(rows: list[dict[str, str]], walk: float) -> dict[str, Any]:
-    """The work a metrics.csv records: its environment steps and wall seconds, and the steps and seconds spent
-    when its held-out record first reached ``walk`` (None: never). Raises ValueError on a number that is not one."""
-    steps, wall, walked_steps, walked_wall = 0, 0.0, None, None
-    for row in rows:
-        steps += int(float(row.get("env_steps") or 0))
-        wall = float(row.get("wall_seconds") or wall)
-        if walked_steps is None and float(row.get("best_validation_distance") or "nan") >= walk:
-            walked_steps, walked_wall = steps, round(wall, 1)
-    return {"steps": steps, "wall": wall, "walked_at": walked_wall, "walked_at_steps": walked_steps}
-
-
 def read_torch_checkpoint(path: Path, kind: str) -> dict[str, Any]:
     """A torch checkpoint loaded without unpickling code (``weights_only``); a missing, truncated, tampered
     or foreign file is refused in one line."""
@@ -201,27 +190,6 @@ def _truncate_metrics(path: Path, rows: int) -> None:
     lines = path.read_text().splitlines(keepends=True)
     if len(lines) > rows + 1:
         replace_atomically(path, "".join(lines[: rows + 1]))
-
-
-def _recount_work(trainer: Trainer, path: Path, walk: float) -> None:
-    """Set the run's work counters from its metrics.csv, the record they summarise: the environment steps of
-    every row, and those spent when the held-out record first reached ``walk``, after the work of the stages the run
-    counted first (``Trainer.count_stage``). A checkpoint from before the
-    counters existed restores them as 0 and a resumed run would count on from there, so a run trained across
-    that change would report a fraction of its work. Kept as restored when the file does not hold exactly the
-    rows the checkpoint accounts for (deleted or edited by hand)."""
-    rows = metrics_rows(path.parent)
-    if len(rows) != trainer.rows_written:
-        return
-    try:
-        work = count_rows(rows, walk)
-    except ValueError:
-        return
-    before = sum(stage["steps"] for stage in trainer.stages.values())  # the stages' work comes first
-    walked = next((s["walked_at_steps"] for s in trainer.stages.values() if s["walked_at_steps"] is not None), None)
-    if walked is None and work["walked_at_steps"] is not None:
-        walked = before + work["walked_at_steps"]
-    trainer.work_steps, trainer.walked_at_steps = before + work["steps"], walked
 
 
 def _write_metrics_row(path: Path, fields: list[str], row: dict) -> None:
@@ -301,7 +269,7 @@ def _open(trainer: Trainer, out: Path) -> None:
     if trainer.config.resume:
         trainer.load_checkpoint()
         _truncate_metrics(out / "metrics.csv", trainer.rows_written)
-        _recount_work(trainer, out / "metrics.csv", walk_distance(trainer.config.legs))
+        recount_work(trainer, metrics_rows(out), walk_distance(trainer.config.legs))
     else:
         trainer.save_checkpoint()  # from the first moment a run has files, it has a checkpoint to resume
     trainer.start()
