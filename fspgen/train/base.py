@@ -135,10 +135,11 @@ class Trainer(ABC):
         if not first_best:
             work["walked_at"] = work["walked_at_steps"] = None
         self.stages[folder.name] = work
+        if self.walked_at is None and work["walked_at_steps"] is not None:  # after the work counted before it
+            self.walked_at = round(self.wall + work["walked_at"], 1)
+            self.walked_at_steps = self.work_steps + work["walked_at_steps"]
         self.wall += work["wall"]
         self.work_steps += work["steps"]
-        if self.walked_at is None and work["walked_at_steps"] is not None:
-            self.walked_at, self.walked_at_steps = work["walked_at"], work["walked_at_steps"]
 
     def run_state(self) -> dict[str, Any]:
         """What the run loop keeps across a resume, for a trainer's checkpoint."""

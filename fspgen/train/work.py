@@ -37,8 +37,11 @@ def recount_work(trainer: "Trainer", rows: list[dict[str, str]], walk: float) ->
         work = count_rows(rows, walk)
     except ValueError:
         return
-    before = sum(stage["steps"] for stage in trainer.stages.values())  # the stages' work comes first
-    walked = next((s["walked_at_steps"] for s in trainer.stages.values() if s["walked_at_steps"] is not None), None)
+    before, walked = 0, None
+    for stage in trainer.stages.values():  # the stages' work comes first, in the order they were counted
+        if walked is None and stage["walked_at_steps"] is not None:
+            walked = before + stage["walked_at_steps"]
+        before += stage["steps"]
     if walked is None and work["walked_at_steps"] is not None:
         walked = before + work["walked_at_steps"]
     trainer.work_steps, trainer.walked_at_steps = before + work["steps"], walked
