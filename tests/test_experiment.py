@@ -93,7 +93,7 @@ def test_learning_curve_counts_every_row_s_steps_and_keeps_only_records(tmp_path
 
 
 def test_head_to_head_leads_by_distance_among_controllers_that_do_not_fall():
-    from fspgen.experiment.report import leader, tables
+    from fspgen.experiment.report import leader, tables, work_note
 
     def cell(method, legs, seed, distance, falls):
         return {"method": method, "legs": legs, "seed": seed, "distance_mean": distance, "distance_std": 1.0,
@@ -106,5 +106,12 @@ def test_head_to_head_leads_by_distance_among_controllers_that_do_not_fall():
     assert leader(dict(fsp, falls=9), lin).startswith("neither") and leader(fsp, dict(lin, distance_mean=50.0, falls=0)) == "level"
     text = tables([fsp, lin, cell("fsp-dimx", 8, 0, 80.0, 0)], "fspgen experiment")
     rows = [ln for ln in text.split("### Head to head")[1].split("###")[0].splitlines() if ln.startswith("| 4 |")]
-    assert len(rows) == 1 and "50.00 m, 0/100 falls, 20 tokens" in rows[0] and "| 2.0 | 10.0 |" in rows[0]
+    assert len(rows) == 1 and "50.00 m, 0/100 falls, 20 tokens" in rows[0] and "| 2.0 / — | 10.0 / 1k |" in rows[0]
+    assert "unequal work" not in rows[0]
+    # work is what makes the comparison fair: cells that did not do the same say so beside the leader
+    assert work_note(dict(fsp, env_steps=10_200_000), dict(lin, env_steps=2_200_000)) == \
+        "; unequal work: 10.20M against 2.20M steps"
+    assert work_note(dict(fsp, env_steps=4_000_000), dict(lin, env_steps=3_700_000)) == ""
+    text = tables([dict(fsp, env_steps=10_200_000, walked_at_env_steps=900_000), lin], "fspgen experiment")
+    assert "| 2.0 / 900k | 10.0 / 10.20M |" in text and "unequal work: 10.20M against 1k steps" in text
     assert "| 8 |" not in text.split("### Head to head")[1].split("###")[0]  # linear did not run at 8 legs

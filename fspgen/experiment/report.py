@@ -130,6 +130,26 @@ def leader(ours: dict, theirs: dict) -> str:
     return "level" if gap < 0.05 else f"{best['method']} by {gap:.1f} m"
 
 
+EQUAL_WORK = 1.1
+"""Two cells whose environment steps differ by more than this factor did not do the same work: the head-to-head
+says so beside its leader, since a budget that counts work is what makes the comparison fair."""
+
+
+def _mega(steps: int | None) -> str:
+    """Environment steps as a head-to-head cell reads them: 10.20M, 276k."""
+    if steps is None:
+        return "—"
+    return f"{steps / 1e6:.2f}M" if steps >= 1e6 else f"{steps / 1e3:.0f}k" if steps >= 1e3 else str(steps)
+
+
+def work_note(ours: dict, theirs: dict) -> str:
+    """``""`` when the two cells did about the same work (environment steps), else the two counts."""
+    a, b = ours.get("env_steps"), theirs.get("env_steps")
+    if not a or not b or max(a, b) <= EQUAL_WORK * min(a, b):
+        return ""
+    return f"; unequal work: {_mega(a)} against {_mega(b)} steps"
+
+
 def _head_to_head(results: list[dict]) -> list[str]:
     """FSP w/ Dim-X against linear-dimx, one row per leg count and seed both ran: held-out distance with the
     falls bar, when each began to walk and the wall time each spent (the work each did is in the every-cell table)."""
@@ -141,17 +161,21 @@ def _head_to_head(results: list[dict]) -> list[str]:
 
     def side(r: dict) -> str:
         return (f"{r['distance_mean']:.2f} m, {r['falls']}/{r['episodes']} falls, {_size([r])} | "
-                f"{_minutes(r.get('time_to_walk_s'))} | {_minutes(r.get('wall_s'))}")
+                f"{_minutes(r.get('time_to_walk_s'))} / {_mega(r.get('walked_at_env_steps'))} | "
+                f"{_minutes(r.get('wall_s'))} / {_mega(r.get('env_steps'))}")
 
     lines = [f"### Head to head: {a} against {b}", "",
              f"Leads: the farther of the two among those that fall in at most {SAFE_FALLS:.0%} of the evaluation "
-             "episodes. Walks at: minutes to the first held-out record at the paper's Table I distance; wall: the "
-             "whole run (both on this machine, same budget kind).", "",
-             f"| legs | seed | {a} | walks at (min) | wall (min) | {b} | walks at (min) | wall (min) | leads |",
+             "episodes. Walks at: minutes and environment steps to the first held-out record at the paper's Table I "
+             "distance; run: the whole run's wall time and environment steps (both on this machine, same budget "
+             "kind; the steps are the machine-free measure of the work).", "",
+             f"| legs | seed | {a} | walks at (min / steps) | run (min / steps) | {b} | walks at (min / steps) "
+             "| run (min / steps) | leads |",
              "|---:|---:|---|---:|---:|---|---:|---:|---|"]
     for legs, seed in pairs:
         ours, theirs = cells[(a, legs, seed)], cells[(b, legs, seed)]
-        lines.append(f"| {legs} | {seed} | {side(ours)} | {side(theirs)} | {leader(ours, theirs)} |")
+        lines.append(f"| {legs} | {seed} | {side(ours)} | {side(theirs)} | {leader(ours, theirs)}"
+                     f"{work_note(ours, theirs)} |")
     return lines + [""]
 
 
