@@ -112,6 +112,6 @@ def test_head_to_head_leads_by_distance_among_controllers_that_do_not_fall():
     assert work_note(dict(fsp, env_steps=10_200_000), dict(lin, env_steps=2_200_000)) == \
         "; unequal work: 10.20M against 2.20M steps"
     assert work_note(dict(fsp, env_steps=4_000_000), dict(lin, env_steps=3_700_000)) == ""
-    text = tables([dict(fsp, env_steps=10_200_000, walked_at_env_steps=900_000), lin], "fspgen experiment")
-    assert "| 2.0 / 900k | 10.0 / 10.20M |" in text and "unequal work: 10.20M against 1k steps" in text
     assert "| 8 |" not in text.split("### Head to head")[1].split("###")[0]  # linear did not run at 8 legs
+    unequal = tables([dict(fsp, env_steps=10_200_000, walked_at_env_steps=900_000), lin], "fspgen experiment")
+    assert "| 2.0 / 900k | 10.0 / 10.20M |" in unequal and "unequal work: 10.20M against 1k steps" in unequal

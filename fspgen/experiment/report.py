@@ -152,7 +152,7 @@ def work_note(ours: dict, theirs: dict) -> str:
 
 def _head_to_head(results: list[dict]) -> list[str]:
     """FSP w/ Dim-X against linear-dimx, one row per leg count and seed both ran: held-out distance with the
-    falls bar, when each began to walk and the wall time each spent (the work each did is in the every-cell table)."""
+    falls bar, when each began to walk and what each run spent, in wall time and in environment steps."""
     a, b = HEAD_TO_HEAD
     cells = {(r["method"], r["legs"], r["seed"]): r for r in results}
     pairs = sorted((k[1], k[2]) for k in cells if k[0] == a and (b, k[1], k[2]) in cells)
