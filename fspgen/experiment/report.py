@@ -135,7 +135,7 @@ EQUAL_WORK = 1.1
 says so beside its leader, since a budget that counts work is what makes the comparison fair."""
 
 
-def _mega(steps: int | None) -> str:
+def _step_count(steps: int | None) -> str:
     """Environment steps as a head-to-head cell reads them: 10.20M, 276k."""
     if steps is None:
         return "—"
@@ -147,7 +147,7 @@ def work_note(ours: dict, theirs: dict) -> str:
     a, b = ours.get("env_steps"), theirs.get("env_steps")
     if not a or not b or max(a, b) <= EQUAL_WORK * min(a, b):
         return ""
-    return f"; unequal work: {_mega(a)} against {_mega(b)} steps"
+    return f"; unequal work: {_step_count(a)} against {_step_count(b)} steps"
 
 
 def _head_to_head(results: list[dict]) -> list[str]:
@@ -161,8 +161,8 @@ def _head_to_head(results: list[dict]) -> list[str]:
 
     def side(r: dict) -> str:
         return (f"{r['distance_mean']:.2f} m, {r['falls']}/{r['episodes']} falls, {_size([r])} | "
-                f"{_minutes(r.get('time_to_walk_s'))} / {_mega(r.get('walked_at_env_steps'))} | "
-                f"{_minutes(r.get('wall_s'))} / {_mega(r.get('env_steps'))}")
+                f"{_minutes(r.get('time_to_walk_s'))} / {_step_count(r.get('walked_at_env_steps'))} | "
+                f"{_minutes(r.get('wall_s'))} / {_step_count(r.get('env_steps'))}")
 
     lines = [f"### Head to head: {a} against {b}", "",
              f"Leads: the farther of the two among those that fall in at most {SAFE_FALLS:.0%} of the evaluation "
