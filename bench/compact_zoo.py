@@ -21,8 +21,9 @@ import subprocess
 import sys
 from pathlib import Path
 
-from zoo import ROOT, avr_text, cpu_name, verify
+from zoo import ROOT, avr_text, verify
 
+from fspgen.host import cpu_name
 from fspgen.paper import TABLE_I_FSP_DIMX
 from fspgen.policy import Policy
 from fspgen.shipped import export_files

@@ -20,7 +20,7 @@ from pathlib import Path
 from fspgen.errors import FspgenError
 from fspgen.gaits import hand_gait
 from fspgen.harness.bench import bench
-from fspgen.harness.recording import machine
+from fspgen.host import describe as machine
 from fspgen.harness.mcu.project import project, run_project
 from fspgen.harness.mcu.targets import TARGETS
 from fspgen.paper import TABLE_III

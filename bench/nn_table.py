@@ -25,7 +25,8 @@ from fspgen.export import targets
 from fspgen.export.lowering import lower
 from fspgen.gaits import hand_gait
 from fspgen.harness.bench import torch_actor_ns
-from fspgen.harness.recording import machine, record
+from fspgen.harness.recording import record
+from fspgen.host import describe as machine
 from fspgen.nn_policy import NNPolicy
 from fspgen.shipped import zoo_policies
 

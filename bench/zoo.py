@@ -22,6 +22,7 @@ from pathlib import Path
 
 from fspgen.errors import FspgenError
 from fspgen.experiment.grid import timing_of
+from fspgen.host import cpu_name
 from fspgen.paper import TABLE_I_FSP_DIMX
 from fspgen.policy import Policy
 from fspgen.shipped import export_files
@@ -32,17 +33,6 @@ AVR_MAX_LEGS = 32  # the ATmega328P's 2 KB RAM holds the buffers up to 32 legs; 
 
 
 CHIP_NAMES = {"atmega328p": "ATmega328P", "atmega2560": "ATmega2560"}
-
-
-def cpu_name() -> str:
-    """This machine's CPU model as /proc/cpuinfo names it (the zoo is shipped where it was trained)."""
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    except OSError:
-        pass
-    return "unknown CPU"
 
 
 def avr_target(legs: int) -> str:

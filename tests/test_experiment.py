@@ -8,6 +8,8 @@ import time
 
 from conftest import spawn
 
+from fspgen.host import machine_label
+
 ARGS = ["--budget", "smoke", "--set", "validate_episodes=1", "--set", "workers=1", "--episodes", "2"]
 
 
@@ -36,6 +38,10 @@ def test_experiment_writes_tables_figures_and_skips_finished_cells(tmp_path, cli
     cell = next(ln for ln in tables.splitlines() if ln.startswith("| linear-dimx | 2 | 0 | "))
     assert cell.count("|") == 10 and " tokens |" in cell  # distance, falls, size, walks at (min, steps), steps
     assert {"time_to_walk_s", "walked_at_env_steps"} <= set(rows[0])
+    here = machine_label()  # the minutes are this machine's, and the budgets table says which it is
+    assert all(r["machine"] == here for r in rows)
+    budget_row = next(ln for ln in tables.splitlines() if ln.startswith("| fsp-dimx | 2 | 0 | smoke | "))
+    assert f"| {here} |" in budget_row
     assert "(21.4)" in tables and "(193.9)" in tables and "(19.1)" in tables  # the paper beside ours
     assert "| — (22.5) |" in tables  # NN not run at 4 legs: ours "—", the paper's value still shown
     for name in ("fig4_distance.png", "fig5_train_time.png", "fig6_inference.png", "fig7_learning_curves.png", "fig8_size_distance.png",

@@ -41,7 +41,7 @@ def _fspgen(args: list[str], cwd: Path, slow: Path | None) -> subprocess.Complet
 
 def _policy(path: Path) -> dict:
     doc = json.loads(path.read_text())
-    assert set(doc["meta"]["timing"]) == {"wall_seconds", "time_to_walk_seconds", "cut"}
+    assert set(doc["meta"]["timing"]) == {"wall_seconds", "time_to_walk_seconds", "cut", "machines"}
     doc["meta"].pop("timing")
     return doc
 

@@ -51,6 +51,30 @@ def test_resume_continues_where_it_stopped(tmp_path, cli):
         json.loads((b / "policy.json").read_text())["expressions"]
 
 
+def test_a_run_names_every_machine_it_trained_on(tmp_path, cli):
+    """A run resumed on another machine (here: the same CPU with one core fewer) has minutes from both; its
+    policy.json's meta.timing names both, in order, so a table of wall minutes can say whose they are."""
+    import os
+    import subprocess
+    import sys
+
+    from fspgen.host import machine_label
+
+    cores = os.sched_getaffinity(0)
+    if len(cores) < 2:
+        pytest.skip("needs two cores to resume on a machine that differs from the first")
+    out = tmp_path / "run"
+    assert cli("train", *TINY, "-o", str(out)).returncode == 0
+    first = json.loads((out / "policy.json").read_text())["meta"]["timing"]["machines"]
+    assert first == [machine_label()]
+    one = min(cores)
+    r = subprocess.run([sys.executable, "-m", "fspgen.cli", "train", *TINY, "--iterations", "3", "--resume", "-o",
+                        str(out)], capture_output=True, text=True, preexec_fn=lambda: os.sched_setaffinity(0, {one}))
+    assert r.returncode == 0, r.stderr[-2000:]
+    machines = json.loads((out / "policy.json").read_text())["meta"]["timing"]["machines"]
+    assert machines == first + [machine_label().rsplit(", ", 1)[0] + ", 1 core"]
+
+
 def test_existing_run_is_not_overwritten(tmp_path, cli):
     out = tmp_path / "run"
     assert cli("train", *TINY, "-o", str(out)).returncode == 0

@@ -20,13 +20,14 @@ from ..reading import load_json_file
 from ..writing import replace_atomically
 from ..spec import check_legs
 from ..train import registry
+from ..train.base import MACHINE_CHARS, MAX_MACHINES
 from ..train.run_folder import metrics_rows, stage_folders
 
 BUDGETS = registry.BUDGETS
 EVAL_EPISODES = {"demo": 100, "smoke": 10, "default": 100, "paper": 100}
 RESULT = "result.json"
 TIMING = ("wall_s", "s_per_iteration", "s_per_iteration_note", "ns_per_step_c", "train_and_eval_s", "time_to_walk_s",
-          "cut")
+          "cut", "machine")
 """The fields of a result that the clock decides (the machine, not the run): two runs of one grid agree on
 every other field."""
 
@@ -37,6 +38,16 @@ def timing_of(meta: dict) -> dict:
     if isinstance(timing, dict):
         return timing
     return {"wall_seconds": meta.get("wall_seconds"), "time_to_walk_seconds": meta.get("time_to_walk_seconds")}
+
+
+def trained_on(meta: dict) -> str | None:
+    """The machines a policy's run trained on (``meta.timing.machines``), as a table cell names them; None for a
+    policy from before runs recorded it."""
+    machines = timing_of(meta).get("machines")
+    if not isinstance(machines, list) or not machines:
+        return None
+    # a policy file is hostile until parsed: one line, bounded, no table separator
+    return " then ".join(" ".join(str(m).split())[:MACHINE_CHARS].replace("|", "/") for m in machines[:MAX_MACHINES])
 
 
 @dataclass(frozen=True)
@@ -263,7 +274,8 @@ def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], epi
               "overrides": overrides, "command": " ".join(["fspgen", *cmd[3:]]).replace(" --resume", ""),
               "wall_s": timing_of(policy.meta).get("wall_seconds"), "iterations": policy.meta.get("iterations"),
               "time_to_walk_s": timing_of(policy.meta).get("time_to_walk_seconds"),
-              "cut": timing_of(policy.meta).get("cut"), "walked_at_env_steps": policy.meta.get("walked_at_env_steps"),
+              "cut": timing_of(policy.meta).get("cut"), "machine": trained_on(policy.meta),
+              "walked_at_env_steps": policy.meta.get("walked_at_env_steps"),
               "s_per_iteration": s_it, "s_per_iteration_note": s_it_note, "env_steps": env_steps(folder), "ns_per_step_c": c_ns_per_step(policy),
               "train_and_eval_s": round(time.perf_counter() - t0, 1), **ev}
     replace_atomically(done, json.dumps(result, indent=2) + "\n")

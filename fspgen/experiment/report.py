@@ -10,8 +10,8 @@ import numpy as np
 
 from .. import paper
 
-COLUMNS = ["method", "legs", "seed", "budget", "wall_s", "iterations", "env_steps", "s_per_iteration", "distance_mean",
-           "distance_std", "falls", "episodes", "effort_mean", "saturated", "tokens", "weights", "ns_per_step_c",
+COLUMNS = ["method", "legs", "seed", "budget", "machine", "wall_s", "iterations", "env_steps", "s_per_iteration",
+           "distance_mean", "distance_std", "falls", "episodes", "effort_mean", "saturated", "tokens", "weights", "ns_per_step_c",
            "time_to_walk_s", "walked_at_env_steps", "command"]
 
 
@@ -191,12 +191,15 @@ def tables(results: list[dict], command: str) -> str:
                     _mean_of("ns_per_step_c", 1), paper.TABLE_III)
     lines += _head_to_head(results)
     lines += _every_cell(results)
-    lines += ["### Budgets", "", "| method | legs | seed | budget | wall (min) | iterations | env steps | evaluation "
-              "| command |", "|---|---:|---:|---|---:|---:|---:|---:|---|"]
+    lines += ["### Budgets", "", "Wall minutes are the machine's, named beside them (environment steps and iterations "
+              "are any machine's: budgets count work).", "",
+              "| method | legs | seed | budget | wall (min) | machine | iterations | env steps | evaluation | command |",
+              "|---|---:|---:|---|---:|---|---:|---:|---:|---|"]
     for r in sorted(results, key=lambda r: (r["method"], r["legs"], r["seed"])):
         wall = _minutes(r.get("wall_s"))
         steps = "—" if r.get("env_steps") is None else f"{r['env_steps']:,}"
-        lines.append(f"| {r['method']} | {r['legs']} | {r['seed']} | {r['budget']} | {wall} | {r.get('iterations')} | "
+        lines.append(f"| {r['method']} | {r['legs']} | {r['seed']} | {r['budget']} | {wall} | {r.get('machine') or '—'} "
+                     f"| {r.get('iterations')} | "
                      f"{steps} | {r['episodes']} episodes | `{r['command']}` |")
     lines += ["", "Paper budgets: 1000 iterations × batch 1000 (DSP: 1000 per dimension), on the authors' "
               "hardware; ours are stated per cell above."]

@@ -18,7 +18,8 @@ from ..export import targets
 from ..export.lowering import lower
 from ..export.targets.python import time_rows
 from ..policy import Policy
-from .recording import machine, record
+from ..host import describe as machine
+from .recording import record
 
 
 def torch_actor_ns(policy, obs: np.ndarray, repeats: int) -> float:

@@ -5,7 +5,6 @@ Kept apart so that the three harness commands depend on this module and never on
 
 from __future__ import annotations
 
-import platform
 from pathlib import Path
 
 import numpy as np
@@ -44,14 +43,3 @@ def build_controller(policy: Policy, lang: str, workdir: Path, lowered: Lowered 
     return targets.get(lang).load(policy, paths, workdir, PREFIX)
 
 
-def machine() -> str:
-    """CPU, OS and Python of this machine, for the header of every timing report."""
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{cpu}, {platform.system()} {platform.release()}, Python {platform.python_version()}"

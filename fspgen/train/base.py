@@ -26,6 +26,7 @@ from typing import Any
 from tqdm import tqdm
 
 from ..errors import FspgenError
+from ..host import machine_label
 from ..paper import walk_distance
 from ..writing import replace_atomically
 from .config import TrainConfig
@@ -33,6 +34,7 @@ from .run_folder import STAGE_DONE, RunLock, metrics_rows, refuse_links
 from .work import count_rows, recount_work
 
 CHECKPOINT = "checkpoint.pt"
+MAX_MACHINES, MACHINE_CHARS = 16, 160  # a checkpoint is read as hostile: its list of machines is bounded
 
 
 class Trainer(ABC):
@@ -47,6 +49,7 @@ class Trainer(ABC):
     work_steps: int            # environment steps of the whole run so far, over every resume
     stages: dict[str, dict[str, Any]]  # the work of the stages the run trained first (count_stage), by folder
     cut: str | None            # why the time budget cut the run short, if it did
+    machines: list[str]        # the machines the run trained on, in the order it ran on them (host.machine_label)
     iteration: int
 
     def __init__(self, config: TrainConfig) -> None:
@@ -61,6 +64,7 @@ class Trainer(ABC):
         self.work_steps = 0
         self.stages = {}
         self.cut = None
+        self.machines = []
         self.iteration = 0
         self.rows_written = 0  # metrics.csv rows the checkpoint accounts for (saved with it)
 
@@ -115,7 +119,8 @@ class Trainer(ABC):
 
     def timing_meta(self) -> dict[str, Any]:
         """policy.json's ``meta.timing``: what the clock says of this run, and nothing else does."""
-        return {"wall_seconds": round(self.wall, 1), "time_to_walk_seconds": self.walked_at, "cut": self.cut}
+        return {"wall_seconds": round(self.wall, 1), "time_to_walk_seconds": self.walked_at, "cut": self.cut,
+                "machines": list(self.machines)}
 
     def work_meta(self) -> dict[str, Any]:
         """The run's work, for policy.json's meta (machine-free: two runs of one command agree on it)."""
@@ -144,12 +149,15 @@ class Trainer(ABC):
     def run_state(self) -> dict[str, Any]:
         """What the run loop keeps across a resume, for a trainer's checkpoint."""
         return {"wall": self.wall, "walked_at": self.walked_at, "walked_at_steps": self.walked_at_steps,
-                "work_steps": self.work_steps, "rows_written": self.rows_written, "stages": self.stages}
+                "work_steps": self.work_steps, "rows_written": self.rows_written, "stages": self.stages,
+                "machines": self.machines}
 
     def restore_run_state(self, state: dict[str, Any]) -> None:
         self.wall, self.walked_at = float(state["wall"]), state["walked_at"]
         self.walked_at_steps, self.work_steps = state.get("walked_at_steps"), int(state.get("work_steps", 0))
         self.rows_written = int(state["rows_written"])
+        machines = state.get("machines", [])
+        self.machines = [str(m)[:MACHINE_CHARS] for m in machines[:MAX_MACHINES]] if isinstance(machines, list) else []
         self.stages = {str(k): {"steps": int(v["steps"]), "wall": float(v["wall"]), "walked_at": v["walked_at"],
                                 "walked_at_steps": v["walked_at_steps"]} for k, v in state.get("stages", {}).items()}
 
@@ -273,6 +281,9 @@ def _open(trainer: Trainer, out: Path) -> None:
         recount_work(trainer, metrics_rows(out), walk_distance(trainer.config.legs))
     else:
         trainer.save_checkpoint()  # from the first moment a run has files, it has a checkpoint to resume
+    here = machine_label()
+    if here not in trainer.machines[-1:]:  # a run resumed elsewhere ran on both: its minutes are a mix
+        trainer.machines = (trainer.machines + [here])[-MAX_MACHINES:]
     trainer.start()
     replace_atomically(out / "config.json", json.dumps(dataclasses.asdict(trainer.config), indent=2))
 
