@@ -120,7 +120,8 @@ def _cmd_experiment(args: argparse.Namespace) -> int:
     from .experiment.run import experiment
 
     return experiment(args.methods, args.legs, args.seeds, args.budget, Path(args.output), args.set,
-                      args.episodes, gifs=not args.no_gifs, backend=args.backend, address=args.address or None)
+                      args.episodes, gifs=not args.no_gifs, backend=args.backend, address=args.address or None,
+                      adopt=args.adopt)
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
@@ -186,6 +187,10 @@ def _add_run_commands(sub, help_method: str | None) -> None:
     p.add_argument("--episodes", type=int, default=None, help="evaluation episodes per cell (default: 10 for "
                    "smoke, 100 otherwise)")
     p.add_argument("--no-gifs", action="store_true", help="skip the walker GIFs")
+    p.add_argument("--adopt", action="append", default=[], metavar="RUN",
+                   help="a run trained apart from the grid (its folder, or its policy.json; repeatable), taken in as "
+                   "the cell of its own method, legs and seed and evaluated like one the grid trained; the tables "
+                   "give its own command and work (e.g. a TD3 run of 1M steps, resumed across days)")
     p.add_argument("--backend", choices=("pool", "ray"), default="pool",
                    help="ray: every cell is a Ray task of one CPU (run directories on a shared file system)")
     p.add_argument("--address", default="", help="with --backend ray: the cluster (auto, HOST:PORT); empty: local")

@@ -121,3 +121,48 @@ def test_head_to_head_leads_by_distance_among_controllers_that_do_not_fall():
     assert "| 8 |" not in text.split("### Head to head")[1].split("###")[0]  # linear did not run at 8 legs
     unequal = tables([dict(fsp, env_steps=10_200_000, walked_at_env_steps=900_000), lin], "fspgen experiment")
     assert "| 2.0 / 900k | 10.0 / 10.20M |" in unequal and "unequal work: 10.20M against 1k steps" in unequal
+
+
+def test_a_run_trained_apart_is_adopted_as_its_own_cell(tmp_path, cli):
+    """``--adopt RUN``: a TD3 run trained outside the grid becomes the cell of its own method, legs and seed,
+    evaluated like one the grid trained, shown with its own command and work (never the grid's budget); adopting
+    it again is a no-op, and a cell is never overwritten by another run."""
+    import json
+
+    run = tmp_path / "td3"
+    r = cli("train", "--method", "nn", "--legs", "2", "--seed", "3", "--budget", "smoke", "--timesteps", "2000",
+            "--workers", "1", "-o", str(run))
+    assert r.returncode == 0, r.stderr[-2000:]
+    out = tmp_path / "exp"
+    grid = ["experiment", "--methods", "linear-dimx", "--legs", "2", "--seeds", "3", *ARGS, "--no-gifs", "-o", str(out)]
+    r = cli(*grid, "--adopt", str(run))
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = {x["method"]: x for x in csv.DictReader((out / "results.csv").open())}
+    assert set(rows) == {"linear-dimx", "nn"}
+    nn = rows["nn"]
+    assert (nn["legs"], nn["seed"], nn["budget"], nn["episodes"]) == ("2", "3", "adopted", "2")
+    assert nn["command"].startswith("fspgen train --method nn --legs 2 --seed 3 ") and "--timesteps 2000" in nn["command"]
+    assert "adopted" in nn["command"] and "--output" not in nn["command"] and "--workers" not in nn["command"]
+    assert int(nn["env_steps"]) == 2000
+    cell = out / "nn" / "legs2" / "seed3"
+    assert (cell / "policy.json").read_bytes() == (run / "policy.json").read_bytes()
+    assert not (cell / "checkpoint.pt").exists()
+    stamp = (cell / "result.json").stat().st_mtime_ns
+    again = cli(*grid, "--adopt", str(run / "policy.json"))  # the same policy: nothing to do
+    assert again.returncode == 0 and (cell / "result.json").stat().st_mtime_ns == stamp
+    other = tmp_path / "other"
+    other.mkdir()
+    doc = json.loads((run / "policy.json").read_text())
+    doc["meta"]["validation_distance"] = 1.0  # another policy for the same cell
+    (other / "policy.json").write_text(json.dumps(doc))
+    r = cli(*grid, "--adopt", str(other))
+    assert r.returncode != 0 and "already holds another adopted run" in r.stderr and "Traceback" not in r.stderr
+    doc["meta"]["method"] = "linear-dimx"  # the cell the grid trained is never overwritten
+    doc["meta"]["seed"] = 3
+    (other / "policy.json").write_text(json.dumps(doc))
+    r = cli(*grid, "--adopt", str(other))
+    assert r.returncode != 0 and "already holds a run the grid trained" in r.stderr
+    doc["meta"]["method"] = "bogus"
+    (other / "policy.json").write_text(json.dumps(doc))
+    r = cli(*grid, "--adopt", str(other))
+    assert r.returncode != 0 and "no known method" in r.stderr and "Traceback" not in r.stderr

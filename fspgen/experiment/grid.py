@@ -22,6 +22,8 @@ from ..spec import check_legs
 from ..train import registry
 from ..train.base import MACHINE_CHARS, MAX_MACHINES
 from ..train.run_folder import metrics_rows, stage_folders
+from .adopt import adopted_command
+from .cell import Cell
 
 BUDGETS = registry.BUDGETS
 EVAL_EPISODES = {"demo": 100, "smoke": 10, "default": 100, "paper": 100}
@@ -48,16 +50,6 @@ def trained_on(meta: dict) -> str | None:
         return None
     # a policy file is hostile until parsed: one line, bounded, no table separator
     return " then ".join(" ".join(str(m).split())[:MACHINE_CHARS].replace("|", "/") for m in machines[:MAX_MACHINES])
-
-
-@dataclass(frozen=True)
-class Cell:
-    method: str
-    legs: int
-    seed: int
-
-    def folder(self, root: Path) -> Path:
-        return root / self.method / f"legs{self.legs}" / f"seed{self.seed}"
 
 
 def parse_list(text: str, what: str, kind: type = str) -> list:
@@ -243,26 +235,36 @@ def load_result(path: Path) -> dict:
     return result
 
 
-def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], episodes: int) -> dict:
-    """Train (or resume) one cell, then evaluate it; its result (also written to result.json)."""
-    from ..evaluation import evaluate_policy
-    from ..policy import load_policy
-
+def _train_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str]) -> str:
+    """Train (or resume) the cell's run in its folder; the command, as the tables show it."""
     folder = cell.folder(root)
-    done = folder / RESULT
-    if done.exists():
-        return load_result(done)
-    info = registry.get(cell.method)
-    checkpoint = folder / info.trainer_class().checkpoint_name
+    checkpoint = folder / registry.get(cell.method).trainer_class().checkpoint_name
     folder.parent.mkdir(parents=True, exist_ok=True)
     cmd = train_command(cell, folder, budget, overrides, resume=checkpoint.exists(), anchor=anchor_cell(cell, root))
-    t0 = time.perf_counter()
     code = _run_child(cmd, folder.parent / f"seed{cell.seed}.log")
     if code == 130:
         raise KeyboardInterrupt
     if code != 0:
         raise FspgenError(f"training {cell.method} at {cell.legs} legs, seed {cell.seed} failed (exit {code}); "
                           f"see {folder.parent / f'seed{cell.seed}.log'}")
+    return " ".join(["fspgen", *cmd[3:]]).replace(" --resume", "")
+
+
+def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], episodes: int) -> dict:
+    """Train (or resume) one cell, then evaluate it; its result (also written to result.json)."""
+    from ..evaluation import evaluate_policy
+    from ..policy import load_policy
+    folder = cell.folder(root)
+    done = folder / RESULT
+    if done.exists():
+        return load_result(done)
+    info = registry.get(cell.method)
+    t0 = time.perf_counter()
+    command = adopted_command(folder)
+    if command is None:
+        command = _train_cell(cell, root, budget, overrides)
+    else:  # its budget is its own run's, named in its command
+        budget, overrides = "adopted", {}
     if not (folder / "policy.json").exists():
         raise FspgenError(f"{cell.method} at {cell.legs} legs, seed {cell.seed} ended without a policy; see "
                           f"{folder.parent / f'seed{cell.seed}.log'}")
@@ -271,12 +273,13 @@ def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], epi
     ev = evaluate_policy(policy, episodes=episodes, progress=False)
     s_it, s_it_note = seconds_per_iteration(folder, info.batch_field, config)
     result = {"method": cell.method, "legs": cell.legs, "seed": cell.seed, "budget": budget,
-              "overrides": overrides, "command": " ".join(["fspgen", *cmd[3:]]).replace(" --resume", ""),
+              "overrides": overrides, "command": command,
               "wall_s": timing_of(policy.meta).get("wall_seconds"), "iterations": policy.meta.get("iterations"),
               "time_to_walk_s": timing_of(policy.meta).get("time_to_walk_seconds"),
               "cut": timing_of(policy.meta).get("cut"), "machine": trained_on(policy.meta),
               "walked_at_env_steps": policy.meta.get("walked_at_env_steps"),
-              "s_per_iteration": s_it, "s_per_iteration_note": s_it_note, "env_steps": env_steps(folder), "ns_per_step_c": c_ns_per_step(policy),
+              "s_per_iteration": s_it, "s_per_iteration_note": s_it_note, "env_steps": env_steps(folder) or policy.meta.get("env_steps"),
+              "ns_per_step_c": c_ns_per_step(policy),
               "train_and_eval_s": round(time.perf_counter() - t0, 1), **ev}
     replace_atomically(done, json.dumps(result, indent=2) + "\n")
     return result

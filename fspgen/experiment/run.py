@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 from ..errors import FspgenError
+from .adopt import adopt as adopt_run
 from .grid import EVAL_EPISODES, RESULT, check_cells, grid, load_result, parse_overrides, run_cell
 
 
@@ -46,7 +47,7 @@ def finished_cells(out: Path, ran: list[dict]) -> list[dict]:
 
 def experiment(methods: str, legs: str, seeds: str, budget: str, out: Path, overrides: list[str],
                episodes: int | None = None, gifs: bool = True, backend: str = "pool",
-               address: str | None = None) -> int:
+               address: str | None = None, adopt: list[str] | None = None) -> int:
     from .figures import draw, gifs as draw_gifs
     from .report import tables, write_csv
 
@@ -65,6 +66,10 @@ def experiment(methods: str, legs: str, seeds: str, budget: str, out: Path, over
         probe.unlink()
     except OSError as err:
         raise FspgenError(f"-o {out}: cannot write the experiment folder ({err.strerror or err})") from None
+    for run in adopt or []:  # runs trained apart, each the cell of its own method, legs and seed
+        cell = adopt_run(Path(run), out)
+        print(f"adopted {run} as {cell.method} {cell.legs} legs seed {cell.seed}", flush=True)
+        cells += [cell] if cell not in cells else []
     if backend == "ray":
         _run_on_ray(cells, out.resolve(), budget, extra, episodes, address)
     results = []
