@@ -626,6 +626,20 @@ def test_base_searches_on_top_of_a_linear_law_and_polishes_it_on(tmp_path, cli):
     finally:
         trainer.close()
 
+    # --base-scale: a sample enters the law scaled, as a number of the policy (the polish tunes it), and a resumed
+    # run keeps the factor it began with
+    small = BaseLaw.read(base.expressions, ctx.spec.leg_inputs, "law", 0.1)
+    wrapped = small.wrap(sample)
+    assert wrapped[0][:3] == ["add", "mul", "0.1"] and small.core(wrapped) == [["mul", "0.1", *e] for e in sample]
+    assert np.allclose(act(wrapped), 0.1 * act(sample) + act(base.expressions), atol=1e-9)
+    assert BaseLaw.from_state(small.state()).scale == 0.1  # a checkpoint from before the flag: added as sampled
+    assert BaseLaw.from_state({k: v for k, v in small.state().items() if k != "scale"}).scale == 1.0
+    r = cli("train", *BASE, "--fit-top", "0", "--base-scale", "0.1", "-o", str(tmp_path / "x"))
+    assert r.returncode == 2 and "--base-scale scales what the search adds to a base law" in r.stderr
+    r = cli("train", *BASE, "--fit-top", "0", "--base", str(law / "policy.json"), "--base-scale", "0", "-o",
+            str(tmp_path / "x"))
+    assert r.returncode == 2 and "--base-scale must be above 0" in r.stderr and "Traceback" not in r.stderr
+
     solo = config_from_argv(["--method", "fsp", "--legs", "2", "--base", str(law / "policy.json"), "-o",
                              str(tmp_path / "solo")]).resolved()  # the Dim-X law un-shared: every global input
     assert solo.feedback_inputs_of(25) == tuple(f"s{k}" for k in range(25))

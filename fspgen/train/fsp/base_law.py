@@ -22,7 +22,7 @@ import numpy as np
 
 from ...errors import FspgenError
 from ...symbolic.tokens import parse_input
-from ..fitting import Feedback
+from ..fitting import Feedback, number_token
 from ..linear.law import coefficients
 
 if TYPE_CHECKING:
@@ -38,15 +38,19 @@ class BaseLaw:
 
     expressions: tuple[tuple[str, ...], ...]
     rows: np.ndarray
+    scale: float = 1.0
+    """``--base-scale``: what a sample is multiplied by before it is added (1: as sampled)."""
 
     @classmethod
-    def read(cls, expressions: list[list[str]], n_inputs: int, where: str) -> "BaseLaw":
+    def read(cls, expressions: list[list[str]], n_inputs: int, where: str, scale: float = 1.0) -> "BaseLaw":
         rows = coefficients(expressions, n_inputs, where)
-        return cls(tuple(tuple(e) for e in expressions), rows)
+        return cls(tuple(tuple(e) for e in expressions), rows, float(scale))
 
     def wrap(self, samples: list[list[str]]) -> list[list[str]]:
-        """Each sampled expression plus its output's law."""
-        return [["add", *e, *law] for e, law in zip(samples, self.expressions)]
+        """Each sampled expression (times ``scale``) plus its output's law. The factor is a token of the policy,
+        so the polish tunes it with the structure's other numbers and every exporter prints it."""
+        factor = [] if self.scale == 1.0 else ["mul", number_token(self.scale)]
+        return [["add", *factor, *e, *law] for e, law in zip(samples, self.expressions)]
 
     def core(self, expressions: list[list[str]]) -> list[list[str]] | None:
         """The sampled part of a wrapped policy (``ZERO_CORE`` for the law alone); None if it is neither."""
@@ -79,11 +83,12 @@ class BaseLaw:
             raise FspgenError(f"{where}: the law reads {', '.join(missing)}, which --polish-feedback leaves out")
 
     def state(self) -> dict:
-        return {"expressions": [list(e) for e in self.expressions], "rows": self.rows.tolist()}
+        return {"expressions": [list(e) for e in self.expressions], "rows": self.rows.tolist(), "scale": self.scale}
 
     @classmethod
     def from_state(cls, state: dict) -> "BaseLaw":
-        return cls(tuple(tuple(e) for e in state["expressions"]), np.array(state["rows"], dtype=np.float64))
+        return cls(tuple(tuple(e) for e in state["expressions"]), np.array(state["rows"], dtype=np.float64),
+                   float(state.get("scale", 1.0)))
 
 
 def train_base_law(config: "FSPConfig", folder: Path) -> str:

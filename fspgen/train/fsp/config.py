@@ -59,6 +59,9 @@ defaults: 16 directions, the best 8, alpha 0.02, nu 0.03, one episode a candidat
 (8, 4, 0.05, 0.05, two), at the same environment steps a step. With the coarse ones no iterate of a 160-step polish
 validated above the law + search's best on either seed measured; with these it climbs from the first steps."""
 
+BASE_SCALE_MAX = 10.0
+"""``--base-scale`` at most: beyond it a sampled term only saturates the joints it drives."""
+
 COMPACT_ROOM = 4
 """``--max-tokens N``: the search samples at most N - 4 tokens, so an output gain and a feedback bias fit."""
 
@@ -112,6 +115,10 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                                     "clock and the method's other defaults, trained into RUN/base (resumable) and used "
                                     "as --base (0: none; the default, but 350 at 2 legs with Dim-X: TWO_LEG_RECIPE)",
                                     fixed=True)
+    base_scale: float = option(1.0, "with a base law: each sampled expression enters the law as base-scale times "
+                               "itself, so a search on a walking law tries small nonlinear corrections to it "
+                               "instead of gaits that knock it over (1: added as sampled; the polish tunes the "
+                               "factor as one of the structure's numbers)", fixed=True)
     max_tokens: int | None = option(None, "a compact policy: every expression, as policy.json stores it, has at "
                                     "most this many tokens. The search samples no longer ones; the polish fits "
                                     "the structure's own numbers (its gains where they fit) and, at --prune-at, keeps "
@@ -239,6 +246,10 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
         at_least(self, 0, "base_steps")
         if self.base_steps and (self.base or self.start_from):
             raise FspgenError("--base-steps trains the run's base law itself: drop --base / --start-from, or it")
+        if not (0 < self.base_scale <= BASE_SCALE_MAX and math.isfinite(self.base_scale)):
+            raise FspgenError(f"--base-scale must be above 0 and at most {BASE_SCALE_MAX:g}, got {self.base_scale}")
+        if self.base_scale != 1.0 and not (self.base or self.base_steps):
+            raise FspgenError("--base-scale scales what the search adds to a base law: it needs --base or --base-steps")
         if self.base or self.base_steps:
             if self.start_from:
                 raise FspgenError("--base searches on top of a law, --start-from skips the search: give one")

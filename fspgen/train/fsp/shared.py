@@ -93,7 +93,7 @@ class RunContext:
             mine = self.run_phases()
             if policy.phases is None or not np.allclose(policy.phases, mine):
                 raise FspgenError(f"{where}: its phases ({policy.phases}) are not the run's ({mine}; --phases)")
-        base = BaseLaw.read(policy.expressions, self.n_inputs, where)
+        base = BaseLaw.read(policy.expressions, self.n_inputs, where, cfg.base_scale)
         base.check_inputs(self.feedback_inputs, where)
         return base
 
