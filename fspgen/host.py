@@ -11,6 +11,9 @@ import os
 import platform
 from pathlib import Path
 
+MAX_MACHINES, MACHINE_CHARS = 16, 160
+"""A run names at most this many machines, each in at most this many characters: a checkpoint or a policy file
+that names them is read as hostile, and a table shows them."""
 CPUINFO_BYTES = 1 << 20
 """/proc/cpuinfo is read only this far: the model name is in its first lines, and a file is bounded before it is
 read, a system file too."""

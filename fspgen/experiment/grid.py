@@ -16,11 +16,11 @@ from pathlib import Path
 from typing import Any
 
 from ..errors import FspgenError
+from ..host import MACHINE_CHARS, MAX_MACHINES
 from ..reading import load_json_file
 from ..writing import replace_atomically
 from ..spec import check_legs
 from ..train import registry
-from ..train.base import MACHINE_CHARS, MAX_MACHINES
 from ..train.run_folder import metrics_rows, stage_folders
 from .adopt import adopted_command
 from .cell import Cell
@@ -251,9 +251,11 @@ def _train_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str]) 
 
 
 def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], episodes: int) -> dict:
-    """Train (or resume) one cell, then evaluate it; its result (also written to result.json)."""
+    """Train (or resume) one cell, or take the run adopted into it (``adopt.py``), then evaluate it; its result
+    (also written to result.json)."""
     from ..evaluation import evaluate_policy
     from ..policy import load_policy
+
     folder = cell.folder(root)
     done = folder / RESULT
     if done.exists():

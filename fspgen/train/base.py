@@ -26,7 +26,7 @@ from typing import Any
 from tqdm import tqdm
 
 from ..errors import FspgenError
-from ..host import machine_label
+from ..host import MACHINE_CHARS, MAX_MACHINES, machine_label
 from ..paper import walk_distance
 from ..writing import replace_atomically
 from .config import TrainConfig
@@ -34,7 +34,6 @@ from .run_folder import STAGE_DONE, RunLock, metrics_rows, refuse_links
 from .work import count_rows, recount_work
 
 CHECKPOINT = "checkpoint.pt"
-MAX_MACHINES, MACHINE_CHARS = 16, 160  # a checkpoint is read as hostile: its list of machines is bounded
 
 
 class Trainer(ABC):

@@ -243,23 +243,7 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                 raise FspgenError(f"--constants: {tok.strip()!r} is not a finite decimal number")
         if self.start_from:
             self.start_policy()
-        at_least(self, 0, "base_steps")
-        if self.base_steps and (self.base or self.start_from):
-            raise FspgenError("--base-steps trains the run's base law itself: drop --base / --start-from, or it")
-        if not (0 < self.base_scale <= BASE_SCALE_MAX and math.isfinite(self.base_scale)):
-            raise FspgenError(f"--base-scale must be above 0 and at most {BASE_SCALE_MAX:g}, got {self.base_scale}")
-        if self.base_scale != 1.0 and not (self.base or self.base_steps):
-            raise FspgenError("--base-scale scales what the search adds to a base law: it needs --base or --base-steps")
-        if self.base or self.base_steps:
-            if self.start_from:
-                raise FspgenError("--base searches on top of a law, --start-from skips the search: give one")
-            if self.fit_top:
-                raise FspgenError("--fit-top fits sampled structures in the search; with --base the law is fitted "
-                                  "in the polish: leave --fit-top 0")
-            if self.phases == "learn":
-                raise FspgenError("--base: the law was trained with fixed phases; --phases learn would change them")
-            if self.base and not self.resume:  # a resumed run's law is in its checkpoint (the file may have moved)
-                self.base_policy()
+        self._check_base()
         if self.max_tokens is not None and self.max_tokens < self.min_len + COMPACT_ROOM:
             raise FspgenError(f"--max-tokens {self.max_tokens}: leaves no room for the search's shortest expression "
                               f"(--min-len {self.min_len}) with an output gain and a feedback bias "
@@ -278,6 +262,27 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     def start_policy(self) -> Policy:
         """The policy of ``--start-from``, read and checked against the run (its legs, Dim-X and clock)."""
         return read_start_policy(self.start_from, self.legs, self.dimx, self.period, side=self.side)
+
+    def _check_base(self) -> None:
+        """``--base``, ``--base-steps`` and ``--base-scale``: one law, a run that searches on it, a sane factor."""
+        at_least(self, 0, "base_steps")
+        if self.base_steps and (self.base or self.start_from):
+            raise FspgenError("--base-steps trains the run's base law itself: drop --base / --start-from, or it")
+        if not (0 < self.base_scale <= BASE_SCALE_MAX and math.isfinite(self.base_scale)):
+            raise FspgenError(f"--base-scale must be above 0 and at most {BASE_SCALE_MAX:g}, got {self.base_scale}")
+        if self.base_scale != 1.0 and not (self.base or self.base_steps):
+            raise FspgenError("--base-scale scales what the search adds to a base law: it needs --base or --base-steps")
+        if not (self.base or self.base_steps):
+            return
+        if self.start_from:
+            raise FspgenError("--base searches on top of a law, --start-from skips the search: give one")
+        if self.fit_top:
+            raise FspgenError("--fit-top fits sampled structures in the search; with --base the law is fitted "
+                              "in the polish: leave --fit-top 0")
+        if self.phases == "learn":
+            raise FspgenError("--base: the law was trained with fixed phases; --phases learn would change them")
+        if self.base and not self.resume:  # a resumed run's law is in its checkpoint (the file may have moved)
+            self.base_policy()
 
     def base_policy(self, path: str = "") -> Policy:
         """The policy of ``--base`` (or the base stage's ``path``), read and checked against the run (its legs,
