@@ -137,6 +137,7 @@ def test_a_run_trained_apart_is_adopted_as_its_own_cell(tmp_path, cli):
     grid = ["experiment", "--methods", "linear-dimx", "--legs", "2", "--seeds", "3", *ARGS, "--no-gifs", "-o", str(out)]
     r = cli(*grid, "--adopt", str(run))
     assert r.returncode == 0, r.stderr[-2000:]
+    assert "nn 2 legs seed 3: adopted, evaluating" in r.stdout
     rows = {x["method"]: x for x in csv.DictReader((out / "results.csv").open())}
     assert set(rows) == {"linear-dimx", "nn"}
     nn = rows["nn"]

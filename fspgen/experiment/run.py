@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from ..errors import FspgenError
-from .adopt import adopt as adopt_run
+from .adopt import ADOPTED, adopt as adopt_run
 from .grid import EVAL_EPISODES, RESULT, check_cells, grid, load_result, parse_overrides, run_cell
 
 
@@ -74,9 +74,10 @@ def experiment(methods: str, legs: str, seeds: str, budget: str, out: Path, over
         _run_on_ray(cells, out.resolve(), budget, extra, episodes, address)
     results = []
     for k, cell in enumerate(cells, 1):
-        done = (cell.folder(out) / RESULT).exists()
-        print(f"[{k}/{len(cells)}] {cell.method} {cell.legs} legs seed {cell.seed}: "
-              f"{'finished before, skipped' if done else 'training'}", flush=True)
+        folder = cell.folder(out)
+        state = ("finished before, skipped" if (folder / RESULT).exists()
+                 else "adopted, evaluating" if (folder / ADOPTED).exists() else "training")
+        print(f"[{k}/{len(cells)}] {cell.method} {cell.legs} legs seed {cell.seed}: {state}", flush=True)
         try:
             r = run_cell(cell, out, budget, extra, episodes)
         except FspgenError as err:  # one failed cell does not stop the grid; it is "—" in the tables
