@@ -167,3 +167,20 @@ def test_a_run_trained_apart_is_adopted_as_its_own_cell(tmp_path, cli):
     (other / "policy.json").write_text(json.dumps(doc))
     r = cli(*grid, "--adopt", str(other))
     assert r.returncode != 0 and "no known method" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_grids_side_by_side_into_one_folder_do_not_trip_over_each_other(tmp_path, cli):
+    """Two invocations into one folder at once (the README's way to use two cores) each check that they can write
+    it; a check that wrote and removed one shared file name failed the second with 'No such file or directory'."""
+    import subprocess as sp
+
+    out = tmp_path / "exp"
+    (out / ".fspgen-write-test").mkdir(parents=True)  # the old shared name, taken: the check must not need it
+    grid = [sys.executable, "-m", "fspgen.cli", "experiment", "--legs", "2", "--seeds", "0", *ARGS, "--no-gifs",
+            "-o", str(out)]
+    runs = [sp.Popen(grid + ["--methods", m], stdout=sp.PIPE, stderr=sp.PIPE, text=True)
+            for m in ("linear-dimx", "linear")]
+    for p in runs:
+        _, err = p.communicate(timeout=600)
+        assert p.returncode == 0, err[-2000:]
+    assert all((out / m / "legs2" / "seed0" / "result.json").is_file() for m in ("linear", "linear-dimx"))

@@ -2,8 +2,10 @@
 
 from __future__ import annotations
 
+import os
 import shlex
 import sys
+import tempfile
 from pathlib import Path
 
 from ..errors import FspgenError
@@ -61,9 +63,10 @@ def experiment(methods: str, legs: str, seeds: str, budget: str, out: Path, over
         raise FspgenError(f"-o {out}: exists and is not a directory")
     try:
         out.mkdir(parents=True, exist_ok=True)
-        probe = out / ".fspgen-write-test"
-        probe.write_text("")
-        probe.unlink()
+        # a probe file of this process's own: grids run side by side into one folder must not remove each other's
+        fd, probe = tempfile.mkstemp(prefix=".fspgen-write-test-", dir=out)
+        os.close(fd)
+        os.unlink(probe)
     except OSError as err:
         raise FspgenError(f"-o {out}: cannot write the experiment folder ({err.strerror or err})") from None
     for run in adopt or []:  # runs trained apart, each the cell of its own method, legs and seed
