@@ -123,18 +123,29 @@ class Policy(PolicyFile):
 def load_policy(path: str | Path):
     """A policy file of any registered kind (``envelope.FORMATS``: policy.json's ``Policy``, a network's
     ``NNPolicy``), by its ``format``; each kind's own size bound (``MAX_BYTES``) holds."""
+    return parse_policy(read_policy_bytes(path), str(path))
+
+
+def read_policy_bytes(path: str | Path) -> bytes:
+    """A policy file's bytes, bounded by the largest kind's ``MAX_BYTES`` (``parse_policy`` checks its own kind's),
+    for a caller that keeps the file as it is (an adopted experiment cell) and parses it once."""
     import importlib
 
     from .envelope import FORMATS
 
     importlib.import_module(".nn_policy", __package__)  # registers the network format
+    return read_bounded(path, max(k.MAX_BYTES for k in FORMATS.values()), "policy file")
 
-    data = read_bounded(path, max(k.MAX_BYTES for k in FORMATS.values()), "policy file")
-    doc = parse_json(decode_utf8(data, str(path)), str(path))
+
+def parse_policy(data: bytes, where: str):
+    """The policy of any registered kind in ``data`` (a policy file's bytes, as ``read_policy_bytes`` gives them)."""
+    from .envelope import FORMATS
+
+    doc = parse_json(decode_utf8(data, where), where)
     kind = FORMATS.get(doc.get("format")) if isinstance(doc, dict) else None
     try:
         if kind is not None and len(data) > kind.MAX_BYTES:
             raise FspgenError(f"{len(data)} bytes; a {kind.FORMAT} file may have at most {kind.MAX_BYTES}")
         return policy_from_dict(doc)
     except FspgenError as err:
-        raise FspgenError(f"{path}: {err}") from None
+        raise FspgenError(f"{where}: {err}") from None

@@ -117,3 +117,9 @@ def parse_json(text: str, where: str) -> Any:
 
 def load_json_file(path: str | Path, limit: int = MAX_POLICY_BYTES, what: str = "policy file") -> Any:
     return parse_json(decode_utf8(read_bounded(path, limit, what), str(path)), str(path))
+
+
+def table_text(value: object, limit: int) -> str:
+    """Text read from a file (a policy's meta) as a table cell shows it: one line, at most ``limit`` characters, no
+    column separator and no backquote, so that no file can break the table it is shown in."""
+    return " ".join(str(value).split())[:limit].replace("|", "/").replace("`", "'")

@@ -17,7 +17,7 @@ import shlex
 from pathlib import Path
 
 from ..errors import FspgenError
-from ..reading import MAX_POLICY_BYTES, decode_utf8, load_json_file, read_bounded
+from ..reading import decode_utf8, load_json_file, read_bounded, table_text
 from ..train import registry
 from ..train.run_folder import MAX_METRICS_BYTES
 from ..writing import replace_atomically
@@ -25,6 +25,7 @@ from .cell import Cell
 
 ADOPTED = "adopted.json"
 """The record an adopted cell keeps: where its run came from, the policy's digest, the run's command."""
+MAX_RECORD_BYTES = 1 << 16
 
 NOT_THE_RUN = ("output", "workers", "backend", "address", "checkpoint_every", "resume")
 """Settings of how a run was started, not of what it trained: left out of the command an adopted cell shows."""
@@ -44,8 +45,7 @@ def _run_files(run: Path) -> tuple[Path, Path | None]:
 
 def _words(value: object) -> str:
     """One setting's value as a command-line word that cannot break the table it is shown in."""
-    text = " ".join(str(value).split())[:200].replace("|", "/").replace("`", "'")
-    return shlex.quote(text)
+    return shlex.quote(table_text(value, 200))
 
 
 def run_command(meta: dict, method: str, legs: int, seed: int) -> str:
@@ -82,17 +82,17 @@ def adopt(run: Path, root: Path) -> Cell:
     """Copy the run at ``run`` into its cell of the experiment folder ``root`` (once: adopting the same policy
     again is a no-op), and return that cell. A cell the grid trained, or one adopted from another policy, is
     never overwritten."""
-    from ..policy import load_policy
+    from ..policy import parse_policy, read_policy_bytes
 
     policy_path, metrics_path = _run_files(run)
-    policy = load_policy(policy_path)
+    data = read_policy_bytes(policy_path)  # read once: parsed here, copied as it is
+    policy = parse_policy(data, str(policy_path))
     cell = cell_of(policy.meta, policy.legs, run)
-    data = read_bounded(policy_path, MAX_POLICY_BYTES, "policy file")
     digest = hashlib.sha256(data).hexdigest()
     folder = cell.folder(root)
     record = folder / ADOPTED
     if record.exists():
-        kept = load_json_file(record, 1 << 16, ADOPTED)
+        kept = load_json_file(record, MAX_RECORD_BYTES, ADOPTED)
         if isinstance(kept, dict) and kept.get("policy_sha256") == digest:
             return cell
         raise FspgenError(f"--adopt {run}: {folder} already holds another adopted run; adopt into another -o")
@@ -112,12 +112,12 @@ def adopt(run: Path, root: Path) -> Cell:
 
 
 def adopted_command(folder: Path) -> str | None:
-    """The command of the run adopted as the cell in ``folder`` (with where it came from), or None when the
-    grid trains this cell itself."""
+    """The command of the run adopted as the cell in ``folder``, marked as adopted, or None when the grid trains
+    this cell itself."""
     record = folder / ADOPTED
     if not record.exists():
         return None
-    kept = load_json_file(record, 1 << 16, ADOPTED)
+    kept = load_json_file(record, MAX_RECORD_BYTES, ADOPTED)
     if not isinstance(kept, dict) or not isinstance(kept.get("command"), str):
         raise FspgenError(f"{record}: not an adopted cell's record")
     return f"{kept['command'][:2000]}  # adopted: trained apart from this grid"

@@ -17,7 +17,7 @@ from typing import Any
 
 from ..errors import FspgenError
 from ..host import MACHINE_CHARS, MAX_MACHINES
-from ..reading import load_json_file
+from ..reading import load_json_file, table_text
 from ..writing import replace_atomically
 from ..spec import check_legs
 from ..train import registry
@@ -48,8 +48,7 @@ def trained_on(meta: dict) -> str | None:
     machines = timing_of(meta).get("machines")
     if not isinstance(machines, list) or not machines:
         return None
-    # a policy file is hostile until parsed: one line, bounded, no table separator
-    return " then ".join(" ".join(str(m).split())[:MACHINE_CHARS].replace("|", "/") for m in machines[:MAX_MACHINES])
+    return " then ".join(table_text(m, MACHINE_CHARS) for m in machines[:MAX_MACHINES])
 
 
 def parse_list(text: str, what: str, kind: type = str) -> list:
