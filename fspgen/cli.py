@@ -14,7 +14,7 @@ import json
 import sys
 from pathlib import Path
 
-from .errors import FspgenError
+from .errors import FspgenError, one_line
 
 
 def _cmd_env(args: argparse.Namespace) -> int:
@@ -288,7 +288,7 @@ def main(argv: list[str] | None = None) -> int:
         _check_counts(args)
         return args.func(args)
     except FspgenError as err:
-        print(f"fspgen {args.command}: error: {err}", file=sys.stderr)
+        print(f"fspgen {args.command}: error: {one_line(str(err))}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"fspgen {args.command}: interrupted", file=sys.stderr)

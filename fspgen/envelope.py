@@ -15,7 +15,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
-from .errors import FspgenError
+from .errors import FspgenError, shown
 from . import spec
 from .spec import ENV_ID, FILE_TORQUE_COST, MAX_PERIOD, TORQUE_COSTS, check_legs, period_from_omega
 
@@ -29,7 +29,7 @@ def read_env_fields(doc: dict) -> tuple[int, int, str]:
     if not isinstance(env, dict):
         raise FspgenError("env: must be an object")
     if env.get("id", ENV_ID) != ENV_ID:
-        raise FspgenError(f"env.id: unknown environment {env.get('id')!r}, expected {ENV_ID!r}")
+        raise FspgenError(f"env.id: unknown environment {shown(env.get('id'))}, expected {ENV_ID!r}")
     try:
         legs = check_legs(env.get("legs"))
     except FspgenError as err:
@@ -43,13 +43,13 @@ def read_env_fields(doc: dict) -> tuple[int, int, str]:
     if "period" in env:
         p = env["period"]
         if isinstance(p, bool) or not isinstance(p, int) or not 2 <= p <= MAX_PERIOD:
-            raise FspgenError(f"env.period: must be a whole number of steps from 2 to {MAX_PERIOD}, got {p!r}")
+            raise FspgenError(f"env.period: must be a whole number of steps from 2 to {MAX_PERIOD}, got {shown(p)}")
         if period is not None and p != period:
             raise FspgenError(f"env.period: {p} disagrees with env.omega (2*pi/omega = {2 * math.pi / env['omega']:g})")
         period = p
     torque_cost = env.get("torque_cost", FILE_TORQUE_COST)
     if torque_cost not in TORQUE_COSTS:
-        raise FspgenError(f"env.torque_cost: must be one of {TORQUE_COSTS}, got {torque_cost!r}")
+        raise FspgenError(f"env.torque_cost: must be one of {TORQUE_COSTS}, got {shown(torque_cost)}")
     return legs, period, torque_cost
 
 
@@ -134,7 +134,14 @@ def policy_from_dict(doc: Any):
     """The policy of a parsed policy file, of whichever registered kind its ``format`` names."""
     if not isinstance(doc, dict):
         raise FspgenError("policy: top level must be a JSON object")
-    kind = FORMATS.get(doc.get("format"))
+    kind = format_kind(doc)
     if kind is None:
-        raise FspgenError(f"format: expected one of {sorted(FORMATS)!r}, got {doc.get('format')!r}")
+        raise FspgenError(f"format: expected one of {sorted(FORMATS)!r}, got {shown(doc.get('format'))}")
     return kind.from_dict(doc)
+
+
+def format_kind(doc: dict) -> type | None:
+    """The registered kind a parsed file's ``format`` names; None for anything else (a file's ``format`` may be
+    a list or an object, which no dictionary lookup takes)."""
+    fmt = doc.get("format")
+    return FORMATS.get(fmt) if isinstance(fmt, str) else None

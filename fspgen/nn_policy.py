@@ -25,7 +25,7 @@ import numpy as np
 from . import spec
 from .dimx import DimX
 from .envelope import PolicyFile, check_phases, read_dimx, read_env_fields, register
-from .errors import FspgenError
+from .errors import FspgenError, shown
 from .spec import DEFAULT_PERIOD, check_legs
 
 FORMAT = "fspgen-nn-policy"
@@ -135,7 +135,7 @@ class NNPolicy(PolicyFile):
     @classmethod
     def from_dict(cls, doc: dict) -> "NNPolicy":
         if doc.get("version") != VERSION:
-            raise FspgenError(f"version: unsupported version {doc.get('version')!r}, this fspgen reads {VERSION}")
+            raise FspgenError(f"version: unsupported version {shown(doc.get('version'))}, this fspgen reads {VERSION}")
         unknown = set(doc) - {"format", "version", "env", "dimx", "network", "meta"}
         if unknown:
             raise FspgenError(f"{sorted(unknown)[0]}: unknown field")

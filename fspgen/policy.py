@@ -16,7 +16,7 @@ import numpy as np
 
 from .dimx import DimX
 from .envelope import PolicyFile, check_phases, policy_from_dict, read_dimx, read_env_fields, register
-from .errors import FspgenError
+from .errors import FspgenError, shown
 from .reading import MAX_POLICY_BYTES, decode_utf8, load_json_file, parse_json, read_bounded
 from .spec import DEFAULT_PERIOD, SIDE, check_legs
 from .symbolic import Program, compile_program
@@ -90,9 +90,9 @@ class Policy(PolicyFile):
         if not isinstance(doc, dict):
             raise FspgenError("policy: top level must be a JSON object")
         if doc.get("format") != FORMAT:
-            raise FspgenError(f"format: expected {FORMAT!r}, got {doc.get('format')!r}")
+            raise FspgenError(f"format: expected {FORMAT!r}, got {shown(doc.get('format'))}")
         if doc.get("version") != VERSION:
-            raise FspgenError(f"version: unsupported version {doc.get('version')!r}, this fspgen reads {VERSION}")
+            raise FspgenError(f"version: unsupported version {shown(doc.get('version'))}, this fspgen reads {VERSION}")
         missing = {"env", "dimx", "expressions"} - set(doc)
         if missing:
             raise FspgenError(f"{sorted(missing)[0]}: required field is missing")
@@ -139,10 +139,10 @@ def read_policy_bytes(path: str | Path) -> bytes:
 
 def parse_policy(data: bytes, where: str):
     """The policy of any registered kind in ``data`` (a policy file's bytes, as ``read_policy_bytes`` gives them)."""
-    from .envelope import FORMATS
+    from .envelope import format_kind
 
     doc = parse_json(decode_utf8(data, where), where)
-    kind = FORMATS.get(doc.get("format")) if isinstance(doc, dict) else None
+    kind = format_kind(doc) if isinstance(doc, dict) else None
     try:
         if kind is not None and len(data) > kind.MAX_BYTES:
             raise FspgenError(f"{len(data)} bytes; a {kind.FORMAT} file may have at most {kind.MAX_BYTES}")

@@ -45,7 +45,7 @@ from typing import Any
 
 import numpy as np
 
-from .errors import FspgenError
+from .errors import FspgenError, shown
 
 ENV_ID = "fspgen/MultiLegWalker-v0"
 
@@ -207,7 +207,7 @@ def input_group(name: str) -> str:
 def check_legs(legs: Any) -> int:
     """The leg count, or a FspgenError saying why it is impossible."""
     if isinstance(legs, bool) or not isinstance(legs, (int, np.integer)):
-        raise FspgenError(f"legs must be an integer, got {legs!r}")
+        raise FspgenError(f"legs must be an integer, got {shown(legs)}")
     if legs < 2 or legs > MAX_LEGS or legs % 2:
         raise FspgenError(f"legs must be an even number from 2 to {MAX_LEGS}, got {legs}")
     return int(legs)
@@ -215,7 +215,7 @@ def check_legs(legs: Any) -> int:
 
 def check_period(period: Any) -> int:
     if isinstance(period, bool) or not isinstance(period, (int, np.integer)) or period < 2:
-        raise FspgenError(f"period must be a whole number of steps >= 2, got {period!r}")
+        raise FspgenError(f"period must be a whole number of steps >= 2, got {shown(period)}")
     return int(period)
 
 
@@ -227,13 +227,13 @@ def omega(period: int) -> float:
 def period_from_omega(value: Any) -> int:
     """The integer period P with omega = 2*pi/P, or a FspgenError if there is none."""
     if not (isinstance(value, (int, float)) and not isinstance(value, bool) and math.isfinite(value) and value > 0):
-        raise FspgenError(f"omega must be a positive number, got {value!r}")
+        raise FspgenError(f"omega must be a positive number, got {shown(value)}")
     period = round(2 * math.pi / value)
     if period > MAX_PERIOD:
         raise FspgenError(f"omega must be at least 2*pi/{MAX_PERIOD} (a clock period of at most {MAX_PERIOD} steps), "
-                          f"got {value!r}")
+                          f"got {shown(value)}")
     if period < 2 or abs(omega(period) - value) > 1e-9 * value:
-        raise FspgenError(f"omega must be 2*pi/P for a whole number of steps P, got {value!r}")
+        raise FspgenError(f"omega must be 2*pi/P for a whole number of steps P, got {shown(value)}")
     return period
 
 

@@ -114,6 +114,8 @@ GOOD = json.dumps(hand_gait(2).to_dict())
     (GOOD.replace('"legs": 2', '"legs": 2, "legs": 128'), "duplicate key"),
     (GOOD.replace('"omega": 0.10471975511965977', '"omega": NaN'), "NaN"),
     (GOOD.replace("[0.0, 3.141592653589793]", "[0.0, 1e20]"), "phases"),
+    (GOOD.replace('"format": "fspgen-policy"', '"format": {"fspgen-policy": 1}'), "format"),
+    (GOOD.replace('"format": "fspgen-policy"', '"format": ["fspgen-policy"]'), "format"),
 ])
 def test_malformed_policy_files_get_one_line(tmp_path, cli, content, why):
     path = _policy_file(tmp_path, content)
@@ -121,6 +123,17 @@ def test_malformed_policy_files_get_one_line(tmp_path, cli, content, why):
         extra = ["--lang", "c", "-o", str(tmp_path / "o")] if cmd == "export" else []
         _one_line_error(cli(cmd, str(path), *extra), why)
     assert not (tmp_path / "o").exists()
+
+
+def test_an_error_repeats_a_hostile_value_and_name_in_one_short_line(tmp_path, cli):
+    """A value from the file is repeated cut short (a 4 MB token is not a 4 MB message), and a file name holding a
+    newline or a terminal escape is printed escaped (the error stays one line)."""
+    doc = hand_gait(2).to_dict()
+    doc["expressions"][0] = ["x" * 100_000]
+    path = _policy_file(tmp_path, json.dumps(doc), name="bad\nname\x1b[2J.json")
+    r = cli("show", str(path))
+    _one_line_error(r, "unknown token", "bad\\nname\\x1b[2J.json")
+    assert len(r.stderr) < 300 + len(str(tmp_path)), r.stderr
 
 
 def test_special_files_and_deep_expressions(tmp_path, cli):

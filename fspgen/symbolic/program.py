@@ -11,7 +11,7 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-from ..errors import FspgenError
+from ..errors import FspgenError, shown
 from .tokens import OPERATORS, parse_constant, parse_input
 
 
@@ -87,7 +87,7 @@ def parse_expression(tokens: Sequence[str], n_inputs: int | None = None, where: 
         here = pos
         pos += 1
         if not isinstance(tok, str):
-            raise FspgenError(f"{where}[{here}]: token must be a string, got {tok!r}")
+            raise FspgenError(f"{where}[{here}]: token must be a string, got {shown(tok)}")
         op = OPERATORS.get(tok)
         if op is not None:
             return Node("op", tok, tuple(take(depth + 1) for _ in range(op.arity)))
@@ -99,9 +99,9 @@ def parse_expression(tokens: Sequence[str], n_inputs: int | None = None, where: 
         value = parse_constant(tok)
         if value is not None:
             if not math.isfinite(value):
-                raise FspgenError(f"{where}[{here}]: constant {tok!r} is not finite")
+                raise FspgenError(f"{where}[{here}]: constant {shown(tok)} is not finite")
             return Node("const", tok, value=value)
-        raise FspgenError(f"{where}[{here}]: unknown token {tok!r}")
+        raise FspgenError(f"{where}[{here}]: unknown token {shown(tok)}")
 
     root = take()
     if pos != len(tokens):
