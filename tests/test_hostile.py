@@ -575,3 +575,33 @@ def test_an_unwritable_experiment_folder_is_refused_in_one_line(where, tmp_path,
                  "-o", where.replace("{tmp}", str(tmp_path))]) == 2
     err = capsys.readouterr().err
     assert "cannot write the experiment folder" in err and err.count("\n") == 1, err
+
+
+def test_a_hostile_result_file_in_an_experiment_folder_is_left_out_naming_its_field(tmp_path, capsys):
+    """A folder restored from docs/ or edited by hand: a result.json whose method is a list or whose distance is
+    text is left out of the tables with a line saying why (it was a traceback); text fields reach tables.md
+    through the table sanitiser."""
+    from fspgen.cli import main
+    from fspgen.experiment.grid import Cell
+
+    out = tmp_path / "exp"
+    good = {"method": "linear-dimx", "legs": 2, "seed": 0, "budget": "smoke", "overrides": {},
+            "command": "fspgen train | `x`\nrm", "machine": "a|b", "episodes": 10, "falls": 1,
+            "distance_mean": 3.5, "distance_std": 0.5, "tokens": [3, 3], "weights": None}
+    bad = {("fsp", 7): dict(good, method=["fsp"]), ("linear", 5): dict(good, method="linear", seed=5,
+                                                                         distance_mean="far"),
+           ("linear", 6): dict(good, method="linear", seed=6, falls=11), ("dsp", 1): [1, 2]}
+    for (method, seed), doc in [(("linear-dimx", 0), good), *bad.items()]:
+        folder = Cell(method, 2, seed).folder(out)
+        folder.mkdir(parents=True)
+        (folder / "result.json").write_text(json.dumps(doc))
+    hand_gait(2).save(Cell("linear-dimx", 2, 0).folder(out) / "policy.json")
+    assert main(["experiment", "--methods", "linear-dimx", "--legs", "2", "--budget", "smoke", "--no-gifs",
+                 "-o", str(out)]) == 0
+    said = capsys.readouterr().out
+    for why in ("method: ['fsp'] is no method", "distance_mean: must be a number, got 'far'", "falls: 11 in 10",
+                "not a result object"):
+        assert f"left out of the tables: {out}" in said and why in said, said
+    tables = (out / "tables.md").read_text()
+    assert "3.50" in tables and "`x`" not in tables and "a|b" not in tables
+    assert (out / "results.csv").read_text().count("\n") == 2

@@ -122,18 +122,21 @@ def draw(results: list[dict], out: Path) -> list[Path]:
     paths = []
     for name, key, table, label, log_y in FIGURES:
         fig, ax = plt.subplots(figsize=(7, 4.5))
+        plotted: list[float] = []
         for m in methods:
             pts = sorted({r["legs"] for r in results if r["method"] == m})
             ys = [np.mean([r[key] for r in results if r["method"] == m and r["legs"] == n and r.get(key) is not None]
                           or [np.nan]) for n in pts]
             ax.plot(pts, ys, "o-", color=colors[m], label=f"{paper.NAMES.get(m, m)} (fspgen)")
+            plotted += ys
         for m, row in table.items():
             if any(r["method"] == m for r in results):
                 xs = [n for n, v in row.items() if v is not None]
                 ax.plot(xs, [row[n] for n in xs], "--", color=colors[m], alpha=0.7, label=f"{paper.NAMES[m]} (paper)")
+                plotted += [row[n] for n in xs]
         ax.set_xscale("log", base=2)
         ax.set_xticks(list(paper.LEGS), [str(n) for n in paper.LEGS])
-        if log_y:
+        if log_y and any(v > 0 for v in plotted):  # no cell timed (no gcc, every cell adopted): a linear axis
             ax.set_yscale("log")
         ax.set_xlabel("number of legs")
         ax.set_ylabel(label)

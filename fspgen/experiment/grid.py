@@ -22,6 +22,7 @@ from ..writing import replace_atomically
 from ..spec import check_legs
 from ..train import registry
 from ..train.run_folder import metrics_rows, stage_folders
+from .result import check_result, number_or_none
 from .adopt import adopted_command
 from .cell import Cell
 
@@ -226,9 +227,10 @@ MAX_RESULT_BYTES = 1 << 20
 def load_result(path: Path) -> dict:
     """A finished cell's result.json (size-bounded), with its env steps filled in from metrics.csv where the
     cell finished before results recorded them."""
-    result = load_json_file(path, MAX_RESULT_BYTES, RESULT)
-    if not isinstance(result, dict):
-        raise ValueError(f"{path}: not a result object")
+    try:
+        result = check_result(load_json_file(path, MAX_RESULT_BYTES, RESULT))
+    except FspgenError as err:
+        raise FspgenError(f"{path}: {err}") from None
     if result.get("env_steps") is None:
         result["env_steps"] = env_steps(path.parent)
     return result
@@ -273,13 +275,17 @@ def run_cell(cell: Cell, root: Path, budget: str, overrides: dict[str, str], epi
     config = load_json_file(folder / "config.json", MAX_RESULT_BYTES, "config.json")
     ev = evaluate_policy(policy, episodes=episodes, progress=False)
     s_it, s_it_note = seconds_per_iteration(folder, info.batch_field, config)
+    meta = policy.meta  # free-form (an adopted run's may hold anything): its numbers are kept only as numbers
+    timing = timing_of(meta)
+    cut = timing.get("cut")
     result = {"method": cell.method, "legs": cell.legs, "seed": cell.seed, "budget": budget,
               "overrides": overrides, "command": command,
-              "wall_s": timing_of(policy.meta).get("wall_seconds"), "iterations": policy.meta.get("iterations"),
-              "time_to_walk_s": timing_of(policy.meta).get("time_to_walk_seconds"),
-              "cut": timing_of(policy.meta).get("cut"), "machine": trained_on(policy.meta),
-              "walked_at_env_steps": policy.meta.get("walked_at_env_steps"),
-              "s_per_iteration": s_it, "s_per_iteration_note": s_it_note, "env_steps": env_steps(folder) or policy.meta.get("env_steps"),
+              "wall_s": number_or_none(timing.get("wall_seconds")), "iterations": number_or_none(meta.get("iterations")),
+              "time_to_walk_s": number_or_none(timing.get("time_to_walk_seconds")),
+              "cut": cut if isinstance(cut, str) else None, "machine": trained_on(meta),
+              "walked_at_env_steps": number_or_none(meta.get("walked_at_env_steps")),
+              "s_per_iteration": s_it, "s_per_iteration_note": s_it_note,
+              "env_steps": env_steps(folder) or number_or_none(meta.get("env_steps")),
               "ns_per_step_c": c_ns_per_step(policy),
               "train_and_eval_s": round(time.perf_counter() - t0, 1), **ev}
     replace_atomically(done, json.dumps(result, indent=2) + "\n")

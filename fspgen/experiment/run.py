@@ -39,9 +39,10 @@ def finished_cells(out: Path, ran: list[dict]) -> list[dict]:
     for path in sorted(out.glob(f"*/legs*/seed*/{RESULT}")):
         try:
             r = load_result(path)
-            key = (r["method"], r["legs"], r["seed"])
-        except (FspgenError, OSError, ValueError, KeyError, TypeError):
-            continue  # not a cell of this runner's
+        except FspgenError as err:
+            print(f"    left out of the tables: {err}", flush=True)
+            continue
+        key = (r["method"], r["legs"], r["seed"])
         if key not in mine:
             others.append(r)
     return ran + others
