@@ -63,6 +63,11 @@ def test_truncated_checkpoint_and_contradicting_resume_flags(tmp_path, cli):
     assert cli("train", *TINY, "-o", str(run)).returncode == 0
     r = cli("train", *TINY, "--legs", "8", "--resume", "-o", str(run))
     _one_line_error(r, "--legs 8 contradicts")
+    metrics = (run / "metrics.csv").read_bytes()
+    with (run / "metrics.csv").open("r+b") as f:  # a resume reads the run's own record under a bound too
+        f.truncate(65 << 20)
+    _one_line_error(cli("train", *TINY, "--resume", "-o", str(run)), "metrics.csv", "larger than 64 MB")
+    (run / "metrics.csv").write_bytes(metrics)
     data = (run / "checkpoint.pt").read_bytes()
     (run / "checkpoint.pt").write_bytes(data[: len(data) // 2])
     _one_line_error(cli("train", *TINY, "--resume", "-o", str(run)), "checkpoint")

@@ -176,8 +176,9 @@ def seconds_per_iteration(folder: Path, batch_field: str | None, config: dict[st
     if not secs:
         return None, ""
     mean = sum(secs) / len(secs)
-    if batch_field and config.get(batch_field):
-        return mean * 1000 / float(config[batch_field]), f"measured at batch {config[batch_field]}, scaled to 1000"
+    batch = number_or_none(config.get(batch_field)) if batch_field and isinstance(config, dict) else None
+    if batch is not None and batch > 0:
+        return mean * 1000 / batch, f"measured at batch {batch:g}, scaled to 1000"
     return mean, "per iteration as run"
 
 
