@@ -17,9 +17,9 @@ import shlex
 from pathlib import Path
 
 from ..errors import FspgenError
-from ..reading import decode_utf8, load_json_file, read_bounded, table_text
+from ..reading import load_json_file, table_text
 from ..train import registry
-from ..train.run_folder import MAX_METRICS_BYTES
+from ..train.run_folder import metrics_text
 from ..writing import replace_atomically
 from .cell import Cell
 
@@ -100,8 +100,7 @@ def adopt(run: Path, root: Path) -> Cell:
         raise FspgenError(f"--adopt {run}: {folder} already holds a run the grid trained; adopt into another -o")
     folder.mkdir(parents=True, exist_ok=True)
     if metrics_path is not None:
-        text = decode_utf8(read_bounded(metrics_path, MAX_METRICS_BYTES, "metrics.csv"), str(metrics_path))
-        replace_atomically(folder / "metrics.csv", text)
+        replace_atomically(folder / "metrics.csv", metrics_text(metrics_path))
     replace_atomically(folder / "policy.json", data)
     args = policy.meta.get("args")  # the run's settings, where an experiment reads a trained cell's config.json
     replace_atomically(folder / "config.json", json.dumps(args if isinstance(args, dict) else {}, indent=2))

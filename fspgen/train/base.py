@@ -28,10 +28,9 @@ from tqdm import tqdm
 from ..errors import FspgenError
 from ..host import MACHINE_CHARS, MAX_MACHINES, machine_label
 from ..paper import walk_distance
-from ..reading import decode_utf8, read_bounded
 from ..writing import replace_atomically
 from .config import TrainConfig
-from .run_folder import MAX_METRICS_BYTES, STAGE_DONE, RunLock, metrics_rows, refuse_links
+from .run_folder import STAGE_DONE, RunLock, metrics_rows, metrics_text, refuse_links
 from .work import count_rows, recount_work
 
 CHECKPOINT = "checkpoint.pt"
@@ -196,7 +195,7 @@ def _truncate_metrics(path: Path, rows: int) -> None:
     """Drop metrics rows the checkpoint does not account for (written after it, before a kill)."""
     if not path.exists():
         return
-    lines = decode_utf8(read_bounded(path, MAX_METRICS_BYTES, "metrics.csv"), str(path)).splitlines(keepends=True)
+    lines = metrics_text(path).splitlines(keepends=True)
     if len(lines) > rows + 1:
         replace_atomically(path, "".join(lines[: rows + 1]))
 

@@ -29,14 +29,18 @@ MAX_METRICS_BYTES = 64 << 20
 """A metrics.csv row is ~300 bytes: 64 MiB is ~200k iterations or chunks, far past any budget."""
 
 
+def metrics_text(path: Path) -> str:
+    """A metrics.csv's text, read with its size bound like any input (a resume, an adoption, the tables)."""
+    return decode_utf8(read_bounded(path, MAX_METRICS_BYTES, "metrics.csv"), str(path))
+
+
 def metrics_rows(folder: Path) -> list[dict[str, str]]:
     """The rows of a run folder's metrics.csv (none if it has none yet), read with a size bound like any input:
     the record a resume recounts its work from and an experiment draws its curves and timings from."""
     path = folder / "metrics.csv"
     if not path.exists():
         return []
-    text = decode_utf8(read_bounded(path, MAX_METRICS_BYTES, "metrics.csv"), str(path))
-    return list(csv.DictReader(io.StringIO(text, newline="")))
+    return list(csv.DictReader(io.StringIO(metrics_text(path), newline="")))
 
 
 STAGE_DONE = "done"
