@@ -34,7 +34,7 @@ def test_a_leg_count_has_its_own_work_budget_and_a_resumed_run_keeps_its_own():
     assert (four.iterations, four.polish_steps, four.audit_episodes, four.fit_episodes) == (65, 110, 64, 1)
     assert (many.iterations, many.polish_steps, many.audit_episodes) == (3, 9, 9)
     assert two.time_budget is None and four.time_budget is None
-    assert config_from_argv(["--legs", "6"]).resolved().iterations == 30  # nearer 8 than 4 on a log scale
+    assert config_from_argv(["--legs", "6"]).resolved().iterations == 50  # nearer 8 than 4 on a log scale
     short = config_from_argv(["--legs", "2", "--iterations", "45"]).resolved()
     assert (short.iterations, short.polish_steps) == (45, round(160 * 45 / 91))
     given = config_from_argv(["--legs", "2", "--iterations", "45", "--polish-steps", "160"]).resolved()

@@ -534,7 +534,7 @@ def test_dim_x_from_8_to_16_legs_defaults_to_a_torque_charged_search():
     assert resolved("--legs", "8", "--objective", "walk").objective == "walk"
     assert resolved("--legs", "8", "--polish-objective", "").polish_objective == ""
     eight = resolved("--legs", "8")
-    assert (eight.iterations, eight.polish_steps) == FSP_BUDGETS[8][:2] == (30, 65)
+    assert (eight.iterations, eight.polish_steps) == FSP_BUDGETS[8][:2] == (50, 108)
     on_law = resolved("--legs", "8", "--base", "x.json")  # BASE_POLISH is the 2-leg recipe's, not this one's
     assert (on_law.fit_directions, on_law.fit_noise, on_law.objective) == (8, 0.05, "return30")
 

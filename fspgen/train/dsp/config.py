@@ -8,8 +8,15 @@ from typing import Any
 from ...spec import LEG_ACT_DIM, act_dim
 from ..budgets import for_legs
 from ..config import at_least, option
-from ..fsp.config import FSP_BUDGETS, FSPConfig
+from ..fsp.config import FSPConfig
 from ..nn.config import parse_widths
+
+
+DSP_SEARCH_ITERATIONS: dict[int, int] = {2: 182, 4: 130, 8: 60, 16: 44, 32: 14, 64: 6, 128: 6}
+"""DSP's default search work per leg count: iterations over all its dimensions, shared out per dimension (at
+least 3 each): twice the search of FSP's former 20-minute wall-clock runs, what DSP's wall-clock default did.
+A table of its own so that FSP's budget moving (8 legs: 30 -> 50 search iterations, the linear baseline's work)
+does not move DSP's."""
 
 
 @dataclass
@@ -33,12 +40,12 @@ class DSPConfig(FSPConfig):
         return {}  # DSP as published: no base law, no side, no polish, the paper's objective
 
     def leg_defaults(self) -> dict[str, Any]:
-        """``--iterations`` is per dimension: twice FSP's search iterations for the leg count, shared out over
-        the dimensions (the search of a 20-minute wall-clock run, as it was), at least 3 each."""
+        """``--iterations`` is per dimension: ``DSP_SEARCH_ITERATIONS`` for the leg count, shared out over the
+        dimensions, at least 3 each."""
         out = super().leg_defaults()
         if self.iterations is None:
             dims = LEG_ACT_DIM if self.dimx else act_dim(self.legs)
-            out["iterations"] = max(3, round(2 * for_legs(FSP_BUDGETS, self.legs).iterations / dims))
+            out["iterations"] = max(3, round(for_legs(DSP_SEARCH_ITERATIONS, self.legs) / dims))
         return out
 
     def check(self) -> None:

@@ -17,14 +17,18 @@ from ..objectives import AUDIT_EPISODES, AUDIT_FINALISTS, FIT_OBJECTIVES, OBJECT
 
 
 FSP_BUDGETS: dict[int, LegBudget] = {
-    2: LegBudget(91, 160, 64), 4: LegBudget(65, 110, 64), 8: LegBudget(30, 65, 64), 16: LegBudget(22, 60, 60),
+    2: LegBudget(91, 160, 64), 4: LegBudget(65, 110, 64), 8: LegBudget(50, 108, 64), 16: LegBudget(22, 60, 60),
     32: LegBudget(7, 35, 36), 64: LegBudget(3, 18, 18), 128: LegBudget(3, 9, 9)}
 """FSP's default work per leg count: search iterations, polish steps, audit episodes per finalist. Counted in
 work so that a run finds the same policy on any machine. The numbers are what the former wall-clock defaults
 did on a 2-core x86-64 VM, one worker per run and two runs side by side: 10 search minutes (the 2-leg zoo
 entry's 91 iterations, the 4-128-leg grid's 58-77, 28-34, 22, 7, 3, 3), a 20-minute 2-leg polish (160 steps)
 and 10-minute polishes elsewhere (steps from each leg count's measured steps per second), an audit that is
-about a tenth of the run. With one worker per core a default run takes about half as long."""
+about a tenth of the run. With one worker per core a default run takes about half as long. 8 legs is the
+exception: 30 iterations and 65 steps were 0.7 of the linear baseline's work there (2.7-2.8M environment steps
+against 3.6-4.0M), and the search found its better structures after iteration 30; 50 and 108 are the baseline's
+work and walk 86.26 / 90.67 / 92.40 m on seeds 0-2 where 30 and 65 walked 85.62 / 49.15 / 8.31
+(docs/experiment-fsp-dimx-8-legs-50-iterations-2026-12-24/). FSP without Dim-X reads the same table."""
 
 
 TWO_LEG_RECIPE: dict[str, Any] = {"side": True, "base_steps": 350, "polish_objective": "course", "fit_objective": "course"}
