@@ -373,6 +373,8 @@ def test_state_files_are_read_by_the_strict_reader(text, why, tmp_path, cli):
     (["env", "--legs", "2", "--render", "/proc/fspgen/x.gif"], "cannot write the output"),
     (["train", "--constants", "abc", "-o", "{tmp}/run"], "--constants: 'abc' is not a finite decimal number"),
     (["train", "--constants", "0.1,inf", "-o", "{tmp}/run"], "--constants: 'inf' is not a finite decimal number"),
+    (["train", "--operators", "add,tanh", "-o", "{tmp}/run"], "--operators: 'tanh' is not an operator"),
+    (["train", "--operators", ",", "-o", "{tmp}/run"], "--operators: at least one of add, sub"),
     (["train", "--method", "fsp", "--legs", "2", "--phases", "wave", "-o", "{tmp}/run"],
      "--phases applies to Dim-X methods only"),
     (["export", "--lang", "c", "exports/hand_gait_2/policy.json", "-o", ""], "-o/--output: empty"),

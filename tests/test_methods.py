@@ -232,6 +232,25 @@ def test_a_linear_run_starts_from_a_dimx_law_un_shared(tmp_path, cli):
     assert r.returncode != 0 and "is not a linear law" in r.stderr and "Traceback" not in r.stderr
 
 
+def test_operators_limits_what_the_search_samples(tmp_path):
+    """--operators: the run's library holds the operators given, in the language's order however the flag spells
+    them (a run's token ids do not depend on the spelling), and the generator samples no other."""
+    import torch
+
+    from fspgen.symbolic import OPERATORS
+    from fspgen.train.fsp.config import FSPConfig
+    from fspgen.train.fsp.shared import RunContext
+    from fspgen.train.generator import PolicyGenerator
+
+    ctx = RunContext(FSPConfig(legs=2, operators="cos, mul,add,sub,sin", output=str(tmp_path / "x")), lambda: None)
+    assert [t for t in ctx.library.tokens if t in OPERATORS] == ["add", "sub", "mul", "sin", "cos"]
+    torch.manual_seed(0)
+    sampled = {t for policy in PolicyGenerator(ctx.library, 2).sample(512).tokens for e in policy for t in e}
+    assert sampled & set(OPERATORS) == {"add", "sub", "mul", "sin", "cos"}
+    everything = RunContext(FSPConfig(legs=2, output=str(tmp_path / "y")), lambda: None)
+    assert [t for t in everything.library.tokens if t in OPERATORS] == list(OPERATORS)
+
+
 def test_side_gives_the_shared_law_a_weight_on_each_leg_s_side(tmp_path, cli):
     """--side: the linear-dimx law and the FSP generator read s20 = cos(phi_i), the policy file says so by reading
     it, and the C export verifies; without the flag nothing reads it, and the flag is refused where a method has

@@ -6,10 +6,10 @@ import math
 from dataclasses import dataclass
 from typing import Any
 
-from ...errors import FspgenError
+from ...errors import FspgenError, shown
 from ...policy import Policy
 from ..budgets import LegBudget, for_legs
-from ...symbolic.tokens import parse_constant, parse_input
+from ...symbolic.tokens import OPERATORS, parse_constant, parse_input
 from ..config import TrainConfig, at_least, option
 from ..linear.config import LinearConfig
 from ..options import HeldOutConfig, WalkerConfig, read_start_policy
@@ -145,6 +145,9 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     max_len: int = option(30, "longest expression in tokens", fixed=True)
     soft_len: float = option(10.0, "soft length prior's centre")
     constants: str = option("0.1,1.0,5.0", "comma-separated constant tokens", fixed=True)
+    operators: str = option(",".join(OPERATORS), "comma-separated operators the search may sample, a subset of the "
+                            "language's (e.g. add,sub,mul,sin,cos: no division, whose clock-driven square waves hold "
+                            "the joints at their stops)", fixed=True)
     input_prior: str = option("grouped", "grouped: each sensor (clock, hull, leg joints, lidar) gets the same share "
                               "of input samples; uniform: each input does (the 10 lidar rays then take half)",
                               choices=("grouped", "uniform"), fixed=True)
@@ -211,6 +214,18 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
             return {}
         return TWO_LEG_RECIPE if self.legs == 2 else DIMX_RECIPE if self.legs in DIMX_RECIPE_LEGS else {}
 
+    def operator_set(self) -> tuple[str, ...]:
+        """``--operators`` parsed: the language's operators in its own order (so a run's token ids do not depend
+        on how the flag was spelled), each one known, at least one."""
+        given = [t.strip() for t in self.operators.split(",") if t.strip()]
+        unknown = [t for t in given if t not in OPERATORS]
+        if unknown:
+            raise FspgenError(f"--operators: {shown(unknown[0])} is not an operator (the language has "
+                              f"{', '.join(OPERATORS)})")
+        if not given:
+            raise FspgenError(f"--operators: at least one of {', '.join(OPERATORS)}")
+        return tuple(op for op in OPERATORS if op in given)
+
     def check(self) -> None:
         super().check()
         at_least(self, 1, "iterations", "batch_size", "episodes", "episode_steps", "hidden", "min_len", "max_len",
@@ -241,6 +256,7 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
         for tok in () if self.polish_feedback.strip() in ("all", "auto") else self.feedback_inputs_of(0):
             if parse_input(tok) is None:
                 raise FspgenError(f"--polish-feedback: {tok!r} is not an input (s0, s1, ...)")
+        self.operator_set()
         for tok in self.constants.split(","):
             value = parse_constant(tok.strip())
             if value is None or not math.isfinite(value):

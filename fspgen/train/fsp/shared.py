@@ -63,7 +63,7 @@ class RunContext:
         self.spec = EnvSpec(cfg.legs, cfg.period, cfg.torque_cost, cfg.side)
         self.n_inputs = self.spec.leg_inputs if self.dimx else obs_dim(cfg.legs)
         self.n_outputs = LEG_ACT_DIM if self.dimx else act_dim(cfg.legs)
-        self.library = Library(n_inputs=self.n_inputs, constants=constants)
+        self.library = Library(n_inputs=self.n_inputs, operators=cfg.operator_set(), constants=constants)
         self.feedback_inputs = cfg.feedback_inputs_of(self.n_inputs)
         for tok in self.feedback_inputs:
             if parse_input(tok) >= self.n_inputs:
