@@ -146,8 +146,7 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     soft_len: float = option(10.0, "soft length prior's centre")
     constants: str = option("0.1,1.0,5.0", "comma-separated constant tokens", fixed=True)
     operators: str = option(",".join(OPERATORS), "comma-separated operators the search may sample, a subset of the "
-                            "language's (e.g. add,sub,mul,sin,cos: no division, whose clock-driven square waves hold "
-                            "the joints at their stops)", fixed=True)
+                            "language's (e.g. add,sub,mul,sin,cos: no division, no exp or log)", fixed=True)
     input_prior: str = option("grouped", "grouped: each sensor (clock, hull, leg joints, lidar) gets the same share "
                               "of input samples; uniform: each input does (the 10 lidar rays then take half)",
                               choices=("grouped", "uniform"), fixed=True)
