@@ -19,6 +19,15 @@ def test_stock_bipedal_scores_an_export_on_gymnasium_s_own_walker():
     assert "falls" in out and "of actions saturated" in out and "torque charge" in out
 
 
+def test_table_one_prints_one_seed_s_cells_with_their_work_and_the_paper_s_numbers():
+    out = _bench("bench/table_one.py", "docs/experiment-headtohead-2026-12-24", "--legs", "2,8")
+    distance, work, speed = out.strip().split("\n\n")
+    assert "| FSP w/ Dim-X | 45.2 m, 25 falls, 103 tokens (21.4) | 86.3 m, 0 falls, 100 tokens (19.9) |" in distance
+    assert "| linear-dimx | 7.73M steps, 350 it, 12 min | 3.64M steps, 140 it, 12 min |" in work
+    assert "| NN (baseline) | 504k steps, 535 min |" in work  # a network's work is its steps alone
+    assert speed.splitlines()[0] == "| method | 2 legs | 8 legs |" and "(486.7)" in speed
+
+
 def test_zoo_size_draws_figure_8_from_the_shipped_zoo(tmp_path):
     out = _bench("bench/zoo_size.py", "--out", str(tmp_path))
     assert "| fsp-dimx-legs2 | 2 | 114+92 |" in out

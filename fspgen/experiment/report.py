@@ -31,7 +31,7 @@ def _by_cell(results: list[dict]) -> dict[tuple[str, int], list[dict]]:
     return out
 
 
-def _methods(results: list[dict]) -> list[str]:
+def method_order(results: list[dict]) -> list[str]:
     """The paper's six rows in its order, then any other method run."""
     ran = {r["method"] for r in results}
     return list(paper.NAMES) + sorted(ran - set(paper.NAMES))
@@ -50,7 +50,7 @@ def _table(title: str, results: list[dict], ours, theirs: dict, digits: int = 1)
     head = "| Framework | " + " | ".join(str(n) for n in paper.LEGS) + " |"
     lines = [f"### {title}", "", "Each cell: ours (paper). — : not run (ours) or not reported (paper).", "",
              head, "|---|" + "---:|" * len(paper.LEGS)]
-    for m in _methods(results):
+    for m in method_order(results):
         row = []
         for n in paper.LEGS:
             mine = ours(cells[(m, n)]) if (m, n) in cells else "—"
