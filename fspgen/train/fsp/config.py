@@ -225,6 +225,14 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
             raise FspgenError(f"--operators: at least one of {', '.join(OPERATORS)}")
         return tuple(op for op in OPERATORS if op in given)
 
+    def constant_set(self) -> tuple[str, ...]:
+        """``--constants`` parsed: the constant tokens, each a finite decimal number."""
+        for tok in self.constants.split(","):
+            value = parse_constant(tok.strip())
+            if value is None or not math.isfinite(value):
+                raise FspgenError(f"--constants: {tok.strip()!r} is not a finite decimal number")
+        return tuple(c.strip() for c in self.constants.split(",") if c.strip())
+
     def check(self) -> None:
         super().check()
         at_least(self, 1, "iterations", "batch_size", "episodes", "episode_steps", "hidden", "min_len", "max_len",
@@ -256,10 +264,7 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
             if parse_input(tok) is None:
                 raise FspgenError(f"--polish-feedback: {tok!r} is not an input (s0, s1, ...)")
         self.operator_set()
-        for tok in self.constants.split(","):
-            value = parse_constant(tok.strip())
-            if value is None or not math.isfinite(value):
-                raise FspgenError(f"--constants: {tok.strip()!r} is not a finite decimal number")
+        self.constant_set()
         if self.start_from:
             self.start_policy()
         self._check_base()

@@ -59,11 +59,11 @@ class RunContext:
         cfg = self.config = config
         self.dimx = config.dimx
         self.phases_mode = phases_arg(cfg.phases, cfg.legs) if self.dimx else None
-        constants = tuple(c.strip() for c in cfg.constants.split(",") if c.strip())
         self.spec = EnvSpec(cfg.legs, cfg.period, cfg.torque_cost, cfg.side)
         self.n_inputs = self.spec.leg_inputs if self.dimx else obs_dim(cfg.legs)
         self.n_outputs = LEG_ACT_DIM if self.dimx else act_dim(cfg.legs)
-        self.library = Library(n_inputs=self.n_inputs, operators=cfg.operator_set(), constants=constants)
+        self.library = Library(n_inputs=self.n_inputs, operators=cfg.operator_set(),
+                               constants=cfg.constant_set())
         self.feedback_inputs = cfg.feedback_inputs_of(self.n_inputs)
         for tok in self.feedback_inputs:
             if parse_input(tok) >= self.n_inputs:
