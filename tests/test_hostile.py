@@ -256,6 +256,10 @@ def test_a_second_writer_of_a_run_folder_is_refused_naming_the_holder(tmp_path, 
     (["train", "--entropy-weight", "nan"], "--entropy-weight must be a non-negative number"),
     (["train", "--workers", "10000"], "--workers 10000: at most"),
     (["train", "--period", "1"], "--period must be at least 2"),
+    (["train", "--method", "fsp-dimx", "--legs", "0"], "legs must be an even number from 2 to 128, got 0"),
+    (["train", "--method", "dsp", "--legs", "-2"], "legs must be an even number from 2 to 128, got -2"),
+    # the 2-leg recipe's base law takes the run's held-out judge, and needs one episode
+    (["train", "--method", "fsp-dimx", "--legs", "2", "--validate-episodes", "0"], "--validate-episodes must be at least 1"),
 ])
 def test_out_of_range_numbers_are_refused_in_one_line_before_any_work(args, why, tmp_path, capsys, monkeypatch):
     from pathlib import Path

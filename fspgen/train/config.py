@@ -77,6 +77,7 @@ class TrainConfig:
         """This config with every field left at ``None`` given its ``leg_defaults`` value. A trainer holds, and a
         checkpoint stores, the resolved one; ``--resume`` merges the command line before resolving, so a run
         keeps the budget it started with unless a flag changes it."""
+        check_legs(self.legs)  # the defaults are looked up by leg count
         unset = {k: v for k, v in self.leg_defaults().items() if getattr(self, k) is None}
         return dataclasses.replace(self, **unset) if unset else self
 

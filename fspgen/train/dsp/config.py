@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from ...spec import LEG_ACT_DIM, act_dim
 from ..budgets import for_legs
 from ..config import at_least, option
 from ..fsp.config import FSPConfig
-from ..nn.config import parse_widths
+from ..nn.config import NNConfig, parse_widths
 
 
 DSP_SEARCH_ITERATIONS: dict[int, int] = {2: 182, 4: 130, 8: 60, 16: 44, 32: 14, 64: 6, 128: 6}
@@ -52,3 +53,14 @@ class DSPConfig(FSPConfig):
         super().check()
         at_least(self, 1, "anchor_timesteps")
         parse_widths(self.anchor_net, "--anchor-net")
+        if not self.anchor:  # the anchor's own trainer would refuse it only after the run's folder is made
+            anchor_config(self, Path(self.output) / "anchor").resolved().check()
+
+
+def anchor_config(c: DSPConfig, folder: Path, resume: bool = False) -> NNConfig:
+    """The TD3 run of the anchor stage (no ``--anchor`` given): the run's walker and seed, ``--anchor-timesteps``
+    and ``--anchor-net``; every other setting is TD3's default."""
+    return NNConfig(method="nn-dimx" if c.dimx else "nn", legs=c.legs, output=str(folder), resume=resume, seed=c.seed,
+                    time_budget=c.time_budget, dimx=c.dimx, timesteps=c.anchor_timesteps, net=c.anchor_net,
+                    learning_starts=min(10000, c.anchor_timesteps // 2), phases=c.phases, period=c.period,
+                    torque_cost=c.torque_cost)

@@ -30,7 +30,7 @@ from ..fsp.search import SearchPhase
 from ..fsp.shared import ContextIteration, RunContext
 from ..fsp.trainer import best_policy
 from ..run_folder import STAGE_DONE
-from .config import DSPConfig
+from .config import DSPConfig, anchor_config
 
 
 class DSPTrainer(ContextIteration, Trainer):
@@ -71,17 +71,12 @@ class DSPTrainer(ContextIteration, Trainer):
 
     def _train_anchor(self) -> None:
         from ..base import run_stage
-        from ..nn.config import NNConfig
         from ..nn.trainer import NNTrainer
 
         c = self.config
         folder = self.dir / "anchor"
-        run_stage(NNTrainer, lambda resume: NNConfig(
-            method="nn-dimx" if c.dimx else "nn", legs=c.legs, output=str(folder), resume=resume, seed=c.seed,
-            time_budget=c.time_budget, dimx=c.dimx, timesteps=c.anchor_timesteps, net=c.anchor_net,
-            learning_starts=min(10000, c.anchor_timesteps // 2), phases=c.phases, period=c.period,
-            torque_cost=c.torque_cost), folder, "anchor",
-            f"training the anchor: {'nn-dimx' if c.dimx else 'nn'}, {c.anchor_timesteps} steps -> {folder}")
+        run_stage(NNTrainer, lambda resume: anchor_config(c, folder, resume), folder, "anchor",
+                  f"training the anchor: {'nn-dimx' if c.dimx else 'nn'}, {c.anchor_timesteps} steps -> {folder}")
 
     # -- the run loop's hooks ---------------------------------------------------------------------
     def start(self) -> None:

@@ -91,22 +91,28 @@ class BaseLaw:
                    float(state.get("scale", 1.0)))
 
 
-def train_base_law(config: "FSPConfig", folder: Path) -> str:
-    """Train (or resume, or find done) the base stage of ``--base-steps`` in ``folder``; its policy.json's path.
-
-    The linear law gets the run's seed, walker (legs, phases, clock, torque charge, side), held-out judge and
-    workers, and ``--base-steps`` ARS steps; every other setting is linear ARS's default, so the stage is the
-    run ``fspgen train --method linear-dimx --ars-steps N`` with those flags would be, to the bit."""
-    from ..base import run_stage
+def base_law_config(config: "FSPConfig", folder: Path, resume: bool = False):
+    """The linear ARS run of the base stage: the run's seed, walker (legs, phases, clock, torque charge, side),
+    held-out judge and workers, and ``--base-steps`` ARS steps; every other setting is linear ARS's default, so
+    the stage is the run ``fspgen train --method linear-dimx --ars-steps N`` with those flags would be, to the bit.
+    ``FSPConfig.check`` checks it too, so that a setting the law cannot take is refused before any work."""
     from ..linear.config import LinearConfig
-    from ..linear.trainer import LinearTrainer
 
     c = config
-    method = "linear-dimx" if c.dimx else "linear"
-    run_stage(LinearTrainer, lambda resume: LinearConfig(
-        method=method, dimx=c.dimx, legs=c.legs, output=str(folder), seed=c.seed, resume=resume, workers=c.workers,
-        backend=c.backend, address=c.address, phases=c.phases, period=c.period, torque_cost=c.torque_cost,
-        side=c.side, validate_episodes=c.validate_episodes, confirm_episodes=c.confirm_episodes,
-        stall_steps=c.stall_steps, ars_steps=c.base_steps), folder, "base law",
-        f"training the base law: {method}, {c.base_steps} ARS steps -> {folder}")
+    return LinearConfig(
+        method="linear-dimx" if c.dimx else "linear", dimx=c.dimx, legs=c.legs, output=str(folder), seed=c.seed,
+        resume=resume, workers=c.workers, backend=c.backend, address=c.address, phases=c.phases, period=c.period,
+        torque_cost=c.torque_cost, side=c.side, validate_episodes=c.validate_episodes,
+        confirm_episodes=c.confirm_episodes, stall_steps=c.stall_steps, ars_steps=c.base_steps)
+
+
+def train_base_law(config: "FSPConfig", folder: Path) -> str:
+    """Train (or resume, or find done) the base stage of ``--base-steps`` in ``folder`` (``base_law_config``'s
+    run); its policy.json's path."""
+    from ..base import run_stage
+    from ..linear.trainer import LinearTrainer
+
+    method = "linear-dimx" if config.dimx else "linear"
+    run_stage(LinearTrainer, lambda resume: base_law_config(config, folder, resume), folder, "base law",
+              f"training the base law: {method}, {config.base_steps} ARS steps -> {folder}")
     return str(folder / "policy.json")

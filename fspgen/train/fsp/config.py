@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 from dataclasses import dataclass
 from typing import Any
 
@@ -307,6 +308,9 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
             raise FspgenError("--base: the law was trained with fixed phases; --phases learn would change them")
         if self.base and not self.resume:  # a resumed run's law is in its checkpoint (the file may have moved)
             self.base_policy()
+        if self.base_steps:  # the law's own trainer would refuse it only after the run's folder is made
+            from .base_law import base_law_config
+            base_law_config(self, Path(self.output) / "base").resolved().check()
 
     def base_policy(self, path: str = "") -> Policy:
         """The policy of ``--base`` (or the base stage's ``path``), read and checked against the run (its legs,
