@@ -88,6 +88,13 @@ def test_unknown_methods_are_named(tmp_path, cli):
     assert r.returncode == 2 and "ppo, sac not available" in r.stderr and r.stderr.count("\n") == 1
 
 
+def test_a_value_repeated_in_a_grid_flag_names_its_cell_once():
+    from fspgen.experiment.grid import Cell, grid
+
+    assert grid("linear-dimx,fsp-dimx,linear-dimx", "4,2,4", "1,0,1") == [
+        Cell(m, n, s) for m in ("linear-dimx", "fsp-dimx") for n in (4, 2) for s in (1, 0)]
+
+
 def test_learning_curve_counts_every_row_s_steps_and_keeps_only_records(tmp_path):
     from fspgen.experiment.grid import learning_curve
 

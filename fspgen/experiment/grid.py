@@ -53,11 +53,12 @@ def trained_on(meta: dict) -> str | None:
 
 
 def parse_list(text: str, what: str, kind: type = str) -> list:
+    """A comma-separated flag's values, in the order given, each once (a repeated one would name the same cell)."""
     items = [t.strip() for t in text.split(",") if t.strip()]
     if not items:
         raise FspgenError(f"--{what}: give at least one value (comma-separated)")
     try:
-        return [kind(t) for t in items]
+        return list(dict.fromkeys(kind(t) for t in items))
     except ValueError:
         raise FspgenError(f"--{what}: {text!r} is not a comma-separated list of {kind.__name__}s") from None
 
