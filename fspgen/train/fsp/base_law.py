@@ -26,6 +26,7 @@ from ..fitting import Feedback, number_token
 from ..linear.law import coefficients
 
 if TYPE_CHECKING:
+    from ..linear.config import LinearConfig
     from .config import FSPConfig
 
 ZERO_CORE = ["0.0"]
@@ -91,7 +92,7 @@ class BaseLaw:
                    float(state.get("scale", 1.0)))
 
 
-def base_law_config(config: "FSPConfig", folder: Path, resume: bool = False):
+def base_law_config(config: "FSPConfig", folder: Path, resume: bool = False) -> "LinearConfig":
     """The linear ARS run of the base stage: the run's seed, walker (legs, phases, clock, torque charge, side),
     held-out judge and workers, and ``--base-steps`` ARS steps; every other setting is linear ARS's default, so
     the stage is the run ``fspgen train --method linear-dimx --ars-steps N`` with those flags would be, to the bit.
