@@ -14,7 +14,7 @@ from pathlib import Path
 
 from fspgen import paper
 from fspgen.experiment.grid import RESULT, load_result
-from fspgen.experiment.report import method_order
+from fspgen.experiment.report import method_order, method_rows
 
 
 def _size(r: dict) -> str:
@@ -42,16 +42,12 @@ def speed(r: dict) -> str:
 
 def table(cells: dict, methods: list[str], legs: list[int], cell_text, paper_table=None) -> str:
     """One Markdown table: a row a method, a column a leg count, the paper's value in parentheses."""
-    lines = ["| method | " + " | ".join(f"{n} legs" for n in legs) + " |", "|---|" + "---|" * len(legs)]
-    for m in methods:
-        row = []
-        for n in legs:
-            r = cells.get((m, n))
-            text = "—" if r is None else cell_text(r)
-            theirs = (paper_table or {}).get(m, {}).get(n)
-            row.append(text + (f" ({theirs})" if theirs is not None else ""))
-        lines.append(f"| {paper.NAMES.get(m, m)} | " + " | ".join(row) + " |")
-    return "\n".join(lines)
+    head = ["| method | " + " | ".join(f"{n} legs" for n in legs) + " |", "|---|" + "---|" * len(legs)]
+
+    def ours(m: str, n: int) -> str:
+        return "—" if (m, n) not in cells else cell_text(cells[(m, n)])
+
+    return "\n".join(head + method_rows(methods, legs, ours, paper_table or {}))
 
 
 def main() -> None:

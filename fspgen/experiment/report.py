@@ -5,6 +5,7 @@ from __future__ import annotations
 import csv
 from collections import defaultdict
 from pathlib import Path
+from typing import Callable
 
 import numpy as np
 
@@ -45,19 +46,30 @@ def _minutes(seconds: float | None) -> str:
     return _fmt(None if seconds is None else seconds / 60)
 
 
+def method_rows(methods: list[str], legs: list[int], ours: Callable[[str, int], str], theirs: dict,
+                digits: int = 1) -> list[str]:
+    """A Markdown row a method, a cell a leg count: ``ours(method, legs)``, then the paper's value in parentheses
+    for a method the paper reports ("(—)" where it has no value at that leg count)."""
+    lines = []
+    for m in methods:
+        row = []
+        for n in legs:
+            ref = theirs.get(m, {}).get(n)
+            row.append(f"{ours(m, n)} ({_fmt(ref, digits)})" if m in theirs else ours(m, n))
+        lines.append(f"| {paper.NAMES.get(m, m)} | " + " | ".join(row) + " |")
+    return lines
+
+
 def _table(title: str, results: list[dict], ours, theirs: dict, digits: int = 1) -> list[str]:
     cells = _by_cell(results)
     head = "| Framework | " + " | ".join(str(n) for n in paper.LEGS) + " |"
     lines = [f"### {title}", "", "Each cell: ours (paper). — : not run (ours) or not reported (paper).", "",
              head, "|---|" + "---:|" * len(paper.LEGS)]
-    for m in method_order(results):
-        row = []
-        for n in paper.LEGS:
-            mine = ours(cells[(m, n)]) if (m, n) in cells else "—"
-            ref = theirs.get(m, {}).get(n)
-            row.append(f"{mine} ({_fmt(ref, digits)})" if m in theirs else mine)
-        lines.append(f"| {paper.NAMES.get(m, m)} | " + " | ".join(row) + " |")
-    return lines + [""]
+
+    def mine(m: str, n: int) -> str:
+        return ours(cells[(m, n)]) if (m, n) in cells else "—"
+
+    return lines + method_rows(method_order(results), list(paper.LEGS), mine, theirs, digits) + [""]
 
 
 def _distance(rs: list[dict]) -> str:

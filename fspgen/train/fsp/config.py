@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import math
-from pathlib import Path
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Any
 
 from ...errors import FspgenError, shown
@@ -228,11 +228,12 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
 
     def constant_set(self) -> tuple[str, ...]:
         """``--constants`` parsed: the constant tokens, each a finite decimal number."""
-        for tok in self.constants.split(","):
-            value = parse_constant(tok.strip())
+        tokens = tuple(t.strip() for t in self.constants.split(","))
+        for tok in tokens:  # an empty one is refused too
+            value = parse_constant(tok)
             if value is None or not math.isfinite(value):
-                raise FspgenError(f"--constants: {tok.strip()!r} is not a finite decimal number")
-        return tuple(c.strip() for c in self.constants.split(",") if c.strip())
+                raise FspgenError(f"--constants: {tok!r} is not a finite decimal number")
+        return tokens
 
     def check(self) -> None:
         super().check()
