@@ -17,6 +17,7 @@ import math
 import tempfile
 from pathlib import Path
 
+from fspgen.spec import check_legs
 from fspgen.errors import FspgenError
 from fspgen.gaits import hand_gait
 from fspgen.harness.bench import bench
@@ -36,6 +37,8 @@ def main() -> None:
     ap.add_argument("--skip-mcu", action="store_true")
     ap.add_argument("--rounds", type=int, default=3, help="host timings: best of this many runs")
     args = ap.parse_args()
+    for n in args.legs:  # before any output: a bad count is refused, not half a table
+        check_legs(n)
     print(f"machine: {machine()}")
     print(f"{'policy':>8s} {'C -O2 ns':>10s} {'C fast ns':>10s} {'C simd ns':>10s} {'floor ns':>9s} {'paper ns':>9s} "
           f"{'C/paper':>8s} {'simd/paper':>10s} {'Python ns':>11s} {'in-pkg ns':>11s} {'Py/C':>7s}")
@@ -93,4 +96,6 @@ def sincos_gait(legs: int) -> Policy:
 
 
 if __name__ == "__main__":
-    main()
+    from fspgen.errors import guarded
+
+    raise SystemExit(guarded("controller_table.py", main))

@@ -237,9 +237,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    from fspgen.errors import FspgenError
+    from fspgen.errors import guarded
 
-    try:
-        main()
-    except FspgenError as err:
-        sys.exit(f"critic_polish: {err}")
+    raise SystemExit(guarded("critic_polish.py", main))

@@ -18,6 +18,7 @@ import tempfile
 import numpy as np
 import torch
 
+from fspgen.spec import check_legs
 from fspgen.train import config_from_argv
 from fspgen.dimx import phase_pattern
 from fspgen.evaluation import evaluate_policy
@@ -35,6 +36,8 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=10, help="hand-gait evaluation episodes")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
+    for n in args.legs:  # before any output: a bad count is refused, not half a table
+        check_legs(n)
     backend = make_backend(0)
     print("| legs | hand gait (m) | random programs | > 10 m | > paper | best random (m) | paper |")
     print("|---:|---:|---:|---:|---:|---:|---:|")
@@ -59,4 +62,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from fspgen.errors import guarded
+
+    raise SystemExit(guarded("difficulty.py", main))

@@ -91,4 +91,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from fspgen.errors import guarded
+
+    raise SystemExit(guarded("distill_linear.py", main))

@@ -129,4 +129,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from fspgen.errors import guarded
+
+    raise SystemExit(guarded("fit_ab.py", main))

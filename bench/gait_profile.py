@@ -109,11 +109,10 @@ def main() -> None:
     args = ap.parse_args()
     if args.episodes < 1:
         raise SystemExit("--episodes must be at least 1")
-    try:
-        print(report(args.policy, profile(args.policy, args.episodes, args.seed)))
-    except FspgenError as err:
-        raise SystemExit(f"error: {err}") from None
+    print(report(args.policy, profile(args.policy, args.episodes, args.seed)))
 
 
 if __name__ == "__main__":
-    main()
+    from fspgen.errors import guarded
+
+    raise SystemExit(guarded("gait_profile.py", main))

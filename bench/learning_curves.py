@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from fspgen.errors import FspgenError
 from fspgen.experiment.grid import learning_curve
 
 
@@ -28,9 +29,14 @@ def main() -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7, 4.2))
     for run in args.runs:
-        c = learning_curve(run)
+        if not (run / "metrics.csv").is_file():
+            raise FspgenError(f"{run}: no metrics.csv; name a run folder (fspgen train -o)")
+    curves = {run: learning_curve(run) for run in args.runs}
+    if not any(c.steps for c in curves.values()):
+        raise FspgenError("no run has a held-out record yet: nothing to plot")
+    fig, ax = plt.subplots(figsize=(7, 4.2))
+    for run, c in curves.items():
         xs, ys = c.steps, c.best
         ax.step(xs, ys, where="post", label=str(run))  # a folder name alone (seed0) would not tell the runs apart
         print(f"{run}: {xs[-1]:,.0f} environment steps, best held-out {ys[-1]:.2f} m" if xs else f"{run}: no record")
@@ -47,4 +53,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from fspgen.errors import guarded
+
+    raise SystemExit(guarded("learning_curves.py", main))

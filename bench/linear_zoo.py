@@ -128,4 +128,6 @@ Files: `policy.json` (the law), `fsp_policy.h` / `fsp_policy.c` (C99 float32,
 
 
 if __name__ == "__main__":
-    ship_main(__doc__, ship, "fspgen train --method linear / linear-dimx")
+    from fspgen.errors import guarded
+
+    raise SystemExit(guarded("linear_zoo.py", lambda: ship_main(__doc__, ship, "fspgen train --method linear / linear-dimx")))

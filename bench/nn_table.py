@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from fspgen.spec import check_legs
 from fspgen import spec
 from fspgen.export import targets
 from fspgen.export.lowering import lower
@@ -48,6 +49,8 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=5)
     ap.add_argument("--python-steps", type=int, default=3, help="recorded steps the Python exports are timed on")
     args = ap.parse_args()
+    for n in args.legs:  # before any output: a bad count is refused, not half a table
+        check_legs(n)
     c, py = targets.get("c"), targets.get("python")
     print(f"machine: {machine()}")
     zoo = {p.legs: p for p in zoo_policies(ROOT).values()}
@@ -83,4 +86,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from fspgen.errors import guarded
+
+    raise SystemExit(guarded("nn_table.py", main))

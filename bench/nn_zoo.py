@@ -104,4 +104,6 @@ Files: `policy.json` (the network), `fsp_policy.h` / `fsp_policy.c` (C99 float32
 
 
 if __name__ == "__main__":
-    ship_main(__doc__, ship, "fspgen train --method nn / nn-dimx")
+    from fspgen.errors import guarded
+
+    raise SystemExit(guarded("nn_zoo.py", lambda: ship_main(__doc__, ship, "fspgen train --method nn / nn-dimx")))

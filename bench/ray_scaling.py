@@ -68,4 +68,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from fspgen.errors import guarded
+
+    raise SystemExit(guarded("ray_scaling.py", main))

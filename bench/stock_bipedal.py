@@ -143,4 +143,6 @@ def summary(m: dict) -> str:
 
 
 if __name__ == "__main__":
-    main()
+    from fspgen.errors import guarded
+
+    raise SystemExit(guarded("stock_bipedal.py", main))

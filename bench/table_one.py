@@ -13,7 +13,8 @@ import argparse
 from pathlib import Path
 
 from fspgen import paper
-from fspgen.experiment.grid import RESULT, load_result
+from fspgen.errors import FspgenError
+from fspgen.experiment.grid import RESULT, load_result, parse_list
 from fspgen.experiment.report import method_order, method_rows
 
 
@@ -56,8 +57,12 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--legs", default="2,4,8", help="comma-separated leg counts (columns)")
     a = ap.parse_args()
-    legs = [int(n) for n in a.legs.split(",")]
+    legs = parse_list(a.legs, "legs", int)
+    if not a.folder.is_dir():
+        raise FspgenError(f"{a.folder}: not a folder (an fspgen experiment's -o)")
     results = [load_result(p) for p in sorted(a.folder.glob(f"*/legs*/seed{a.seed}/{RESULT}"))]
+    if not results:
+        raise FspgenError(f"{a.folder}: no finished cell of seed {a.seed} (METHOD/legsN/seed{a.seed}/{RESULT})")
     cells = {(r["method"], r["legs"]): r for r in results}
     methods = [m for m in method_order(results) if any((m, n) in cells for n in legs)]
     print(table(cells, methods, legs, distance, paper.TABLE_I), "", table(cells, methods, legs, work), "",
@@ -65,4 +70,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from fspgen.errors import guarded
+
+    raise SystemExit(guarded("table_one.py", main))

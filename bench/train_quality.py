@@ -27,6 +27,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from fspgen.spec import check_legs
 from fspgen.experiment.grid import timing_of
 from fspgen.paper import TABLE_I_FSP_DIMX
 
@@ -105,6 +106,8 @@ def main() -> None:
     ap.add_argument("--collect", nargs="+", type=Path, default=[], metavar="DIR",
                     help="first copy the finished cells of these runner folders into --out (the last named wins)")
     args = ap.parse_args()
+    for n in args.legs:  # before any output: a bad count is refused, not half a table
+        check_legs(n)
     if args.quick:
         args.legs, args.seeds, args.episodes = args.legs or [2, 16], args.seeds or [0], 20
         args.budget = "smoke"
@@ -120,4 +123,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from fspgen.errors import guarded
+
+    raise SystemExit(guarded("train_quality.py", main))

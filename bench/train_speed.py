@@ -14,6 +14,7 @@ import argparse
 import tempfile
 import time
 
+from fspgen.spec import check_legs
 from fspgen.train import config_from_argv
 from fspgen.train.backends import make_backend
 from fspgen.train.fsp.trainer import FSPTrainer
@@ -29,6 +30,8 @@ def main() -> None:
     ap.add_argument("--iterations", type=int, default=2)
     ap.add_argument("--workers", type=int, default=0)
     args = ap.parse_args()
+    for n in args.legs:  # before any output: a bad count is refused, not half a table
+        check_legs(n)
     backend = make_backend(args.workers)
     print(f"FSP w/ Dim-X, batch {args.batch_size}, {args.iterations} iterations per leg count, "
           f"{getattr(backend, 'workers', 1)} worker(s)")
@@ -57,4 +60,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from fspgen.errors import guarded
+
+    raise SystemExit(guarded("train_speed.py", main))

@@ -20,6 +20,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from fspgen.spec import check_legs
 from fspgen.errors import FspgenError
 from fspgen.experiment.grid import timing_of
 from fspgen.host import cpu_name
@@ -130,6 +131,8 @@ def main() -> None:
     ap.add_argument("--machine", default=cpu_name(),
                     help="the CPU the cells were trained on, for the README (default: this machine's)")
     args = ap.parse_args()
+    for n in args.legs or ():  # before any output: a bad count is refused, not half a table
+        check_legs(n)
     cells: dict[int, list[dict]] = {}
     for path in sorted(p for runs in args.runs for p in Path(runs).glob("legs*/seed*/result.json")):
         r = json.loads(path.read_text())
@@ -180,4 +183,6 @@ def main() -> None:
 
 
 if __name__ == "__main__":
-    main()
+    from fspgen.errors import guarded
+
+    raise SystemExit(guarded("zoo.py", main))

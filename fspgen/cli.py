@@ -14,7 +14,7 @@ import json
 import sys
 from pathlib import Path
 
-from .errors import FspgenError, one_line
+from .errors import FspgenError, guarded
 
 
 def _cmd_env(args: argparse.Namespace) -> int:
@@ -284,18 +284,12 @@ def build_parser(help_method: str | None = None) -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     parser = build_parser(_help_method(argv))
     args = parser.parse_args(argv)
-    try:
+
+    def body() -> int:
         _check_counts(args)
         return args.func(args)
-    except FspgenError as err:
-        print(f"fspgen {args.command}: error: {one_line(str(err))}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"fspgen {args.command}: interrupted", file=sys.stderr)
-        return 130
-    except BrokenPipeError:  # output piped into head & co.
-        sys.stderr.close()
-        return 0
+
+    return guarded(f"fspgen {args.command}", body)
 
 
 if __name__ == "__main__":

@@ -59,3 +59,27 @@ def test_gait_profile_reads_a_clock_gait_s_cadence_and_its_legs_half_a_period_ap
     assert "cadence 60 steps" in out  # the hand gait's clock period
     assert "leg 1 follows leg 0 after 30 steps" in out  # phases 0 and pi: half a period
     assert out.count("%") == 6  # two legs' rows: contact and saturation per joint
+
+
+BAD_INPUT = [  # (script and arguments, what its one-line error names); {tmp} is an empty folder
+    (("table_one.py", "{tmp}"), "no finished cell of seed 0"),
+    (("table_one.py", "docs/experiment-headtohead-2026-12-24", "--legs", "2,x"), "--legs: '2,x' is not"),
+    (("learning_curves.py", "{tmp}", "-o", "{tmp}/c.png"), "no metrics.csv"),
+    (("compact_zoo.py", "{tmp}"), "policy.json: no such policy file"),
+    (("linear_zoo.py", "{tmp}"), "policy.json: no such policy file"),
+    (("difficulty.py", "--legs", "3"), "legs must be an even number from 2 to 128, got 3"),
+    (("gait_profile.py", "{tmp}/none.json"), "none.json"),
+]
+
+
+def test_a_bench_script_given_bad_input_names_it_in_one_line(tmp_path):
+    """The bench scripts the README names take paths and flags from a user: bad ones get ``fspgen``'s own
+    one-line error (``errors.guarded``), never a traceback, and no output that looks like a result."""
+    for args, cause in BAD_INPUT:
+        argv = [a.replace("{tmp}", str(tmp_path)) for a in args]
+        r = subprocess.run([sys.executable, f"bench/{argv[0]}", *argv[1:]], cwd=ROOT, capture_output=True,
+                           text=True, timeout=120)
+        assert r.returncode == 2, (args, r.stderr[-2000:])
+        assert r.stderr.count("\n") == 1 and r.stderr.startswith(f"{args[0]}: error: ") and cause in r.stderr, args
+        assert "|" not in r.stdout, args  # no table printed before the refusal
+        assert not (tmp_path / "c.png").exists()
