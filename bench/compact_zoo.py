@@ -23,6 +23,7 @@ from pathlib import Path
 
 from zoo import ROOT, avr_text, verify
 
+from fspgen.errors import FspgenError
 from fspgen.host import cpu_name
 from fspgen.paper import TABLE_I_FSP_DIMX
 from fspgen.policy import Policy
@@ -36,7 +37,7 @@ MAX_FALLS = 5
 def cli_json(*args: str) -> dict:
     r = subprocess.run([sys.executable, "-m", "fspgen.cli", *args, "--json"], capture_output=True, text=True)
     if r.returncode != 0:
-        raise SystemExit(f"fspgen {args[0]} failed: {r.stderr.strip()}")
+        raise FspgenError(f"fspgen {args[0]} failed: {r.stderr.strip()}")
     return json.loads(r.stdout)
 
 
@@ -108,7 +109,7 @@ def ship(source: Path, max_tokens: int, machine: str) -> None:
     policy = Policy.load(path)
     longest = max(len(e) for e in policy.expressions)
     if longest > max_tokens:
-        raise SystemExit(f"{path}: an expression of {longest} tokens, over --max-tokens {max_tokens}")
+        raise FspgenError(f"{path}: an expression of {longest} tokens, over --max-tokens {max_tokens}")
     legs = policy.legs
     ev = cli_json("eval", str(path), "--episodes", str(EPISODES))
     bar = TABLE_I_FSP_DIMX[legs]

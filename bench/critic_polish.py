@@ -26,13 +26,13 @@ import argparse
 import csv
 import json
 import math
-import sys
 import time
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from fspgen.errors import FspgenError
 from fspgen import spec
 from fspgen.policy import Policy
 from fspgen.rollout import rollout
@@ -148,7 +148,7 @@ def main() -> None:
     c = state["config"]
     start = Policy.load(a.start)
     if not start.dimx or start.legs != c["legs"] or not c["dimx"]:
-        sys.exit("--start must be a Dim-X policy and --critic an nn-dimx run, same legs")
+        raise FspgenError("--start must be a Dim-X policy and --critic an nn-dimx run, same legs")
     phases = list(start.phases)
     template, theta0 = parametrize(start.expressions)
     walker = TD3Walker(MultiLegWalker(legs=c["legs"], period=c["period"], torque_cost=c["torque_cost"]),
@@ -168,7 +168,7 @@ def main() -> None:
     try:
         model.policy.load_state_dict(critic, strict=False)
     except RuntimeError:
-        sys.exit(f"critic_polish: {a.critic}: its critic does not fit a {c['legs']}-leg nn-dimx model")
+        raise FspgenError(f"{a.critic}: its critic does not fit a {c['legs']}-leg nn-dimx model")
     model.critic.optimizer.load_state_dict(state["critic_optim"])
     rb = model.replay_buffer
     if not a.fresh_buffer:

@@ -20,6 +20,7 @@ import gymnasium as gym
 import numpy as np
 from stock_bipedal import Reference, episode
 
+from fspgen.errors import FspgenError
 from fspgen.spec import EVAL_SEED, clock
 
 
@@ -67,7 +68,7 @@ def main() -> None:
     args = ap.parse_args()
     teacher = Reference(args.teacher)
     if teacher.policy.legs != 2:
-        raise SystemExit(f"{args.teacher}: a {teacher.policy.legs}-leg policy; BipedalWalker-v3 has 2 legs")
+        raise FspgenError(f"{args.teacher}: a {teacher.policy.legs}-leg policy; BipedalWalker-v3 has 2 legs")
     env = gym.make("BipedalWalker-v3")
     rng = np.random.default_rng(0)
     states, labels = [], []

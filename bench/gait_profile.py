@@ -108,7 +108,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=spec.EVAL_SEED, help="first episode seed")
     args = ap.parse_args()
     if args.episodes < 1:
-        raise SystemExit("--episodes must be at least 1")
+        raise FspgenError("--episodes must be at least 1")
     print(report(args.policy, profile(args.policy, args.episodes, args.seed)))
 
 

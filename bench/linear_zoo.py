@@ -21,6 +21,7 @@ from pathlib import Path
 from nn_zoo import EVAL_EPISODES, fspgen
 from zoo import ROOT, avr_text, ship_main, stock_line, verify
 
+from fspgen.errors import FspgenError
 from fspgen.experiment.grid import timing_of
 from fspgen.policy import Policy
 from fspgen.shipped import export_files
@@ -59,7 +60,7 @@ def lineage(policy: Policy, run: Path) -> list[dict]:
     while stages[0]["args"].get("start_from"):
         path = Path(stages[0]["args"]["start_from"])
         if not path.is_file():
-            raise SystemExit(f"{run}: its start {path} is gone; ship from the folder the runs were trained in")
+            raise FspgenError(f"{run}: its start {path} is gone; ship from the folder the runs were trained in")
         stages.insert(0, Policy.load(path).meta)
     return stages
 
@@ -69,12 +70,12 @@ def ship(run: Path, machine: str) -> Path:
     policy = Policy.load(run / "policy.json")
     method = policy.meta.get("method")
     if method not in METHODS:
-        raise SystemExit(f"{run}: not a linear law (fspgen train --method linear or linear-dimx)")
+        raise FspgenError(f"{run}: not a linear law (fspgen train --method linear or linear-dimx)")
     compact = "-compact" if policy.meta["args"].get("max_terms") else ""  # --max-terms: the compact zoo's kind
     folder = ROOT / "exports" / f"{method}-legs{policy.legs}{compact}"
     report = verify(run / "policy.json", policy.legs)
     if not report["pass"]:
-        raise SystemExit(f"{run}: verify FAIL; not shipped")
+        raise FspgenError(f"{run}: verify FAIL; not shipped")
     stages = lineage(policy, run)
     folder.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(run / "policy.json", folder / "policy.json")
@@ -83,7 +84,7 @@ def ship(run: Path, machine: str) -> Path:
     ev = fspgen("eval", str(folder / "policy.json"), "--episodes", str(EVAL_EPISODES), "--json")
     bench = fspgen("bench", str(folder / "policy.json"), "--json")
     if ev.returncode or bench.returncode:
-        raise SystemExit(f"{run}: eval or bench failed: {(ev.stderr or bench.stderr).strip()}")
+        raise FspgenError(f"{run}: eval or bench failed: {(ev.stderr or bench.stderr).strip()}")
     stock = stock_line(folder) if policy.legs == 2 else ""
     (folder / "README.md").write_text(readme(policy, stages, json.loads(ev.stdout), json.loads(bench.stdout),
                                              report, machine, stock))

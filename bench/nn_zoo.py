@@ -22,6 +22,7 @@ from pathlib import Path
 
 from zoo import ROOT, STOCK_EPISODES, ship_main, table_cell
 
+from fspgen.errors import FspgenError
 from fspgen.experiment.grid import timing_of
 from fspgen.nn_policy import NNPolicy
 from fspgen.policy import load_policy
@@ -40,16 +41,16 @@ def ship(run: Path, machine: str) -> Path:
     """Copy ``run``'s policy into exports/, export, verify, evaluate and write its README; the folder."""
     policy = load_policy(run / "policy.json")
     if not isinstance(policy, NNPolicy):
-        raise SystemExit(f"{run}: not a network policy (fspgen train --method nn or nn-dimx)")
+        raise FspgenError(f"{run}: not a network policy (fspgen train --method nn or nn-dimx)")
     method = policy.meta["method"]
     folder = ROOT / "exports" / f"{method}-legs{policy.legs}"
     files = export_files(policy, str(folder.relative_to(ROOT)))
     verify = fspgen("verify", str(run / "policy.json"), "--json")
     if verify.returncode not in (0, 1):
-        raise SystemExit(f"{run}: verify failed to run: {verify.stderr.strip()}")
+        raise FspgenError(f"{run}: verify failed to run: {verify.stderr.strip()}")
     report = json.loads(verify.stdout)
     if not report["pass"]:
-        raise SystemExit(f"{run}: verify FAIL; not shipped")
+        raise FspgenError(f"{run}: verify FAIL; not shipped")
     folder.mkdir(parents=True, exist_ok=True)
     shutil.copyfile(run / "policy.json", folder / "policy.json")
     for rel, text in files.items():
@@ -57,7 +58,7 @@ def ship(run: Path, machine: str) -> Path:
     ev = fspgen("eval", str(folder / "policy.json"), "--episodes", str(EVAL_EPISODES), "--json")
     bench = fspgen("bench", str(folder / "policy.json"), "--json")
     if ev.returncode or bench.returncode:
-        raise SystemExit(f"{run}: eval or bench failed: {(ev.stderr or bench.stderr).strip()}")
+        raise FspgenError(f"{run}: eval or bench failed: {(ev.stderr or bench.stderr).strip()}")
     stock = ""
     if policy.legs == 2:
         from stock_bipedal import STOCK_HELP, measure, summary

@@ -25,6 +25,7 @@ from pathlib import Path
 import gymnasium as gym
 import numpy as np
 
+from fspgen.errors import FspgenError
 from fspgen.spec import EVAL_SEED, clock
 
 SOLVED = 300.0
@@ -35,12 +36,12 @@ STOCK_HELP = ("gymnasium's `BipedalWalker-v3` (its return with the torque charge
 def load_controller(folder: Path):
     path = folder / "fsp_policy.py"
     if not path.is_file():
-        raise SystemExit(f"{path}: not found; write it with fspgen export --lang python POLICY -o {folder}")
+        raise FspgenError(f"{path}: not found; write it with fspgen export --lang python POLICY -o {folder}")
     spec = importlib.util.spec_from_file_location("exported_policy", path)
     module = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(module)
     if module.ACT_DIM != 4:
-        raise SystemExit(f"{path}: a {module.ACT_DIM // 2}-leg controller; BipedalWalker-v3 has 2 legs")
+        raise FspgenError(f"{path}: a {module.ACT_DIM // 2}-leg controller; BipedalWalker-v3 has 2 legs")
     return module
 
 
@@ -73,11 +74,11 @@ def main() -> None:
     ap.add_argument("--torque-scale", default="1", help="comma-separated factors on every action (default 1)")
     args = ap.parse_args()
     if args.episodes < 1:
-        raise SystemExit("--episodes must be at least 1")
+        raise FspgenError("--episodes must be at least 1")
     try:
         scales = [float(v) for v in args.torque_scale.split(",")]
     except ValueError:
-        raise SystemExit(f"--torque-scale: {args.torque_scale!r} is not a list of numbers") from None
+        raise FspgenError(f"--torque-scale: {args.torque_scale!r} is not a list of numbers") from None
     print(f"{args.export_dir} on BipedalWalker-v3, {args.episodes} episodes from seed {args.seed}:")
     for scale in scales:
         m = measure(args.export_dir, args.episodes, args.seed, scale)

@@ -27,6 +27,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+from fspgen.errors import FspgenError
 from fspgen.spec import check_legs
 from fspgen.experiment.grid import timing_of
 from fspgen.paper import TABLE_I_FSP_DIMX
@@ -47,7 +48,7 @@ def run_cell(out: Path, legs: int, seed: int, budget: str, episodes: int) -> dic
             "--episodes", str(episodes), "--no-gifs", "-o", str(out)]
     r = fspgen(*args)
     if r.returncode != 0:
-        raise SystemExit(f"fspgen {' '.join(args)} failed: {(r.stderr or r.stdout).strip().splitlines()[-1:]}")
+        raise FspgenError(f"fspgen {' '.join(args)} failed: {(r.stderr or r.stdout).strip().splitlines()[-1:]}")
     return cell_result(out / METHOD / f"legs{legs}" / f"seed{seed}")
 
 

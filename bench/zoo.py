@@ -44,7 +44,7 @@ def verify(policy_path: Path, legs: int) -> dict:
     args = [sys.executable, "-m", "fspgen.cli", "verify", str(policy_path), "--json", "--target", avr_target(legs)]
     r = subprocess.run(args, capture_output=True, text=True)
     if r.returncode not in (0, 1):
-        raise SystemExit(f"verify failed to run for {legs} legs: {r.stderr.strip()}")
+        raise FspgenError(f"verify failed to run for {legs} legs: {r.stderr.strip()}")
     return json.loads(r.stdout)
 
 
@@ -174,7 +174,7 @@ def main() -> None:
         ev = subprocess.run([sys.executable, "-m", "fspgen.cli", "eval", str(folder / "policy.json"), "--episodes",
                              str(cell["episodes"]), "--json"], capture_output=True, text=True)
         if ev.returncode != 0:
-            raise SystemExit(f"eval failed for {legs} legs: {ev.stderr.strip()}")
+            raise FspgenError(f"eval failed for {legs} legs: {ev.stderr.strip()}")
         cell = cell | json.loads(ev.stdout)
         stock = stock_line(folder) if legs == 2 else ""
         (folder / "README.md").write_text(readme(legs, cell, report, policy, args.machine, stock))

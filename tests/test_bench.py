@@ -69,6 +69,7 @@ BAD_INPUT = [  # (script and arguments, what its one-line error names); {tmp} is
     (("linear_zoo.py", "{tmp}"), "policy.json: no such policy file"),
     (("difficulty.py", "--legs", "3"), "legs must be an even number from 2 to 128, got 3"),
     (("gait_profile.py", "{tmp}/none.json"), "none.json"),
+    (("stock_bipedal.py", "{tmp}"), "fsp_policy.py: not found; write it with fspgen export"),
 ]
 
 
