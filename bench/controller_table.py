@@ -17,16 +17,16 @@ import math
 import tempfile
 from pathlib import Path
 
-from fspgen.spec import check_legs
 from fspgen.errors import FspgenError
 from fspgen.gaits import hand_gait
 from fspgen.harness.bench import bench
-from fspgen.host import describe as machine
 from fspgen.harness.mcu.project import project, run_project
 from fspgen.harness.mcu.targets import TARGETS
+from fspgen.host import describe as machine
 from fspgen.paper import TABLE_III
 from fspgen.policy import Policy
 from fspgen.shipped import zoo_policies
+from fspgen.spec import check_legs
 
 ROOT = Path(__file__).resolve().parents[1]
 

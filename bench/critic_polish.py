@@ -32,8 +32,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from fspgen.errors import FspgenError
 from fspgen import spec
+from fspgen.errors import FspgenError
 from fspgen.policy import Policy
 from fspgen.rollout import rollout
 from fspgen.symbolic.differentiable import TorchProgram

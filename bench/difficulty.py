@@ -18,14 +18,14 @@ import tempfile
 import numpy as np
 import torch
 
-from fspgen.spec import check_legs
-from fspgen.train import config_from_argv
 from fspgen.dimx import phase_pattern
 from fspgen.evaluation import evaluate_policy
-from fspgen.train.backends import make_backend
-from fspgen.train.evaluator import JointEvaluator
 from fspgen.gaits import hand_gait
 from fspgen.paper import TABLE_I_FSP_DIMX
+from fspgen.spec import check_legs
+from fspgen.train import config_from_argv
+from fspgen.train.backends import make_backend
+from fspgen.train.evaluator import JointEvaluator
 from fspgen.train.fsp.trainer import FSPTrainer
 
 

@@ -13,8 +13,8 @@ import time
 import numpy as np
 import torch
 
-from fspgen.train.generator import GeneratorConfig, PolicyGenerator
 from fspgen.symbolic import Library, Program, compile_program, evaluate, interpret
+from fspgen.train.generator import GeneratorConfig, PolicyGenerator
 
 
 def programs_of_length(n: int, count: int = 20) -> list[Program]:

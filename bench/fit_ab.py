@@ -23,9 +23,9 @@ import time
 import numpy as np
 
 from fspgen.dimx import DimX, phase_pattern
-from fspgen.train.evaluator import EnvSpec, JointEvaluator, ProcessBackend, Result
 from fspgen.gaits import HIP, KNEE, hand_gait
 from fspgen.rollout import rollout
+from fspgen.train.evaluator import EnvSpec, JointEvaluator, ProcessBackend, Result
 from fspgen.train.fitting import ARSConfig, ARSFitter, instantiate, parametrize
 
 OBJECTIVES = {

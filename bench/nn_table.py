@@ -20,7 +20,6 @@ from pathlib import Path
 
 import numpy as np
 
-from fspgen.spec import check_legs
 from fspgen import spec
 from fspgen.export import targets
 from fspgen.export.lowering import lower
@@ -30,6 +29,7 @@ from fspgen.harness.recording import record
 from fspgen.host import describe as machine
 from fspgen.nn_policy import NNPolicy
 from fspgen.shipped import zoo_policies
+from fspgen.spec import check_legs
 
 ROOT = Path(__file__).resolve().parents[1]
 

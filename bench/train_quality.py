@@ -28,9 +28,9 @@ import sys
 from pathlib import Path
 
 from fspgen.errors import FspgenError
-from fspgen.spec import check_legs
 from fspgen.experiment.grid import timing_of
 from fspgen.paper import TABLE_I_FSP_DIMX
+from fspgen.spec import check_legs
 
 METHOD = "fsp-dimx"
 SOURCE = "collected_from.txt"

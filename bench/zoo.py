@@ -20,13 +20,13 @@ import subprocess
 import sys
 from pathlib import Path
 
-from fspgen.spec import check_legs
 from fspgen.errors import FspgenError
 from fspgen.experiment.grid import timing_of
 from fspgen.host import cpu_name
 from fspgen.paper import TABLE_I_FSP_DIMX
 from fspgen.policy import Policy
 from fspgen.shipped import export_files
+from fspgen.spec import check_legs
 
 ROOT = Path(__file__).resolve().parents[1]
 
