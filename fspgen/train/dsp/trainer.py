@@ -75,8 +75,9 @@ class DSPTrainer(ContextIteration, Trainer):
 
         c = self.config
         folder = self.dir / "anchor"
+        anchor = anchor_config(c, folder)
         run_stage(NNTrainer, lambda resume: anchor_config(c, folder, resume), folder, "anchor",
-                  f"training the anchor: {'nn-dimx' if c.dimx else 'nn'}, {c.anchor_timesteps} steps -> {folder}")
+                  f"training the anchor: {anchor.method}, {anchor.timesteps} steps -> {folder}")
 
     # -- the run loop's hooks ---------------------------------------------------------------------
     def start(self) -> None:

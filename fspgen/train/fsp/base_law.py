@@ -113,7 +113,7 @@ def train_base_law(config: "FSPConfig", folder: Path) -> str:
     from ..base import run_stage
     from ..linear.trainer import LinearTrainer
 
-    method = "linear-dimx" if config.dimx else "linear"
+    law = base_law_config(config, folder)
     run_stage(LinearTrainer, lambda resume: base_law_config(config, folder, resume), folder, "base law",
-              f"training the base law: {method}, {config.base_steps} ARS steps -> {folder}")
+              f"training the base law: {law.method}, {law.ars_steps} ARS steps -> {folder}")
     return str(folder / "policy.json")
