@@ -463,7 +463,7 @@ def test_fit_scale_effect_caps_the_noise_of_the_numbers_that_move_the_action_mos
     weight's (FEEDBACK_SCALE); the feedback law's scales and every smaller one stay as ``magnitude`` sets them."""
     from fspgen.train.base import read_torch_checkpoint
     from fspgen.train.fitting import parametrize, with_feedback
-    from fspgen.train.fsp.polish import FEEDBACK_SCALE
+    from fspgen.train.fsp.config import FEEDBACK_SCALE
 
     out, gait = tmp_path / "run", "exports/hand_gait_2/policy.json"
     r = cli("train", *BASE, "--start-from", gait, "--polish-steps", "1", "--fit-scale", "effect",
@@ -479,6 +479,30 @@ def test_fit_scale_effect_caps_the_noise_of_the_numbers_that_move_the_action_mos
     own = np.setdiff1d(np.arange(theta.size), feedback.slots())
     assert np.all(scale <= magnitude + 1e-12) and np.array_equal(scale[feedback.slots()], magnitude[feedback.slots()])
     assert np.any(scale[own] < 0.9 * magnitude[own])  # the hand gait's clock gains move its hips past the cap
+
+
+def test_feedback_scale_sets_the_units_the_polish_moves_its_feedback_law_in(tmp_path, cli):
+    """``--feedback-scale``: the feedback law's weights get that scale (1: the linear trainer's units, in which
+    --fit-step-size 0.02 --fit-noise 0.03 are linear-dimx's ARS), the structure's numbers keep max(1, |value|);
+    a scale that is not a positive number is refused in one line."""
+    from fspgen.train.base import read_torch_checkpoint
+    from fspgen.train.fitting import parametrize, with_feedback
+
+    out, gait = tmp_path / "run", "exports/hand_gait_2/policy.json"
+    r = cli("train", *BASE, "--start-from", gait, "--polish-steps", "1", "--feedback-scale", "1",
+            "--polish-feedback", "s1,s2", "--validate-every", "1", "--polish-confirm-episodes", "1",
+            "--audit-finalists", "0", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    fitter = read_torch_checkpoint(out / "checkpoint.pt", "FSP")["polish"]["runs"][0]["fitter"]
+    _, theta, feedback = with_feedback(*parametrize(Policy.load(gait).expressions), ("s1", "s2"))
+    scale = np.array(fitter["scale"])
+    own = np.setdiff1d(np.arange(theta.size), feedback.slots())
+    assert np.all(scale[feedback.slots()] == 1.0)
+    assert np.array_equal(scale[own], np.maximum(1.0, np.abs(theta[own])))
+    for bad in ("0", "-1", "nan"):
+        r = cli("train", *BASE, "--feedback-scale", bad, "-o", str(tmp_path / "x"))
+        assert r.returncode == 2 and "--feedback-scale must be a positive number" in r.stderr
+        assert len(r.stderr.strip().splitlines()) == 1
 
 
 def test_two_legs_with_dim_x_default_to_the_benchmark_recipe():

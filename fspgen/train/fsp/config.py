@@ -53,6 +53,12 @@ falls), so 4 legs keep ``walk``, as do 32-128 (not measured; their zoo entries w
 docs/fsp-dimx-recipe-2026-12-22.md."""
 DIMX_RECIPE_LEGS = range(8, 17)
 
+FEEDBACK_SCALE = 0.6
+"""``--feedback-scale``'s default: the feedback law's weights move in units of 0.6 of a normalised input, so that
+FSP_POLISH's alpha = nu = 0.05 is ARS V2's nu = 0.03 (the linear baseline's, which walks) and alpha = 0.03. Any
+``--fit-step-size`` / ``--fit-noise`` is scaled by it on the law: BASE_POLISH's 0.02 and 0.03 move the law 0.6 as
+far as the linear trainer's own steps do (docs/fsp-feedback-units-2026-12-24.md)."""
+
 FSP_POLISH: dict[str, Any] = {"fit_directions": 8, "fit_keep": 4, "fit_step_size": 0.05, "fit_noise": 0.05}
 """The polish's ARS by default: coarse steps on the numbers a search sampled (sized by ``--fit-scale``)."""
 _LAW = LinearConfig()
@@ -61,8 +67,10 @@ BASE_POLISH: dict[str, Any] = {"fit_directions": _LAW.ars_directions, "fit_keep"
                                "fit_episodes": _LAW.ars_episodes}
 """The 2-leg recipe's polish when the run has a base law: ARS goes on with the law's own settings (linear's
 defaults: 16 directions, the best 8, alpha 0.02, nu 0.03, one episode a candidate) instead of FSP's coarser ones
-(8, 4, 0.05, 0.05, two), at the same environment steps a step. With the coarse ones no iterate of a 160-step polish
-validated above the law + search's best on either seed measured; with these it climbs from the first steps."""
+(8, 4, 0.05, 0.05, two), at the same environment steps a step. On the law's weights they are scaled by
+``--feedback-scale`` (0.6: the steps the recipe was measured with), so the law moves at 0.6 of linear's alpha and
+nu. With the coarse ones no iterate of a 160-step polish validated above the law + search's best on either seed
+measured; with these it climbs from the first steps."""
 
 BASE_SCALE_MAX = 10.0
 """``--base-scale`` at most: beyond it a sampled term only saturates the joints it drives."""
@@ -163,9 +171,14 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                                          "BASE_POLISH's)", fixed=True)
     fit_noise: float | None = option(None, "ARS nu, relative to each parameter's scale (default: 0.05, or BASE_POLISH's)",
                                      fixed=True)
+    feedback_scale: float = option(FEEDBACK_SCALE, "how far the polish's feedback law moves per unit of --fit-step-size "
+                                   "and --fit-noise, in normalised inputs (ARS V2's units; the structure's own numbers "
+                                   "move in units of max(1, |value|)). 0.6: FSP's 0.05 is the linear baseline's nu "
+                                   "0.03; 1: the linear trainer's units, so --fit-step-size 0.02 --fit-noise 0.03 move "
+                                   "the law as linear-dimx's ARS does", fixed=True)
     fit_scale: str = option("magnitude", "how ARS sizes each number's noise and step: magnitude (max(1, |value|)) "
                             "or effect (that, cut for every number of the structure whose unit of noise moves the "
-                            "action by more than a feedback weight's does, FEEDBACK_SCALE RMS over a rollout of the "
+                            "action by more than a feedback weight's does, --feedback-scale RMS over a rollout of the "
                             "policy the polish starts from; train/fitting.py cap_effects)",
                             choices=("magnitude", "effect"), fixed=True)
     fit_objective: str | None = option(None, "what the ARS fits (and the polish) maximise: steady (the default: walk "
@@ -255,7 +268,7 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
             raise FspgenError(f"--entropy-gamma must be in (0, 1], got {self.entropy_gamma}")
         if not (self.pq_weight >= 0 and math.isfinite(self.pq_weight)):
             raise FspgenError(f"--pq-weight must be a non-negative number, got {self.pq_weight}")
-        for name in ("fit_step_size", "fit_noise"):
+        for name in ("fit_step_size", "fit_noise", "feedback_scale"):
             if not (getattr(self, name) > 0 and math.isfinite(getattr(self, name))):
                 raise FspgenError(f"--{name.replace('_', '-')} must be a positive number, got {getattr(self, name)}")
         if self.target_distance is not None and not math.isfinite(self.target_distance):

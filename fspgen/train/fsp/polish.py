@@ -8,7 +8,8 @@ K`` each of the K best distinct validated policies first gets ``--validate-every
 validates best goes on alone. Every ``--validate-every`` steps the iterate is judged on the held-out seeds,
 with the polish's stricter judgement (``--polish-confirm-episodes``, ``--fall-cost``); the confirmed ones
 are kept as the audit's finalists. With ``--fit-scale effect`` the structure's numbers get ARS steps no larger in
-effect on the action than a feedback weight's (``fitting.cap_effects``, measured on one rollout of the start policy).
+effect on the action than a feedback weight's (``--feedback-scale``; ``fitting.cap_effects``, measured on one
+rollout of the start policy).
 With ``--base`` the feedback law starts as the base law, not at zero (``base_law.py``).
 """
 
@@ -29,11 +30,6 @@ from ..selection import Finalist, held_out_seeds, keep_finalist
 from . import compact
 from .records import Best, Row, policy_key
 from .shared import RunContext
-
-FEEDBACK_SCALE = 0.6
-"""Feedback terms move in units of 0.6 of a normalised input: with the polish's alpha = nu = 0.05 that is
-ARS V2's nu = 0.03 (the linear baseline's, which walks) and alpha = 0.03."""
-
 
 def best_finalist(best: Best) -> Finalist:
     """The best policy as a finalist, with its held-out record."""
@@ -94,11 +90,12 @@ class PolishPhase:
                    "feedback": None if feedback is None else feedback.state(),
                    "pruned": not (limit and feedback is not None)}  # a compact polish prunes its law at --prune-at
             if feedback is not None:
-                fitter.scale[feedback.slots()] = FEEDBACK_SCALE
+                fitter.scale[feedback.slots()] = ctx.config.feedback_scale
             self._attach_feedback(run)
             if ctx.config.fit_scale == "effect":
                 own = np.setdiff1d(np.arange(theta.size), feedback.slots() if feedback else [])
-                cap_effects(fitter, self._actions_on(self._rows(t["expressions"], t["phases"])), own, FEEDBACK_SCALE)
+                cap_effects(fitter, self._actions_on(self._rows(t["expressions"], t["phases"])), own,
+                            ctx.config.feedback_scale)
             self.runs.append(run)
         self.steps = 0
 
