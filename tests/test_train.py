@@ -8,6 +8,7 @@ import pytest
 
 from fspgen.experiment.grid import env_steps
 from fspgen.train import config_from_argv
+from fspgen.train.fitting import Feedback
 from fspgen.train.evaluator import EnvSpec, InlineBackend, JointEvaluator, ProcessBackend, Result, Task, run_task
 from fspgen.train.fsp.trainer import FSPTrainer
 from fspgen.train.objectives import FALL_COST_M, selection_score
@@ -418,7 +419,6 @@ def test_max_tokens_keeps_every_stored_expression_within_the_limit(tmp_path, cli
     import torch
 
     from fspgen.train.fsp import compact
-    from fspgen.train.fitting import Feedback
 
     out = tmp_path / "run"
     r = cli("train", *BASE, "--max-tokens", "24", "--polish-steps", "4", "--validate-every", "1",
@@ -457,22 +457,29 @@ def test_max_tokens_keeps_every_stored_expression_within_the_limit(tmp_path, cli
     assert r.returncode == 2 and "--prune-at must be between 0 and 1" in r.stderr
 
 
-def test_fit_scale_effect_caps_the_noise_of_the_numbers_that_move_the_action_most(tmp_path, cli):
-    """``--fit-scale effect``: the polish measures, on a rollout of the policy it starts from, how far each of
-    the structure's numbers moves the action per unit of noise, and cuts the scale of those past a feedback
-    weight's (FEEDBACK_SCALE); the feedback law's scales and every smaller one stay as ``magnitude`` sets them."""
+def _one_polish_step(tmp_path, cli, *flags: str) -> tuple[dict, np.ndarray, Feedback]:
+    """One polish step from the 2-leg hand gait with a feedback law on s1, s2: the checkpoint's fitter, the
+    start's parameters and where its law sits."""
     from fspgen.train.base import read_torch_checkpoint
     from fspgen.train.fitting import parametrize, with_feedback
-    from fspgen.train.fsp.config import FEEDBACK_SCALE
 
     out, gait = tmp_path / "run", "exports/hand_gait_2/policy.json"
-    r = cli("train", *BASE, "--start-from", gait, "--polish-steps", "1", "--fit-scale", "effect",
-            "--polish-feedback", "s1,s2", "--validate-every", "1", "--polish-confirm-episodes", "1",
-            "--audit-finalists", "0", "-o", str(out))
+    r = cli("train", *BASE, "--start-from", gait, "--polish-steps", "1", *flags, "--polish-feedback", "s1,s2",
+            "--validate-every", "1", "--polish-confirm-episodes", "1", "--audit-finalists", "0", "-o", str(out))
     assert r.returncode == 0, r.stderr
     fitter = read_torch_checkpoint(out / "checkpoint.pt", "FSP")["polish"]["runs"][0]["fitter"]
     template, theta, feedback = with_feedback(*parametrize(Policy.load(gait).expressions), ("s1", "s2"))
     assert fitter["template"] == template
+    return fitter, theta, feedback
+
+
+def test_fit_scale_effect_caps_the_noise_of_the_numbers_that_move_the_action_most(tmp_path, cli):
+    """``--fit-scale effect``: the polish measures, on a rollout of the policy it starts from, how far each of
+    the structure's numbers moves the action per unit of noise, and cuts the scale of those past a feedback
+    weight's (FEEDBACK_SCALE); the feedback law's scales and every smaller one stay as ``magnitude`` sets them."""
+    from fspgen.train.fsp.config import FEEDBACK_SCALE
+
+    fitter, theta, feedback = _one_polish_step(tmp_path, cli, "--fit-scale", "effect")
     magnitude = np.maximum(1.0, np.abs(theta))
     magnitude[feedback.slots()] = FEEDBACK_SCALE
     scale = np.array(fitter["scale"])
@@ -485,16 +492,7 @@ def test_feedback_scale_sets_the_units_the_polish_moves_its_feedback_law_in(tmp_
     """``--feedback-scale``: the feedback law's weights get that scale (1: the linear trainer's units, in which
     --fit-step-size 0.02 --fit-noise 0.03 are linear-dimx's ARS), the structure's numbers keep max(1, |value|);
     a scale that is not a positive number is refused in one line."""
-    from fspgen.train.base import read_torch_checkpoint
-    from fspgen.train.fitting import parametrize, with_feedback
-
-    out, gait = tmp_path / "run", "exports/hand_gait_2/policy.json"
-    r = cli("train", *BASE, "--start-from", gait, "--polish-steps", "1", "--feedback-scale", "1",
-            "--polish-feedback", "s1,s2", "--validate-every", "1", "--polish-confirm-episodes", "1",
-            "--audit-finalists", "0", "-o", str(out))
-    assert r.returncode == 0, r.stderr
-    fitter = read_torch_checkpoint(out / "checkpoint.pt", "FSP")["polish"]["runs"][0]["fitter"]
-    _, theta, feedback = with_feedback(*parametrize(Policy.load(gait).expressions), ("s1", "s2"))
+    fitter, theta, feedback = _one_polish_step(tmp_path, cli, "--feedback-scale", "1")
     scale = np.array(fitter["scale"])
     own = np.setdiff1d(np.arange(theta.size), feedback.slots())
     assert np.all(scale[feedback.slots()] == 1.0)
