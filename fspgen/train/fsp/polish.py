@@ -31,6 +31,7 @@ from . import compact
 from .records import Best, Row, policy_key
 from .shared import RunContext
 
+
 def best_finalist(best: Best) -> Finalist:
     """The best policy as a finalist, with its held-out record."""
     h = best.held_out
