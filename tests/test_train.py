@@ -507,7 +507,7 @@ def test_two_legs_with_dim_x_default_to_the_benchmark_recipe():
     """``fspgen train --legs 2`` is TWO_LEG_RECIPE (side, a 350-step base law, the course objective in the polish, and
     on a base the law's own ARS settings in the polish: BASE_POLISH); every part is still a flag, a run with its own
     start trains no base, and nothing else changes."""
-    from fspgen.train.fsp.config import BASE_POLISH, TWO_LEG_RECIPE
+    from fspgen.train.fsp.config import BASE_POLISH, FEEDBACK_SCALE, TWO_LEG_RECIPE
     from fspgen.train.linear.config import LinearConfig
 
     def resolved(*argv: str):
@@ -519,13 +519,14 @@ def test_two_legs_with_dim_x_default_to_the_benchmark_recipe():
     law = LinearConfig()  # on its base law the polish goes on with the law's own ARS settings
     assert {k: getattr(two, k) for k in BASE_POLISH} == {"fit_directions": law.ars_directions, "fit_keep": law.ars_keep,
                                                          "fit_step_size": law.ars_step_size, "fit_noise": law.ars_noise,
-                                                         "fit_episodes": law.ars_episodes}
-    coarse = {"fit_directions": 8, "fit_keep": 4, "fit_step_size": 0.05, "fit_noise": 0.05, "fit_episodes": 2}
+                                                         "fit_episodes": law.ars_episodes, "feedback_scale": 1.0}
+    coarse = {"fit_directions": 8, "fit_keep": 4, "fit_step_size": 0.05, "fit_noise": 0.05, "fit_episodes": 2,
+              "feedback_scale": FEEDBACK_SCALE}
     no_base = resolved("--legs", "2", "--base-steps", "0")
     assert {k: getattr(no_base, k) for k in coarse} == coarse and no_base.polish_objective == "course"
     assert resolved("--legs", "2", "--base", "x.json").fit_noise == law.ars_noise
     plain = {"side": False, "base_steps": 0, "objective": "walk", "polish_objective": "", "fit_objective": "steady",
-             "fit_noise": 0.05}
+             "fit_noise": 0.05, "feedback_scale": FEEDBACK_SCALE}
     for argv in (["--legs", "4"], ["--legs", "2", "--method", "fsp"], ["--legs", "2", "--method", "dsp-dimx"]):
         c = resolved(*argv)
         assert {k: getattr(c, k) for k in plain} == plain, argv
@@ -558,7 +559,7 @@ def test_dim_x_from_8_to_16_legs_defaults_to_a_torque_charged_search():
     eight = resolved("--legs", "8")
     assert (eight.iterations, eight.polish_steps) == FSP_BUDGETS[8][:2] == (50, 108)
     on_law = resolved("--legs", "8", "--base", "x.json")  # BASE_POLISH is the 2-leg recipe's, not this one's
-    assert (on_law.fit_directions, on_law.fit_noise, on_law.objective) == (8, 0.05, "return30")
+    assert (on_law.fit_directions, on_law.fit_noise, on_law.feedback_scale, on_law.objective) == (8, 0.05, 0.6, "return30")
 
 
 def test_base_steps_trains_the_base_law_first_in_the_same_command(tmp_path, cli):

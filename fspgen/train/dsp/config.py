@@ -28,7 +28,7 @@ class DSPConfig(FSPConfig):
         "fit", "fit_top", "fit_steps", "fit_scale", "fit_directions", "fit_keep", "fit_step_size", "fit_noise", "fit_objective",
         "fit_episodes", "polish_steps", "polish_structures", "validate_every", "polish_feedback",
         "polish_confirm_episodes", "fall_cost", "audit_finalists", "audit_episodes", "max_tokens", "start_from",
-        "polish_objective", "base_steps"})
+        "polish_objective", "base_steps", "feedback_scale"})
     """FSP's polish and audit: DSP as published has neither."""
 
     anchor: str = option("", "run directory (or NN policy file) of an nn / nn-dimx run to use as the anchor; "

@@ -56,21 +56,22 @@ DIMX_RECIPE_LEGS = range(8, 17)
 FEEDBACK_SCALE = 0.6
 """``--feedback-scale``'s default: the feedback law's weights move in units of 0.6 of a normalised input, so that
 FSP_POLISH's alpha = nu = 0.05 is ARS V2's nu = 0.03 (the linear baseline's, which walks) and alpha = 0.03. Any
-``--fit-step-size`` / ``--fit-noise`` is scaled by it on the law: BASE_POLISH's 0.02 and 0.03 move the law 0.6 as
-far as the linear trainer's own steps do (docs/fsp-feedback-units-2026-12-24.md)."""
+``--fit-step-size`` / ``--fit-noise`` is scaled by it on the law; BASE_POLISH sets 1, the linear trainer's own
+units (docs/fsp-feedback-units-2026-12-24.md)."""
 
 FSP_POLISH: dict[str, Any] = {"fit_directions": 8, "fit_keep": 4, "fit_step_size": 0.05, "fit_noise": 0.05}
 """The polish's ARS by default: coarse steps on the numbers a search sampled (sized by ``--fit-scale``)."""
 _LAW = LinearConfig()
 BASE_POLISH: dict[str, Any] = {"fit_directions": _LAW.ars_directions, "fit_keep": _LAW.ars_keep,
                                "fit_step_size": _LAW.ars_step_size, "fit_noise": _LAW.ars_noise,
-                               "fit_episodes": _LAW.ars_episodes}
+                               "fit_episodes": _LAW.ars_episodes, "feedback_scale": 1.0}
 """The 2-leg recipe's polish when the run has a base law: ARS goes on with the law's own settings (linear's
 defaults: 16 directions, the best 8, alpha 0.02, nu 0.03, one episode a candidate) instead of FSP's coarser ones
-(8, 4, 0.05, 0.05, two), at the same environment steps a step. On the law's weights they are scaled by
-``--feedback-scale`` (0.6: the steps the recipe was measured with), so the law moves at 0.6 of linear's alpha and
-nu. With the coarse ones no iterate of a 160-step polish validated above the law + search's best on either seed
-measured; with these it climbs from the first steps."""
+(8, 4, 0.05, 0.05, two), at the same environment steps a step, and in the law's own units (``--feedback-scale 1``),
+so the law moves as the linear trainer moved it. With the coarse ones no iterate of a 160-step polish validated
+above the law + search's best on either seed measured; with these it climbs from the first steps. At 0.6 of the
+law's steps (the recipe before 2026-12-25) seeds 0-2 returned 156.2 / 309.8 / 309.7 on BipedalWalker-v3 with 25 / 1 /
+2 falls in 100; in the law's units 236.6 / 311.4 / 310.2 with 17 / 0 / 0 (docs/fsp-feedback-units-2026-12-24.md)."""
 
 BASE_SCALE_MAX = 10.0
 """``--base-scale`` at most: beyond it a sampled term only saturates the joints it drives."""
@@ -171,11 +172,12 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                                          "BASE_POLISH's)", fixed=True)
     fit_noise: float | None = option(None, "ARS nu, relative to each parameter's scale (default: 0.05, or BASE_POLISH's)",
                                      fixed=True)
-    feedback_scale: float = option(FEEDBACK_SCALE, "how far the polish's feedback law moves per unit of --fit-step-size "
-                                   "and --fit-noise, in normalised inputs (ARS V2's units; the structure's own numbers "
-                                   "move in units of max(1, |value|)). 0.6: FSP's 0.05 is the linear baseline's nu "
-                                   "0.03; 1: the linear trainer's units, so --fit-step-size 0.02 --fit-noise 0.03 move "
-                                   "the law as linear-dimx's ARS does", fixed=True)
+    feedback_scale: float | None = option(None, "how far the polish's feedback law moves per unit of --fit-step-size "
+                                          "and --fit-noise, in normalised inputs (ARS V2's units; the structure's own "
+                                          "numbers move in units of max(1, |value|)). 0.6 (the default): FSP's 0.05 is "
+                                          "the linear baseline's nu 0.03; 1 (BASE_POLISH's, on a base law at 2 legs): the "
+                                          "linear trainer's units, so --fit-step-size 0.02 --fit-noise 0.03 move the law "
+                                          "as linear-dimx's ARS does", fixed=True)
     fit_scale: str = option("magnitude", "how ARS sizes each number's noise and step: magnitude (max(1, |value|)) "
                             "or effect (that, cut for every number of the structure whose unit of noise moves the "
                             "action by more than a feedback weight's does, --feedback-scale RMS over a rollout of the "
@@ -213,7 +215,7 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
         out = super().leg_defaults() | {
             "iterations": b.iterations, "polish_steps": polish, "audit_episodes": b.audit_episodes,
             "base_steps": 0, "objective": "walk", "polish_objective": "", "fit_objective": "steady",
-            "fit_episodes": 2 if self.legs == 2 else 1} | FSP_POLISH | recipe
+            "fit_episodes": 2 if self.legs == 2 else 1, "feedback_scale": FEEDBACK_SCALE} | FSP_POLISH | recipe
         if self.base or self.start_from or self.fit_top or self.fit == "none" or self.phases == "learn":
             out["base_steps"] = 0  # the run has its own start (or the search fits): no base law of the recipe's
         base_steps = out["base_steps"] if self.base_steps is None else self.base_steps  # a flag given wins
