@@ -176,6 +176,28 @@ def test_a_run_trained_apart_is_adopted_as_its_own_cell(tmp_path, cli):
     assert r.returncode != 0 and "no known method" in r.stderr and "Traceback" not in r.stderr
 
 
+def test_an_adopted_run_counts_the_stages_it_trained_first(tmp_path, cli):
+    """An FSP run with a base law (``--base-steps``, the 2-leg default) adopted as a cell keeps the law's work:
+    its environment steps are the run's own meta's (law and search), as a cell the grid trained counts them."""
+    import json
+
+    run = tmp_path / "fsp"
+    r = cli("train", "--legs", "2", "--seed", "4", "--base-steps", "2", "--iterations", "1", "--batch-size", "8",
+            "--episode-steps", "60", "--episodes", "1", "--polish-steps", "0", "--validate-episodes", "1",
+            "--confirm-episodes", "1", "--stall-steps", "30", "--workers", "1", "-o", str(run))
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert (run / "base" / "done").exists()
+    out = tmp_path / "exp"
+    r = cli("experiment", "--methods", "linear-dimx", "--legs", "2", "--seeds", "4", *ARGS, "--no-gifs", "-o", str(out),
+            "--adopt", str(run))
+    assert r.returncode == 0, r.stderr[-2000:]
+    rows = {x["method"]: x for x in csv.DictReader((out / "results.csv").open())}
+    meta = json.loads((run / "policy.json").read_text())["meta"]
+    own = sum(int(float(x["env_steps"])) for x in csv.DictReader((run / "metrics.csv").open()))
+    assert int(rows["fsp-dimx"]["env_steps"]) == meta["env_steps"] > own  # the base law's steps are counted
+    assert (out / "fsp-dimx" / "legs2" / "seed4" / "base" / "done").exists()
+
+
 def test_grids_side_by_side_into_one_folder_do_not_trip_over_each_other(tmp_path, cli):
     """Two invocations into one folder at once (the README's way to use two cores) each check that they can write
     it; a check that wrote and removed one shared file name failed the second with 'No such file or directory'."""

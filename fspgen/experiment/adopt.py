@@ -19,7 +19,7 @@ from pathlib import Path
 from ..errors import FspgenError
 from ..reading import load_json_file, table_text
 from ..train import registry
-from ..train.run_folder import metrics_text
+from ..train.run_folder import STAGE_DONE, metrics_text, stage_folders
 from ..writing import replace_atomically
 from .cell import Cell
 
@@ -101,6 +101,8 @@ def adopt(run: Path, root: Path) -> Cell:
     folder.mkdir(parents=True, exist_ok=True)
     if metrics_path is not None:
         replace_atomically(folder / "metrics.csv", metrics_text(metrics_path))
+        for stage in stage_folders(policy_path.parent):
+            _adopt_stage(stage, folder / stage.name)
     replace_atomically(folder / "policy.json", data)
     args = policy.meta.get("args")  # the run's settings, where an experiment reads a trained cell's config.json
     replace_atomically(folder / "config.json", json.dumps(args if isinstance(args, dict) else {}, indent=2))
@@ -108,6 +110,19 @@ def adopt(run: Path, root: Path) -> Cell:
     replace_atomically(record, json.dumps({"from": str(run.resolve()), "policy_sha256": digest,
                                            "command": command}, indent=2) + "\n")
     return cell
+
+
+def _adopt_stage(stage: Path, dest: Path) -> None:
+    """A finished stage the run trained first (FSP's ``RUN/base`` law): its marker and metrics.csv, so that the
+    cell's work, curve and wall time count the stage as a cell the grid trained does. A stage that is a symbolic
+    link, or has no metrics, is refused: the cell would silently report less work than the run did."""
+    metrics = stage / "metrics.csv"
+    if stage.is_symlink() or metrics.is_symlink() or not metrics.is_file():
+        raise FspgenError(f"--adopt: the run's stage {stage} is a symbolic link or has no metrics.csv; "
+                          "adopt a run folder that holds its own files")
+    dest.mkdir(exist_ok=True)
+    replace_atomically(dest / "metrics.csv", metrics_text(metrics))
+    replace_atomically(dest / STAGE_DONE, "")
 
 
 def adopted_command(folder: Path) -> str | None:
