@@ -70,7 +70,7 @@ defaults: 16 directions, the best 8, alpha 0.02, nu 0.03, one episode a candidat
 (8, 4, 0.05, 0.05, two), at the same environment steps a step, and in the law's own units (``--feedback-scale 1``),
 so the law moves as the linear trainer moved it. With the coarse ones no iterate of a 160-step polish validated
 above the law + search's best on either seed measured; with these it climbs from the first steps. At 0.6 of the
-law's steps (the recipe before 2026-12-25) seeds 0-2 returned 156.2 / 309.8 / 309.7 on BipedalWalker-v3 with 25 / 1 /
+law's steps (the recipe before 2026-12-25) seeds 0-2 returned 156.2 / 309.8 / 309.7 on BipedalWalker-v3 with 34 / 1 /
 2 falls in 100; in the law's units 236.6 / 311.4 / 310.2 with 17 / 0 / 0 (docs/fsp-feedback-units-2026-12-24.md)."""
 
 BASE_SCALE_MAX = 10.0
