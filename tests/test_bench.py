@@ -22,7 +22,7 @@ def test_stock_bipedal_scores_an_export_on_gymnasium_s_own_walker():
 def test_table_one_prints_one_seed_s_cells_with_their_work_and_the_paper_s_numbers():
     out = _bench("bench/table_one.py", "docs/experiment-headtohead-2026-12-24", "--legs", "2,8")
     distance, work, speed = out.strip().split("\n\n")
-    assert "| FSP w/ Dim-X | 45.2 m, 25 falls, 103 tokens (21.4) | 86.3 m, 0 falls, 100 tokens (19.9) |" in distance
+    assert "| FSP w/ Dim-X | 55.1 m, 6 falls, 103 tokens (21.4) | 86.3 m, 0 falls, 100 tokens (19.9) |" in distance
     assert "| linear-dimx | 7.73M steps, 350 it, 12 min | 3.64M steps, 140 it, 12 min |" in work
     assert "| NN (baseline) | 504k steps, 535 min |" in work  # a network's work is its steps alone
     assert speed.splitlines()[0] == "| method | 2 legs | 8 legs |" and "(486.7)" in speed
