@@ -196,6 +196,16 @@ def test_an_adopted_run_counts_the_stages_it_trained_first(tmp_path, cli):
     own = sum(int(float(x["env_steps"])) for x in csv.DictReader((run / "metrics.csv").open()))
     assert int(rows["fsp-dimx"]["env_steps"]) == meta["env_steps"] > own  # the base law's steps are counted
     assert (out / "fsp-dimx" / "legs2" / "seed4" / "base" / "done").exists()
+    # a stage that is a link to elsewhere is refused in one line, before the cell is written
+    linked = tmp_path / "linked"
+    linked.mkdir()
+    for name in ("policy.json", "metrics.csv"):
+        (linked / name).write_bytes((run / name).read_bytes())
+    (linked / "base").symlink_to(run / "base")
+    r = cli("experiment", "--methods", "linear-dimx", "--legs", "2", "--seeds", "4", *ARGS, "--no-gifs",
+            "-o", str(tmp_path / "exp2"), "--adopt", str(linked))
+    assert r.returncode == 2 and "is a symbolic link" in r.stderr and len(r.stderr.strip().splitlines()) == 1
+    assert not (tmp_path / "exp2" / "fsp-dimx").exists()
 
 
 def test_grids_side_by_side_into_one_folder_do_not_trip_over_each_other(tmp_path, cli):

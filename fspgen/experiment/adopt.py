@@ -98,11 +98,14 @@ def adopt(run: Path, root: Path) -> Cell:
         raise FspgenError(f"--adopt {run}: {folder} already holds another adopted run; adopt into another -o")
     if folder.exists() and any(folder.iterdir()):
         raise FspgenError(f"--adopt {run}: {folder} already holds a run the grid trained; adopt into another -o")
+    stages = [] if metrics_path is None else _stages(policy_path.parent)  # refused before anything is written
     folder.mkdir(parents=True, exist_ok=True)
     if metrics_path is not None:
         replace_atomically(folder / "metrics.csv", metrics_text(metrics_path))
-        for stage in stage_folders(policy_path.parent):
-            _adopt_stage(stage, folder / stage.name)
+    for stage, metrics in stages:
+        (folder / stage.name).mkdir(exist_ok=True)
+        replace_atomically(folder / stage.name / "metrics.csv", metrics)
+        replace_atomically(folder / stage.name / STAGE_DONE, "")
     replace_atomically(folder / "policy.json", data)
     args = policy.meta.get("args")  # the run's settings, where an experiment reads a trained cell's config.json
     replace_atomically(folder / "config.json", json.dumps(args if isinstance(args, dict) else {}, indent=2))
@@ -112,17 +115,18 @@ def adopt(run: Path, root: Path) -> Cell:
     return cell
 
 
-def _adopt_stage(stage: Path, dest: Path) -> None:
-    """A finished stage the run trained first (FSP's ``RUN/base`` law): its marker and metrics.csv, so that the
-    cell's work, curve and wall time count the stage as a cell the grid trained does. A stage that is a symbolic
-    link, or has no metrics, is refused: the cell would silently report less work than the run did."""
-    metrics = stage / "metrics.csv"
-    if stage.is_symlink() or metrics.is_symlink() or not metrics.is_file():
-        raise FspgenError(f"--adopt: the run's stage {stage} is a symbolic link or has no metrics.csv; "
-                          "adopt a run folder that holds its own files")
-    dest.mkdir(exist_ok=True)
-    replace_atomically(dest / "metrics.csv", metrics_text(metrics))
-    replace_atomically(dest / STAGE_DONE, "")
+def _stages(run: Path) -> list[tuple[Path, str]]:
+    """The finished stages the run trained first (FSP's ``RUN/base`` law), each with its metrics.csv's text: they
+    come with the run, so that the cell's work, curve and wall time count them as a cell the grid trained does. A
+    stage that is a symbolic link, or has no metrics, is refused: the cell would report less work than the run did."""
+    stages = []
+    for stage in stage_folders(run):
+        metrics = stage / "metrics.csv"
+        if stage.is_symlink() or metrics.is_symlink() or not metrics.is_file():
+            raise FspgenError(f"--adopt: the run's stage {stage} is a symbolic link or has no metrics.csv; "
+                              "adopt a run folder that holds its own files")
+        stages.append((stage, metrics_text(metrics)))
+    return stages
 
 
 def adopted_command(folder: Path) -> str | None:
