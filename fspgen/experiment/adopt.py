@@ -102,10 +102,10 @@ def adopt(run: Path, root: Path) -> Cell:
     folder.mkdir(parents=True, exist_ok=True)
     if metrics_path is not None:
         replace_atomically(folder / "metrics.csv", metrics_text(metrics_path))
-    for stage, metrics in stages:
-        (folder / stage.name).mkdir(exist_ok=True)
-        replace_atomically(folder / stage.name / "metrics.csv", metrics)
-        replace_atomically(folder / stage.name / STAGE_DONE, "")
+    for name, metrics in stages:
+        (folder / name).mkdir(exist_ok=True)
+        replace_atomically(folder / name / "metrics.csv", metrics)
+        replace_atomically(folder / name / STAGE_DONE, "")
     replace_atomically(folder / "policy.json", data)
     args = policy.meta.get("args")  # the run's settings, where an experiment reads a trained cell's config.json
     replace_atomically(folder / "config.json", json.dumps(args if isinstance(args, dict) else {}, indent=2))
@@ -115,17 +115,18 @@ def adopt(run: Path, root: Path) -> Cell:
     return cell
 
 
-def _stages(run: Path) -> list[tuple[Path, str]]:
-    """The finished stages the run trained first (FSP's ``RUN/base`` law), each with its metrics.csv's text: they
-    come with the run, so that the cell's work, curve and wall time count them as a cell the grid trained does. A
-    stage that is a symbolic link, or has no metrics, is refused: the cell would report less work than the run did."""
+def _stages(run: Path) -> list[tuple[str, str]]:
+    """The finished stages the run trained first (FSP's ``RUN/base`` law), by folder name, each with its
+    metrics.csv's text: they come with the run, so that the cell's work, curve and wall time count them as a cell
+    the grid trained does. A stage that is a symbolic link, or has no metrics, is refused: the cell would report
+    less work than the run did."""
     stages = []
     for stage in stage_folders(run):
         metrics = stage / "metrics.csv"
         if stage.is_symlink() or metrics.is_symlink() or not metrics.is_file():
             raise FspgenError(f"--adopt: the run's stage {stage} is a symbolic link or has no metrics.csv; "
                               "adopt a run folder that holds its own files")
-        stages.append((stage, metrics_text(metrics)))
+        stages.append((stage.name, metrics_text(metrics)))
     return stages
 
 
