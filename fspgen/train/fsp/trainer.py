@@ -141,7 +141,9 @@ class FSPTrainer(ContextIteration, Trainer):
             a = self.audit.record
             lines.append(f"audit: {a['finalists']} finalists on {a['episodes']} fresh episodes each; kept #{a['chosen'] + 1} "
                          f"(held-out scores before {', '.join(f'{x:.1f}' for x in a['scores_before'])}; "
-                         f"after {', '.join(f'{x:.1f}' for x in a['scores_after'])})")
+                         f"after {', '.join(f'{x:.1f}' for x in a['scores_after'])}"
+                         + (f"; falls {', '.join(f'{x:.1%}' for x in a['falls_after'])}" if a.get("falls_after") else "")
+                         + ")")
         return lines + [f"best: {held} -> {self.dir / 'policy.json'}"]
 
     # -- persistence ------------------------------------------------------------------------------
