@@ -291,31 +291,6 @@ def test_the_audit_passes_over_a_finalist_the_c_export_would_refuse():
     assert pick([1.0, 2.0], lambda i: "refused") == (1, {1: "refused", 0: "refused"})
 
 
-def test_the_audit_passes_over_a_finalist_that_falls_too_often():
-    """A user's bar on falls is a constraint, not a price: the best by score among the finalists within
-    --audit-max-falls wins; when none is within it, the best by score that exports; the export's refusal
-    never gives way, and each finalist's float32 form is checked once."""
-    from fspgen.train.fsp.audit import choose
-
-    checked: list[int] = []
-
-    def exports_but(*bad: int):
-        def refusal(i: int) -> str | None:
-            checked.append(i)
-            return "ill-conditioned" if i in bad else None
-        return refusal
-
-    # 2 legs, seed 0's audit: the best scorer fell in 7 % of its 128 held-out episodes, the next in 3 %
-    scores, falls = [268.3, 256.6, 246.9, 232.3], [0.0703, 0.0312, 0.0547, 0.1328]
-    assert choose(scores, falls, 0.05, exports_but()) == (1, [], [0])
-    assert choose(scores, falls, 1.0, exports_but()) == (0, [], [])
-    assert choose(scores, falls, 0.06, exports_but(1)) == (2, [1], [0])
-    checked.clear()
-    assert choose(scores, falls, 0.01, exports_but(0)) == (1, [0], [])  # none within the bar: the best that exports
-    assert sorted(checked) == [0, 1, 2, 3] and len(checked) == 4
-    assert choose(scores, falls, 0.05, exports_but(0, 1, 2, 3)) == (0, [0, 1, 2, 3], [])  # none exports
-
-
 def test_finalists_keep_the_best_few_distinct():
     def f(name, score):
         return Finalist([[name]], None, score, Result(0.0, score, 0), 8)

@@ -29,8 +29,7 @@ from ..spec import check_legs
 
 MAX_RAY_WORKERS = 4096
 """Ray actors one run may ask for (a cluster's CPUs, not this machine's)."""
-FORMER_DEFAULTS: dict[str, Any] = {"side": False, "base_steps": 0, "polish_objective": "", "fit_objective": "steady",
-                                   "audit_max_falls": 1.0}
+FORMER_DEFAULTS: dict[str, Any] = {"side": False, "base_steps": 0, "polish_objective": "", "fit_objective": "steady"}
 """What a run that saved no value for these fields (one started before they existed) ran with: they have
 leg-count defaults now, which a resumed older run must not pick up mid-run."""
 GIVEN = "_given"

@@ -33,12 +33,6 @@ AUDIT_FINALISTS, AUDIT_EPISODES = 4, 64
 """The polish's audit (train/selection.py): its 4 best confirmed candidates run 64 fresh episodes each, so the
 pick is judged on 128 held-out episodes of which half no choice has seen. From 16 legs on the default is fewer
 (an episode costs more; ``FSP_BUDGETS``), so that the audit stays about a tenth of a default run."""
-AUDIT_MAX_FALLS = 0.05
-"""The audit passes over a finalist that fell in more than 5 % of its held-out episodes when one that did not is
-there (``--audit-max-falls``): a user's bar (and issue 29's: at most 5 falls in 100) as a constraint, not a price.
-Under the return-based selections (``course`` at 2 legs) a fall costs only the return of the steps it loses, so a
-pick that fell in 9 of 128 held-out episodes outscored one as far (55.2 against 55.5 m) that fell in 4, and fell in
-6 of 100 evaluation episodes (2 legs, seed 0)."""
 CONFIRM_HELP = ("more held-out episodes that a candidate beating the best on the --validate-episodes must also "
                 "pass; it is judged on all of them (0: none; see train/selection.py)")
 PITCH_WEIGHT = 0.5

@@ -10,14 +10,10 @@ The pick must also be a controller the C export writes: a finalist whose float32
 policy on the states it reaches (an ill-conditioned term, e.g. the cosine of an exponential of a ratio whose
 denominator nears zero on the walk) is passed over for the next best by score, with the same check the export
 runs (``export.float32_refusal``). Only when no finalist exports is the best by score kept, and the export says why.
-
-It must also stand: a finalist that fell in more than ``--audit-max-falls`` of its held-out episodes is passed over
-for the best that did not (``objectives.AUDIT_MAX_FALLS``); when none is within the bar, the best by score is kept.
 """
 
 from __future__ import annotations
 
-import functools
 import time
 from collections.abc import Callable, Sequence
 
@@ -59,15 +55,15 @@ class AuditPhase:
             return None, f"{ended} (no audit: {why})"
         finalists = polish.finalists
         judged = ctx.held_out.audit(finalists, n, offset=self.seeds_used)
-        k, refused, fell = choose([score for score, _, _ in judged], [j[1].falls for j in judged], c.audit_max_falls,
-                                  lambda i: float32_refusal(ctx.policy(finalists[i].expressions, finalists[i].phases)))
+        k, refused = pick([score for score, _, _ in judged],
+                          lambda i: float32_refusal(ctx.policy(finalists[i].expressions, finalists[i].phases)))
         f, (score, result, episodes) = finalists[k], judged[k]
         self.record = {"finalists": len(finalists), "episodes": n, "first_seed": self.seeds_used, "chosen": k,
                        "scores_before": [round(x.score, 3) for x in finalists],
                        "scores_after": [round(j[0], 3) for j in judged],
                        "distances_after": [round(j[1].distance, 3) for j in judged],
                        "falls_after": [round(j[1].falls, 4) for j in judged],
-                       "float32_refused": refused, "falls_refused": fell}
+                       "float32_refused": sorted(refused)}
         info = f.info
         ctx.keep_best(f.expressions, f.phases, info["pattern"], info["score"], info["return"], info["distance"],
                       ctx.record(score, result, episodes), iteration=info["iteration"], fit=info.get("fit"))
@@ -75,11 +71,8 @@ class AuditPhase:
         self.at_step = polish.steps
         polish.finalists = [best_finalist(ctx.best)]
         why = f"{ended}; audit of {len(finalists)} finalists on {n} fresh episodes kept #{k + 1}"
-        if fell:
-            why += (f" ({', '.join(f'#{i + 1}' for i in fell)} passed over: fell in more than "
-                    f"{c.audit_max_falls:.0%} of its held-out episodes)")
         if refused:
-            why += (f" ({', '.join(f'#{i + 1}' for i in refused)} passed over: the float32 C form does not act "
+            why += (f" ({', '.join(f'#{i + 1}' for i in sorted(refused))} passed over: the float32 C form does not act "
                     "as the policy" + ("; none exports, the best kept" if k in refused else "") + ")")
         row = Row(iteration=ctx.iteration, validated=len(finalists), seconds=time.perf_counter() - t0,
                   env_steps=ctx.held_out.env_steps - steps0, phase_pattern=ctx.best.pattern, phase="audit",
@@ -92,20 +85,6 @@ class AuditPhase:
     def restore(self, state: dict) -> None:
         self.record = state["record"]
         self.seeds_used, self.at_step = int(state["seeds_used"]), int(state["at_step"])
-
-
-def choose(scores: Sequence[float], falls: Sequence[float], max_falls: float,
-           refusal: Callable[[int], str | None]) -> tuple[int, list[int], list[int]]:
-    """The audit's pick: the best-scoring finalist that exports (``refusal`` lets it through) and fell in at most
-    ``max_falls`` of its episodes; when none does, the best that exports; when none exports, the best by score.
-    Also which better finalists were passed over because they do not export, and which because they fell.
-    ``refusal`` runs at most once a finalist (it rolls the float32 form out)."""
-    exports = functools.cache(refusal)
-    k, passed = pick(scores, lambda i: exports(i) or (f"fell in {falls[i]:.1%}" if falls[i] > max_falls else None))
-    if k in passed:  # none both exports and stands: the bar on falls gives way, the export's never does
-        k, passed = pick(scores, exports)
-    refused = sorted(i for i in passed if exports(i))
-    return k, refused, sorted(i for i in passed if not exports(i))
 
 
 def pick(scores: Sequence[float], refusal: Callable[[int], str | None]) -> tuple[int, dict[int, str]]:

@@ -14,7 +14,7 @@ from ...symbolic.tokens import OPERATORS, parse_constant, parse_input
 from ..config import TrainConfig, at_least, option
 from ..linear.config import LinearConfig
 from ..options import HeldOutConfig, WalkerConfig, read_start_policy
-from ..objectives import AUDIT_EPISODES, AUDIT_FINALISTS, AUDIT_MAX_FALLS, FIT_OBJECTIVES, OBJECTIVES, POLISH_CONFIRM_EPISODES, SELECTION_FALL_COST_M
+from ..objectives import AUDIT_EPISODES, AUDIT_FINALISTS, FIT_OBJECTIVES, OBJECTIVES, POLISH_CONFIRM_EPISODES, SELECTION_FALL_COST_M
 
 
 FSP_BUDGETS: dict[int, LegBudget] = {
@@ -111,9 +111,6 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     audit_episodes: int | None = option(None, f"fresh episodes per finalist in the audit (default: {AUDIT_EPISODES}, "
                                         "fewer from 16 legs on, where an episode costs more: FSP_BUDGETS)",
                                         fixed=True)
-    audit_max_falls: float = option(AUDIT_MAX_FALLS, "the audit passes over a finalist that fell in more than this "
-                                    "fraction of its held-out episodes for the best that did not (1: judged by its "
-                                    "score alone; none within it: the best by score)", fixed=True, metavar="FRACTION")
     polish_objective: str | None = option(None, "what picks the policy in the polish and the audit, on held-out episodes: '' "
                                    "(--objective; walk: distance, a fall counting --fall-cost), return (the env's "
                                    "return, torque charged), course (that return projected onto BipedalWalker-v3's 84 m "
@@ -262,8 +259,6 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
                  "audit_finalists", "audit_episodes")
         if self.fit_keep > self.fit_directions:
             raise FspgenError(f"--fit-keep {self.fit_keep} exceeds --fit-directions {self.fit_directions}")
-        if not 0 <= self.audit_max_falls <= 1:
-            raise FspgenError(f"--audit-max-falls must be a fraction in [0, 1], got {self.audit_max_falls}")
         if not (self.fall_cost >= 0 and math.isfinite(self.fall_cost)):
             raise FspgenError(f"--fall-cost must be a non-negative number, got {self.fall_cost}")
         for name in ("lr", "soft_len"):
