@@ -223,6 +223,8 @@ def test_polish_ends_with_an_audit_on_fresh_terrains(tmp_path, cli):
     r = cli("train", *AUDITED, "-o", str(out))
     assert r.returncode == 0, r.stderr
     assert "audit of" in r.stdout and "fresh episodes" in r.stdout
+    [summary] = [line for line in r.stdout.splitlines() if line.startswith("audit: ")]
+    assert "; falls " in summary  # each finalist's held-out falls beside its score: the score may price a fall low
     rows = list(csv.DictReader((out / "metrics.csv").open()))
     assert [x["phase"] for x in rows][-1] == "audit"
     policy = Policy.load(out / "policy.json")
