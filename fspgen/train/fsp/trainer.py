@@ -139,11 +139,10 @@ class FSPTrainer(ContextIteration, Trainer):
         lines = [f"{self.iteration} search iterations, {self.polish.steps} polish steps"]
         if self.audit.record:
             a = self.audit.record
+            falls = f"; falls {', '.join(f'{x:.1%}' for x in a['falls_after'])}" if a.get("falls_after") else ""
             lines.append(f"audit: {a['finalists']} finalists on {a['episodes']} fresh episodes each; kept #{a['chosen'] + 1} "
                          f"(held-out scores before {', '.join(f'{x:.1f}' for x in a['scores_before'])}; "
-                         f"after {', '.join(f'{x:.1f}' for x in a['scores_after'])}"
-                         + (f"; falls {', '.join(f'{x:.1%}' for x in a['falls_after'])}" if a.get("falls_after") else "")
-                         + ")")
+                         f"after {', '.join(f'{x:.1f}' for x in a['scores_after'])}{falls})")
         return lines + [f"best: {held} -> {self.dir / 'policy.json'}"]
 
     # -- persistence ------------------------------------------------------------------------------
