@@ -37,7 +37,7 @@ from fspgen.errors import FspgenError
 from fspgen.policy import Policy
 from fspgen.rollout import rollout
 from fspgen.symbolic.differentiable import TorchProgram
-from fspgen.train.base import read_torch_checkpoint
+from fspgen.reading import read_torch_checkpoint
 from fspgen.train.fitting import instantiate, parametrize
 from fspgen.train.nn.engine_sb3 import leg_rows, register_leg_rows
 from fspgen.train.selection import SCREEN_STREAM, held_out_seeds

@@ -1,6 +1,6 @@
 """Reading input files as hostile: bounded, strict, one-line refusals.
 
-Every file fspgen reads from a user (policy.json, a checkpoint's JSON) goes through here:
+Every file fspgen reads from a user (policy.json, a checkpoint's JSON, a torch checkpoint) goes through here:
 
 * only regular files (a FIFO or ``/dev/zero`` would never end), at most ``limit`` bytes;
 * strict UTF-8 (a UTF-16 or Latin-1 file is refused, not guessed);
@@ -123,3 +123,39 @@ def table_text(value: object, limit: int) -> str:
     """Text read from a file (a policy's meta) as a table cell shows it: one line, at most ``limit`` characters, no
     column separator and no backquote, so that no file can break the table it is shown in."""
     return " ".join(str(value).split())[:limit].replace("|", "/").replace("`", "'")
+
+
+MAX_CHECKPOINT_BYTES = 8 << 30
+"""The largest checkpoint.pt a resume reads. The biggest a default run writes is a 128-leg TD3 run's: its full
+replay buffer is 200,000 transitions of 2 x 655 observations, 256 actions and 3 flags in float32, about 1.3 GB;
+an FSP checkpoint (the generator and its evaluation cache) is tens of MB. Six times the largest leaves room for
+a bigger ``--buffer-size`` and refuses a file no run wrote before torch maps it into memory."""
+
+
+def read_torch_checkpoint(path: Path, kind: str, limit: int = MAX_CHECKPOINT_BYTES) -> dict[str, Any]:
+    """A torch checkpoint loaded without unpickling code (``weights_only``), from a regular file of at most
+    ``limit`` bytes; a missing, oversized, truncated, tampered or foreign file is refused in one line."""
+    import torch
+
+    if not path.exists():
+        raise FspgenError(f"--resume: no {path.name} in {path.parent}")
+    try:
+        fd = os.open(path, os.O_RDONLY | getattr(os, "O_NONBLOCK", 0))  # a FIFO must not block the open
+        with os.fdopen(fd, "rb") as f:
+            info = os.fstat(fd)
+            if not stat.S_ISREG(info.st_mode):
+                raise FspgenError(f"{path}: not a regular file")
+            if info.st_size > limit:
+                raise FspgenError(f"{path}: {info.st_size / (1 << 30):.1f} GB, larger than any checkpoint "
+                                  f"fspgen writes (at most {limit / (1 << 30):g} GB)")
+            state = torch.load(f, weights_only=True)
+    except FspgenError:
+        raise
+    except OSError as err:
+        raise FspgenError(f"{path}: cannot read ({err.strerror})") from None
+    except Exception as err:  # noqa: BLE001 (whatever torch raises, the file is not ours)
+        raise FspgenError(f"{path}: not a readable fspgen checkpoint ({type(err).__name__}); "
+                          "it may be truncated or tampered with") from None
+    if not isinstance(state, dict) or not isinstance(state.get("config"), dict):
+        raise FspgenError(f"{path}: not an fspgen {kind} checkpoint")
+    return state

@@ -73,6 +73,24 @@ def test_truncated_checkpoint_and_contradicting_resume_flags(tmp_path, cli):
     _one_line_error(cli("train", *TINY, "--resume", "-o", str(run)), "checkpoint")
 
 
+def test_a_checkpoint_is_read_only_from_a_bounded_regular_file(tmp_path, cli):
+    """A FIFO named checkpoint.pt would block a resume forever and a huge file would be mapped into memory:
+    both are refused in one line before torch reads a byte."""
+    import os
+
+    from fspgen.reading import read_torch_checkpoint
+
+    run = tmp_path / "run"
+    run.mkdir()
+    os.mkfifo(run / "checkpoint.pt")
+    _one_line_error(cli("train", *TINY, "--resume", "-o", str(run)), "not a regular file")
+    big = tmp_path / "big.pt"
+    torch.save({"config": {"method": "fsp-dimx"}, "weights": torch.zeros(64)}, big)
+    assert read_torch_checkpoint(big, "FSP")["config"] == {"method": "fsp-dimx"}
+    with pytest.raises(FspgenError, match="larger than any checkpoint"):
+        read_torch_checkpoint(big, "FSP", limit=big.stat().st_size - 1)
+
+
 @pytest.mark.parametrize("token", ["s²", "s١", "s01", "1_000", "1.0 ", "１.0", "nan", "inf", "1e9999", "1" * 41])
 def test_odd_tokens_are_refused(token):
     with pytest.raises(FspgenError):

@@ -462,7 +462,7 @@ def test_max_tokens_keeps_every_stored_expression_within_the_limit(tmp_path, cli
 def _one_polish_step(tmp_path, cli, *flags: str) -> tuple[dict, np.ndarray, Feedback]:
     """One polish step from the 2-leg hand gait with a feedback law on s1, s2: the checkpoint's fitter, the
     start's parameters and where its law sits."""
-    from fspgen.train.base import read_torch_checkpoint
+    from fspgen.reading import read_torch_checkpoint
     from fspgen.train.fitting import parametrize, with_feedback
 
     out, gait = tmp_path / "run", "exports/hand_gait_2/policy.json"

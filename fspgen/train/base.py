@@ -171,23 +171,6 @@ class Trainer(ABC):
         return cls.read_checkpoint(run_dir / cls.checkpoint_name)["config"]
 
 
-def read_torch_checkpoint(path: Path, kind: str) -> dict[str, Any]:
-    """A torch checkpoint loaded without unpickling code (``weights_only``); a missing, truncated, tampered
-    or foreign file is refused in one line."""
-    import torch
-
-    if not path.exists():
-        raise FspgenError(f"--resume: no {path.name} in {path.parent}")
-    try:
-        state = torch.load(path, weights_only=True)
-    except Exception as err:  # noqa: BLE001 (whatever torch raises, the file is not ours)
-        raise FspgenError(f"{path}: not a readable fspgen checkpoint ({type(err).__name__}); "
-                          "it may be truncated or tampered with") from None
-    if not isinstance(state, dict) or not isinstance(state.get("config"), dict):
-        raise FspgenError(f"{path}: not an fspgen {kind} checkpoint")
-    return state
-
-
 RUN_FILES = ("policy.json", "metrics.csv", "config.json")
 
 

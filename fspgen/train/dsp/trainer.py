@@ -22,7 +22,8 @@ from ...nn_policy import NNPolicy
 from ...policy import Policy, load_policy
 from ...spec import LEG_ACT_DIM, act_dim
 from ...symbolic.program import canonical_tokens
-from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
+from ...reading import read_torch_checkpoint
+from ..base import CHECKPOINT, Trainer
 from ..backends import make_backend
 from ..fsp.checkpoint import CHECKPOINT_VERSION, upgrade
 from ..fsp.records import METRICS

@@ -22,7 +22,8 @@ from ... import __version__
 from ...errors import FspgenError
 from ...policy import Policy
 from ...spec import MAX_EPISODE_STEPS
-from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
+from ...reading import read_torch_checkpoint
+from ..base import CHECKPOINT, Trainer
 from ..backends import make_backend
 from .audit import AuditPhase
 from .base_law import train_base_law

@@ -31,7 +31,8 @@ from ...dimx import PATTERNS, phase_pattern
 from ...errors import FspgenError
 from ...nn_policy import NNPolicy
 from ...rollout import rollout
-from ..base import CHECKPOINT, Trainer, read_torch_checkpoint
+from ...reading import read_torch_checkpoint
+from ..base import CHECKPOINT, Trainer
 from ..objectives import selection_score
 from ..selection import held_out_seeds
 from ..streams import Stream
