@@ -31,7 +31,9 @@ def test_a_leg_count_has_its_own_work_budget_and_a_resumed_run_keeps_its_own():
     two, four, many = (config_from_argv(["--legs", n]).resolved() for n in ("2", "4", "128"))
     assert (two.iterations, two.polish_steps, two.audit_episodes, two.fit_episodes) == (91, 160, 64, 1)  # on its base
     assert config_from_argv(["--legs", "2", "--base-steps", "0"]).resolved().fit_episodes == 2
-    assert (four.iterations, four.polish_steps, four.audit_episodes, four.fit_episodes) == (65, 110, 64, 1)
+    assert (four.iterations, four.polish_steps, four.audit_episodes, four.fit_episodes) == (10, 35, 64, 1)  # on its law
+    scratch = config_from_argv(["--legs", "4", "--base-steps", "0"]).resolved()  # the search from nothing
+    assert (scratch.iterations, scratch.polish_steps, scratch.audit_episodes) == (65, 110, 64)
     assert (many.iterations, many.polish_steps, many.audit_episodes) == (3, 9, 9)
     assert two.time_budget is None and four.time_budget is None
     assert config_from_argv(["--legs", "6"]).resolved().iterations == 50  # nearer 8 than 4 on a log scale
@@ -48,7 +50,7 @@ def test_a_leg_count_has_its_own_work_budget_and_a_resumed_run_keeps_its_own():
     saved = dataclasses.asdict(config_from_argv(["--legs", "4", "--iterations", "40", "--lr", "0.01"]).resolved())
     config, flags = parse_train_argv(["--legs", "4", "--resume"])
     resumed = config.merged_with_saved(saved, flags).resolved()
-    assert (resumed.iterations, resumed.polish_steps, resumed.lr) == (40, 68, 0.01)
+    assert (resumed.iterations, resumed.polish_steps, resumed.lr) == (40, 140, 0.01)  # 35 steps per 10 iterations
     config, flags = parse_train_argv(["--legs", "4", "--resume", "--lr", "0.005", "--time-budget", "60"])
     back = config.merged_with_saved(saved, flags).resolved()  # --lr back to its default, a cap added
     assert (back.lr, back.time_budget, back.iterations) == (0.005, 60.0, 40)

@@ -529,7 +529,7 @@ def test_two_legs_with_dim_x_default_to_the_benchmark_recipe():
     assert resolved("--legs", "2", "--base", "x.json").fit_noise == law.ars_noise
     plain = {"side": False, "base_steps": 0, "objective": "walk", "polish_objective": "", "fit_objective": "steady",
              "fit_noise": 0.05, "feedback_scale": FEEDBACK_SCALE}
-    for argv in (["--legs", "4"], ["--legs", "2", "--method", "fsp"], ["--legs", "2", "--method", "dsp-dimx"]):
+    for argv in (["--legs", "6"], ["--legs", "2", "--method", "fsp"], ["--legs", "2", "--method", "dsp-dimx"]):
         c = resolved(*argv)
         assert {k: getattr(c, k) for k in plain} == plain, argv
     assert resolved("--legs", "2", "--base", "exports/fsp-dimx-legs2/policy.json").base_steps == 0
@@ -537,6 +537,35 @@ def test_two_legs_with_dim_x_default_to_the_benchmark_recipe():
     assert resolved("--legs", "2", "--no-side").side is False and resolved("--legs", "4", "--side").side is True
     assert resolved("--legs", "2", "--polish-objective", "", "--fit-objective", "steady").polish_objective == ""
     assert resolved("--legs", "2", "--method", "linear-dimx").side is False
+
+
+def test_four_legs_with_dim_x_default_to_a_law_first_recipe_at_the_baselines_work():
+    """``fspgen train --legs 4`` is FOUR_LEG_RECIPE: a 100-step side law, 10 search iterations on it and a 35-step
+    polish with the law's own ARS (LAW_FIRST_BUDGETS, BASE_POLISH). A run that trains no law of its own keeps
+    FSP_BUDGETS' search from nothing; FSP without Dim-X and ``--budget demo`` (make demo) are what they were."""
+    from fspgen.train.fsp.config import BASE_POLISH, FEEDBACK_SCALE, FSP_BUDGETS, FOUR_LEG_RECIPE, LAW_FIRST_BUDGETS
+
+    def resolved(*argv: str):
+        return config_from_argv([*argv, "-o", "x"]).resolved()
+
+    four = resolved("--legs", "4")
+    assert {k: getattr(four, k) for k in FOUR_LEG_RECIPE} == FOUR_LEG_RECIPE == {"side": True, "base_steps": 100}
+    assert (four.iterations, four.polish_steps, four.audit_episodes) == tuple(LAW_FIRST_BUDGETS[4]) == (10, 35, 64)
+    assert {k: getattr(four, k) for k in BASE_POLISH} == BASE_POLISH
+    assert (four.objective, four.polish_objective, four.fit_objective) == ("walk", "", "steady")
+    assert resolved("--legs", "4", "--iterations", "20").polish_steps == 70  # the polish scales with its own budget
+    scratch = FSP_BUDGETS[4]
+    for argv in (["--base-steps", "0"], ["--fit", "none"], ["--start-from", "x.json"]):
+        c = resolved("--legs", "4", *argv)
+        assert (c.base_steps, c.iterations, c.polish_steps) == (0, scratch.iterations, scratch.polish_steps), argv
+        assert (c.fit_directions, c.feedback_scale) == (8, FEEDBACK_SCALE), argv
+    given = resolved("--legs", "4", "--base", "x.json")  # a law given: searched on as before, polished as the law
+    assert (given.base_steps, given.iterations, given.fit_directions, given.feedback_scale) == (0, 65, 16, 1.0)
+    fsp = resolved("--legs", "4", "--method", "fsp")
+    assert (fsp.side, fsp.base_steps, fsp.iterations, fsp.fit_directions) == (False, 0, 65, 8)
+    demo = resolved("--legs", "4", "--budget", "demo")
+    assert (demo.side, demo.base_steps, demo.iterations, demo.polish_steps, demo.fit_directions) == (False, 0, 21, 34, 8)
+    assert resolved("--legs", "4", "--no-side").side is False
 
 
 def test_dim_x_from_8_to_16_legs_defaults_to_a_torque_charged_search():

@@ -8,9 +8,11 @@ BUDGETS = {
     # make demo's: 4 legs seed 0 in about 3 minutes on 2 cores, 20.98 ± 1.35 m with 0 falls in 100 (fspgen eval).
     # It names the walk objective, so that --budget demo at any leg count is what it was tuned as: under return30
     # its 21-iteration 4-leg search ended on a 2.5 m shuffle that 34 polish steps did not lift (3.13 m in 10
-    # episodes, docs/fsp-dimx-recipe-2026-12-22.md)
+    # episodes, docs/fsp-dimx-recipe-2026-12-22.md), and the search from nothing without the side input (the 4-leg
+    # recipe's law first is three times the demo's whole work).
     "demo": {"iterations": 21, "polish_steps": 34, "validate_every": 2, "audit_episodes": 16, "fit_objective": "walk",
-             "fall_cost": 50.0, "polish_confirm_episodes": 24, "objective": "walk", "polish_objective": ""},
+             "fall_cost": 50.0, "polish_confirm_episodes": 24, "objective": "walk", "polish_objective": "",
+             "base_steps": 0, "side": False},
     "smoke": {"iterations": 3, "polish_steps": 2, "base_steps": 0, "fit_episodes": 1, "fit_directions": 4, "fit_keep": 2,
               "audit_episodes": 4, "batch_size": 32, "validate_episodes": 2,
               "confirm_episodes": 4, "polish_confirm_episodes": 4},

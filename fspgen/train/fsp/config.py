@@ -42,6 +42,23 @@ a run given its own start (``--base``, ``--start-from``), ``--fit-top``, ``--fit
 base.
 Measured: docs/benchmark-recipe-2026-12-18.md."""
 
+FOUR_LEG_RECIPE: dict[str, Any] = {"side": True, "base_steps": 100}
+"""FSP w/ Dim-X's defaults at 4 legs: the 2-leg order, at the linear baseline's work. A shared law with each leg's
+side (the alternating clock's two groups) first, 100 of linear ARS's steps; a short search on top of it
+(``LAW_FIRST_BUDGETS``); the polish goes on with the law's own ARS (``BASE_POLISH``) and FSP's judge (a fall costs
+200 m). From nothing the 4-leg search spent 40 % of the work on structures walking 8-21 m and its polish ended at
+21-31 m; on its law the search adds 8 m in 10 iterations (seeds 0 and 2; nothing on seed 1) and the polish climbs
+from there. Measured (``fspgen eval --episodes 100``, seeds 0-2 against the search from nothing, and ``linear-dimx``'s
+180 steps): 27.08 m / 4 falls, 67.91 / 0, 64.99 / 4 (from nothing 24.96 / 0, 20.99 / 0, 31.38 / 3; the law 71.07 / 22,
+71.43 / 11, 50.81 / 3) in 2.64-3.89M environment steps against the law's 3.55-4.14M; seed 3 51.85 m with 9 falls: the
+gaits' falls sit near 5 in 100. docs/fsp-four-leg-recipe-2026-12-25.md."""
+
+LAW_FIRST_BUDGETS: dict[int, LegBudget] = {4: LegBudget(10, 35, 64)}
+"""The work after the base law where a run trains its own (``--base-steps``) and a recipe has a budget for it:
+search iterations, polish steps (the law's 16 directions each), audit episodes. The search on a walking law runs
+its candidates' full episodes, so 10 iterations cost what ~50 from nothing do. Elsewhere ``FSP_BUDGETS`` holds
+(at 2 legs too: its recipe spends more than the baseline's work there, TWO_LEG_RECIPE)."""
+
 DIMX_RECIPE: dict[str, Any] = {"objective": "return30", "polish_objective": "walk"}
 """FSP w/ Dim-X's defaults from 8 to 16 legs: a search by the env's return with a fall costing 30 (as the linear
 baseline's ARS has it), which scores progress every step and charges a tilted hull, where ``walk`` counts the
@@ -52,6 +69,7 @@ At 4 legs it walked farther and fell more (seed 0: 24.96 -> 35.39 m, 0 -> 3 fall
 falls), so 4 legs keep ``walk``, as do 32-128 (not measured; their zoo entries were trained with it).
 docs/fsp-dimx-recipe-2026-12-22.md."""
 DIMX_RECIPE_LEGS = range(8, 17)
+LAW_FIRST_RECIPES: dict[int, dict[str, Any]] = {2: TWO_LEG_RECIPE, 4: FOUR_LEG_RECIPE}
 
 FEEDBACK_SCALE = 0.6
 """``--feedback-scale``'s default: the feedback law's weights move in units of 0.6 of a normalised input, so that
@@ -65,7 +83,7 @@ _LAW = LinearConfig()
 BASE_POLISH: dict[str, Any] = {"fit_directions": _LAW.ars_directions, "fit_keep": _LAW.ars_keep,
                                "fit_step_size": _LAW.ars_step_size, "fit_noise": _LAW.ars_noise,
                                "fit_episodes": _LAW.ars_episodes, "feedback_scale": 1.0}
-"""The 2-leg recipe's polish when the run has a base law: ARS goes on with the law's own settings (linear's
+"""A law-first recipe's polish (2 and 4 legs) when the run has a base law: ARS goes on with the law's own settings (linear's
 defaults: 16 directions, the best 8, alpha 0.02, nu 0.03, one episode a candidate) instead of FSP's coarser ones
 (8, 4, 0.05, 0.05, two), at the same environment steps a step, and in the law's own units (``--feedback-scale 1``),
 so the law moves as the linear trainer moved it. With the coarse ones no iterate of a 160-step polish validated
@@ -86,7 +104,8 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
 
     dimx: bool = option(True, "leg-level expressions shared by every leg (set by --method)", cli=False, fixed=True)
     iterations: int | None = option(None, "search iterations (default: per leg count, FSP_BUDGETS in "
-                                    "train/fsp/config.py: 91 at 2 legs ... 3 at 128)")
+                                    "train/fsp/config.py: 91 at 2 legs ... 3 at 128; 10 on the 4-leg recipe's "
+                                    "law, LAW_FIRST_BUDGETS)")
     target_distance: float | None = option(None, "stop once the best policy's held-out distance reaches this",
                                            metavar="METRES")
     batch_size: int = option(128, "policies sampled per iteration", fixed=True)
@@ -127,7 +146,8 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     base_steps: int | None = option(None, "train the base first, in one command: a linear law (linear-dimx with "
                                     "Dim-X, else linear) of this many ARS steps, with the run's seed, walker, side and "
                                     "clock and the method's other defaults, trained into RUN/base (resumable) and used "
-                                    "as --base (0: none; the default, but 350 at 2 legs with Dim-X: TWO_LEG_RECIPE)",
+                                    "as --base (0: none; the default, but 350 at 2 legs and 100 at 4 with Dim-X: TWO_LEG_RECIPE, "
+                                    "FOUR_LEG_RECIPE)",
                                     fixed=True)
     base_scale: float = option(1.0, "with a base law: each sampled expression enters the law as base-scale times "
                                "itself, so a search on a walking law tries small nonlinear corrections to it "
@@ -207,27 +227,38 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
         (1 elsewhere): at 2 legs the polish is the slow part (its gaits fell in 1-16 % of episodes after half
         the polish; a second episode per candidate shows the rare fall one rollout misses; docs/training-history.md).
         ``--iterations N`` alone scales the polish with it, so a short search is not followed by a long polish.
-        At 2 legs with Dim-X, ``TWO_LEG_RECIPE`` (and ``BASE_POLISH`` once the run has a base law)."""
-        b = for_legs(FSP_BUDGETS, self.legs)
+        At 2 and 4 legs with Dim-X, ``TWO_LEG_RECIPE`` and ``FOUR_LEG_RECIPE`` (and ``BASE_POLISH`` once the run has
+        a base law; at 4 legs, on a law it trains itself, ``LAW_FIRST_BUDGETS``)."""
+        recipe = self.recipe()
+        own_start = self.base or self.start_from or self.fit_top or self.fit == "none" or self.phases == "learn"
+        # the run has its own start (or the search fits): no base law of the recipe's; a flag given wins
+        base_steps = self.base_steps if self.base_steps is not None else 0 if own_start else recipe.get("base_steps", 0)
+        b = self.budget(base_steps)
         polish = b.polish_steps if self.iterations is None else \
             max(1, round(b.polish_steps * self.iterations / b.iterations))
-        recipe = self.recipe()
         out = super().leg_defaults() | {
+            "objective": "walk", "polish_objective": "", "fit_objective": "steady",
+            "fit_episodes": 2 if self.legs == 2 else 1, "feedback_scale": FEEDBACK_SCALE} | FSP_POLISH | recipe | {
             "iterations": b.iterations, "polish_steps": polish, "audit_episodes": b.audit_episodes,
-            "base_steps": 0, "objective": "walk", "polish_objective": "", "fit_objective": "steady",
-            "fit_episodes": 2 if self.legs == 2 else 1, "feedback_scale": FEEDBACK_SCALE} | FSP_POLISH | recipe
-        if self.base or self.start_from or self.fit_top or self.fit == "none" or self.phases == "learn":
-            out["base_steps"] = 0  # the run has its own start (or the search fits): no base law of the recipe's
-        base_steps = out["base_steps"] if self.base_steps is None else self.base_steps  # a flag given wins
-        on_base = "base_steps" in recipe and (self.base or base_steps)  # the 2-leg recipe's polish on its law
+            "base_steps": base_steps}
+        on_base = "base_steps" in recipe and (self.base or base_steps)  # a law-first recipe's polish on its law
         return out | (BASE_POLISH if on_base else {})
 
+    def budget(self, base_steps: int) -> LegBudget:
+        """The run's work: ``LAW_FIRST_BUDGETS`` where it trains its own base law with Dim-X and one is tabulated
+        for the leg count, else ``FSP_BUDGETS``."""
+        if base_steps and self.dimx and self.legs in LAW_FIRST_BUDGETS:
+            return LAW_FIRST_BUDGETS[self.legs]
+        return for_legs(FSP_BUDGETS, self.legs)
+
     def recipe(self) -> dict[str, Any]:
-        """The defaults that differ for this run's walker: with Dim-X, ``TWO_LEG_RECIPE`` at 2 legs and
-        ``DIMX_RECIPE`` from 8 to 16."""
+        """The defaults that differ for this run's walker: with Dim-X, ``TWO_LEG_RECIPE`` at 2 legs,
+        ``FOUR_LEG_RECIPE`` at 4 and ``DIMX_RECIPE`` from 8 to 16."""
         if not self.dimx:
             return {}
-        return TWO_LEG_RECIPE if self.legs == 2 else DIMX_RECIPE if self.legs in DIMX_RECIPE_LEGS else {}
+        if self.legs in LAW_FIRST_RECIPES:
+            return LAW_FIRST_RECIPES[self.legs]
+        return DIMX_RECIPE if self.legs in DIMX_RECIPE_LEGS else {}
 
     def operator_set(self) -> tuple[str, ...]:
         """``--operators`` parsed: the language's operators in its own order (so a run's token ids do not depend
