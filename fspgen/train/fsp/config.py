@@ -50,8 +50,8 @@ side (the alternating clock's two groups) first, 100 of linear ARS's steps; a sh
 21-31 m; on its law the search adds 8 m in 10 iterations (seeds 0 and 2; nothing on seed 1) and the polish climbs
 from there. Measured (``fspgen eval --episodes 100``, seeds 0-2 against the search from nothing, and ``linear-dimx``'s
 180 steps): 27.08 m / 4 falls, 67.91 / 0, 64.99 / 4 (from nothing 24.96 / 0, 20.99 / 0, 31.38 / 3; the law 71.07 / 22,
-71.43 / 11, 50.81 / 3) in 2.64-3.89M environment steps against the law's 3.55-4.14M; seed 3 51.85 m with 9 falls: the
-gaits' falls sit near 5 in 100. docs/fsp-four-leg-recipe-2026-12-25.md."""
+71.43 / 11, 50.81 / 3) in 2.64-3.89M environment steps against the law's 3.55-4.14M; seed 3 51.85 m with 9 falls (the
+law 52.64 / 1): the gaits' falls sit near 5 in 100. docs/fsp-four-leg-recipe-2026-12-25.md."""
 
 LAW_FIRST_BUDGETS: dict[int, LegBudget] = {4: LegBudget(10, 35, 64)}
 """The work after the base law where a run trains its own (``--base-steps``) and a recipe has a budget for it:
