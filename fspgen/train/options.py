@@ -30,8 +30,8 @@ class WalkerConfig:
     torque_cost: str = option(TRAINING_TORQUE_COST, TORQUE_COST_HELP, choices=TORQUE_COSTS, fixed=True)
     side: bool | None = option(None, "Dim-X: offer each leg its side, s20 = cos(phi_i) (+1/-1 on the alternating "
                                "gait's two legs), so one shared law can hold the legs of a pair differently "
-                               "(default: off; on in FSP w/ Dim-X's 2- and 4-leg recipes, TWO_LEG_RECIPE and FOUR_LEG_RECIPE in "
-                               "train/fsp/config.py)",
+                               "(default: off; on in FSP w/ Dim-X's 2- and 4-leg recipes, TWO_LEG_RECIPE and "
+                               "FOUR_LEG_RECIPE in train/fsp/config.py)",
                                fixed=True)
 
     def leg_defaults(self) -> dict:

@@ -56,8 +56,9 @@ law 52.64 / 1): the gaits' falls sit near 5 in 100. docs/fsp-four-leg-recipe-202
 LAW_FIRST_BUDGETS: dict[int, LegBudget] = {4: LegBudget(10, 35, 64)}
 """The work after the base law where a run trains its own (``--base-steps``) and a recipe has a budget for it:
 search iterations, polish steps (the law's 16 directions each), audit episodes. The search on a walking law runs
-its candidates' full episodes, so 10 iterations cost what ~50 from nothing do. Elsewhere ``FSP_BUDGETS`` holds
-(at 2 legs too: its recipe spends more than the baseline's work there, TWO_LEG_RECIPE)."""
+its candidates' full episodes, so an iteration costs about twice one from nothing (54k environment steps against
+27k at 4 legs). Elsewhere ``FSP_BUDGETS`` holds (at 2 legs too: its recipe spends more than the baseline's work
+there, TWO_LEG_RECIPE)."""
 
 DIMX_RECIPE: dict[str, Any] = {"objective": "return30", "polish_objective": "walk"}
 """FSP w/ Dim-X's defaults from 8 to 16 legs: a search by the env's return with a fall costing 30 (as the linear
@@ -83,8 +84,8 @@ _LAW = LinearConfig()
 BASE_POLISH: dict[str, Any] = {"fit_directions": _LAW.ars_directions, "fit_keep": _LAW.ars_keep,
                                "fit_step_size": _LAW.ars_step_size, "fit_noise": _LAW.ars_noise,
                                "fit_episodes": _LAW.ars_episodes, "feedback_scale": 1.0}
-"""A law-first recipe's polish (2 and 4 legs) when the run has a base law: ARS goes on with the law's own settings (linear's
-defaults: 16 directions, the best 8, alpha 0.02, nu 0.03, one episode a candidate) instead of FSP's coarser ones
+"""A law-first recipe's polish (2 and 4 legs) when the run has a base law: ARS goes on with the law's own settings
+(linear's defaults: 16 directions, the best 8, alpha 0.02, nu 0.03, one episode a candidate) instead of FSP's coarser ones
 (8, 4, 0.05, 0.05, two), at the same environment steps a step, and in the law's own units (``--feedback-scale 1``),
 so the law moves as the linear trainer moved it. With the coarse ones no iterate of a 160-step polish validated
 above the law + search's best on either seed measured; with these it climbs from the first steps. At 0.6 of the
@@ -146,8 +147,8 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
     base_steps: int | None = option(None, "train the base first, in one command: a linear law (linear-dimx with "
                                     "Dim-X, else linear) of this many ARS steps, with the run's seed, walker, side and "
                                     "clock and the method's other defaults, trained into RUN/base (resumable) and used "
-                                    "as --base (0: none; the default, but 350 at 2 legs and 100 at 4 with Dim-X: TWO_LEG_RECIPE, "
-                                    "FOUR_LEG_RECIPE)",
+                                    "as --base (0: none; the default, but 350 at 2 legs and 100 at 4 with Dim-X: "
+                                    "TWO_LEG_RECIPE, FOUR_LEG_RECIPE)",
                                     fixed=True)
     base_scale: float = option(1.0, "with a base law: each sampled expression enters the law as base-scale times "
                                "itself, so a search on a walking law tries small nonlinear corrections to it "
