@@ -234,7 +234,7 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
         own_start = self.base or self.start_from or self.fit_top or self.fit == "none" or self.phases == "learn"
         # the run has its own start (or the search fits): no base law of the recipe's; a flag given wins
         base_steps = self.base_steps if self.base_steps is not None else 0 if own_start else recipe.get("base_steps", 0)
-        b = self.budget(base_steps)
+        b = self.leg_budget(base_steps)
         polish = b.polish_steps if self.iterations is None else \
             max(1, round(b.polish_steps * self.iterations / b.iterations))
         out = super().leg_defaults() | {
@@ -245,7 +245,7 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
         on_base = "base_steps" in recipe and (self.base or base_steps)  # a law-first recipe's polish on its law
         return out | (BASE_POLISH if on_base else {})
 
-    def budget(self, base_steps: int) -> LegBudget:
+    def leg_budget(self, base_steps: int) -> LegBudget:
         """The run's work: ``LAW_FIRST_BUDGETS`` where it trains its own base law with Dim-X and one is tabulated
         for the leg count, else ``FSP_BUDGETS``."""
         if base_steps and self.dimx and self.legs in LAW_FIRST_BUDGETS:
