@@ -86,6 +86,23 @@ def avr_text(report: dict, legs: int) -> str:
             f"({avr['control_rate_hz']:.0f} Hz, libm), controller {avr['controller_flash']} B flash")
 
 
+def reproducing_command(command: str, policy: Policy, legs: int) -> str:
+    """The cell's training command as a reader can run it: its output folder, where the cell named one on the
+    machine that trained it, becomes ``runs/fsp-dimx-legs<N>``, and ``--objective`` is named only where today's
+    default for the command differs from what the run used (cells run before the default changed)."""
+    import shlex
+
+    from fspgen.train import config_from_argv
+
+    words = shlex.split(command)
+    for i, word in enumerate(words[:-1]):
+        if word in ("-o", "--output") and Path(words[i + 1]).is_absolute():
+            words[i + 1] = f"runs/fsp-dimx-legs{legs}"
+    if "--objective" not in words and config_from_argv(words[2:]).resolved().objective != policy.meta["objective"]:
+        words += ["--objective", policy.meta["objective"]]
+    return shlex.join(words)
+
+
 def readme(legs: int, cell: dict, report: dict, policy: Policy, machine: str, stock: str = "") -> str:
     checks = report["checks"]
     avr_line = avr_text(report, legs)
@@ -94,9 +111,7 @@ def readme(legs: int, cell: dict, report: dict, policy: Policy, machine: str, st
            else f"never (held-out distance stayed below {TABLE_I_FSP_DIMX[legs]} m)")
     from fspgen.show import show
 
-    command = cell["command"]
-    if "--objective" not in command:  # cells run before the default changed: say what ran
-        command += f" --objective {policy.meta['objective']}"
+    command = reproducing_command(cell["command"], policy, legs)
 
     return f"""# FSP w/ Dim-X, {legs} legs
 

@@ -84,3 +84,21 @@ def test_a_bench_script_given_bad_input_names_it_in_one_line(tmp_path):
         assert r.stderr.count("\n") == 1 and r.stderr.startswith(f"{args[0]}: error: ") and cause in r.stderr, args
         assert "|" not in r.stdout, args  # no table printed before the refusal
         assert not (tmp_path / "c.png").exists()
+
+
+def test_a_zoo_entry_s_command_runs_on_a_reader_s_machine():
+    """``bench/zoo.py`` writes the cell's command into the entry's README: an output folder named on the machine
+    that trained it is replaced, and ``--objective`` is added only where the run's differs from today's default."""
+    sys.path.insert(0, str(ROOT / "bench"))
+    try:
+        from zoo import reproducing_command
+    finally:
+        sys.path.remove(str(ROOT / "bench"))
+    from fspgen.policy import Policy
+
+    sixteen = Policy.load(ROOT / "exports/fsp-dimx-legs16/policy.json")  # a default 16-leg run: return30
+    assert reproducing_command("fspgen train --legs 16 --seed 2 -o /home/x/runs/c --workers 1", sixteen, 16) == \
+        "fspgen train --legs 16 --seed 2 -o runs/fsp-dimx-legs16 --workers 1"
+    eight = Policy.load(ROOT / "exports/fsp-dimx-legs8/policy.json")  # trained by walk, before return30
+    assert reproducing_command("fspgen train --legs 8 -o runs/a", eight, 8) == \
+        "fspgen train --legs 8 -o runs/a --objective walk"
