@@ -415,6 +415,40 @@ def test_start_from_polishes_a_given_policy_under_its_own_objective(tmp_path, cl
     assert not (tmp_path / "other").exists()  # refused before any file is written
 
 
+def test_a_compact_run_on_a_base_law_stores_only_what_fits(tmp_path, cli):
+    """A search on a base law judges sample + law (the law's 21 terms a joint: far over --max-tokens). Such a best
+    is never written to policy.json nor audited: the first pruned iterate the polish validates replaces it, and a
+    run that ends before one is validated says so instead of storing an oversized policy. A compact run trains
+    no base law of its recipe's (the 2- and 4-leg defaults)."""
+    def resolved(*argv: str):
+        return config_from_argv([*argv, "-o", "x"]).resolved()
+
+    assert resolved("--legs", "4", "--max-tokens", "32").base_steps == 0
+    assert resolved("--legs", "2", "--max-tokens", "32").base_steps == 0
+    assert resolved("--legs", "4", "--max-tokens", "32", "--base-steps", "10").base_steps == 10  # a flag given wins
+    law = tmp_path / "law"
+    r = cli("train", "--method", "linear-dimx", "--legs", "2", "--ars-steps", "2", "--ars-directions", "2",
+            "--ars-keep", "1", "--validate-episodes", "1", "--confirm-episodes", "2", "--workers", "1",
+            "--stall-steps", "30", "-o", str(law))
+    assert r.returncode == 0, r.stderr
+    args = [*BASE, "--fit-top", "0", "--base", str(law / "policy.json"), "--max-tokens", "24", "--validate-every", "1",
+            "--polish-confirm-episodes", "1", "--audit-episodes", "1"]
+    out = tmp_path / "run"
+    r = cli("train", *args, "--polish-steps", "2", "-o", str(out))
+    assert r.returncode == 0, r.stderr
+    policy = Policy.load(out / "policy.json")
+    assert max(len(e) for e in policy.expressions) <= 24
+    assert policy.meta["tokens"] == [len(e) for e in policy.expressions] and policy.meta["polish_steps"] == 2
+    search_only = tmp_path / "search-only"
+    r = cli("train", *args, "--polish-steps", "0", "-o", str(search_only))
+    assert r.returncode == 2 and "no policy within --max-tokens 24 was validated" in r.stderr
+    assert r.stderr.strip().splitlines()[-1].startswith("fspgen train: error: no policy within --max-tokens 24")
+    assert "Traceback" not in r.stderr and not (search_only / "policy.json").exists()
+    r = cli("train", "--resume", "--polish-steps", "2", "-o", str(search_only))  # as the error says
+    assert r.returncode == 0, r.stderr
+    assert max(len(e) for e in Policy.load(search_only / "policy.json").expressions) <= 24
+
+
 def test_max_tokens_keeps_every_stored_expression_within_the_limit(tmp_path, cli):
     """--max-tokens 24: the search samples at most 20 tokens, the polish prunes its 20-term feedback law halfway
     to the terms that fit, and nothing longer is ever kept: policy.json, its finalists and the checkpoint's fit."""

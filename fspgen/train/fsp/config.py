@@ -38,8 +38,8 @@ its side (one shared law holds the two legs differently), a linear base law firs
 350 ARS steps: the search then adds expressions to a walking law instead of finding a gait from nothing), and a
 polish that fits and picks by the return on the benchmark's course (``objectives.course_return``: the torque per
 metre, not the pace of a 1000-step episode). Every field is still a flag (``--no-side``, ``--base-steps 0``, ...);
-a run given its own start (``--base``, ``--start-from``), ``--fit-top``, ``--fit none`` or learned phases trains no
-base.
+a run given its own start (``--base``, ``--start-from``), ``--fit-top``, ``--fit none``, learned phases or
+``--max-tokens`` trains no base.
 Measured: docs/benchmark-recipe-2026-12-18.md."""
 
 FOUR_LEG_RECIPE: dict[str, Any] = {"side": True, "base_steps": 100}
@@ -231,8 +231,12 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
         At 2 and 4 legs with Dim-X, ``TWO_LEG_RECIPE`` and ``FOUR_LEG_RECIPE`` (and ``BASE_POLISH`` once the run has
         a base law; at 4 legs, on a law it trains itself, ``LAW_FIRST_BUDGETS``)."""
         recipe = self.recipe()
-        own_start = self.base or self.start_from or self.fit_top or self.fit == "none" or self.phases == "learn"
-        # the run has its own start (or the search fits): no base law of the recipe's; a flag given wins
+        own_start = self.base or self.start_from or self.fit_top or self.fit == "none" or self.phases == "learn" \
+            or self.max_tokens is not None
+        # the run has its own start (or the search fits): no base law of the recipe's; a flag given wins. A compact
+        # run trains none either: the law's 21 terms a joint are its gait, and pruned to the few that fit it stops
+        # walking (4 legs, --max-tokens 32 on the recipe's law: 14.5 m on seed 0; seed 1's pruned iterates 10-27 m
+        # held out where law + search walked 65 m; docs/training-defaults-2026-12-25.md)
         base_steps = self.base_steps if self.base_steps is not None else 0 if own_start else recipe.get("base_steps", 0)
         b = self.leg_budget(base_steps)
         polish = b.polish_steps if self.iterations is None else \
@@ -327,6 +331,11 @@ class FSPConfig(WalkerConfig, HeldOutConfig, TrainConfig):
             raise FspgenError("--prune-at prunes a compact polish's feedback law: it needs --max-tokens")
         if self.min_len > self.max_len:
             raise FspgenError(f"--min-len {self.min_len} exceeds --max-len {self.max_len}")
+
+    def within_limit(self, expressions: list) -> bool:
+        """Whether every expression fits ``--max-tokens`` (always, without it). A search on a base law judges
+        sample + law, which a compact run's policy.json may never hold: the polish prunes the law first."""
+        return self.max_tokens is None or all(len(e) <= self.max_tokens for e in expressions)
 
     def search_max_len(self) -> int:
         """The longest expression the search samples: ``--max-len``, or less under ``--max-tokens``."""

@@ -61,6 +61,10 @@ class PolishPhase:
         best = ctx.best
         if best is None:
             return
+        if not ctx.config.within_limit(best.expressions):
+            # sample + base law, over --max-tokens: never a finalist, and the first compact iterate the polish
+            # validates replaces it as the run's best
+            best.held_out = None
         if best.held_out is not None:
             self.keep_finalist(best_finalist(best))
         trials = [{"expressions": best.expressions, "phases": best.phases, "pattern": best.pattern, "fit": best.fit}]

@@ -131,9 +131,13 @@ class FSPTrainer(ContextIteration, Trainer):
         return None
 
     def summary(self) -> list[str]:
-        best = self.ctx.best
+        best, c = self.ctx.best, self.config
         if best is None:
             raise FspgenError("no policy was evaluated; raise --iterations")
+        if not c.within_limit(best.expressions):
+            raise FspgenError(f"no policy within --max-tokens {c.max_tokens} was validated (the search on the base "
+                              f"law judges sample + law, {max(map(len, best.expressions))} tokens); policy.json "
+                              f"was not written: resume with more --polish-steps")
         h = best.held_out
         held = (f"held-out {h.episodes}×{MAX_EPISODE_STEPS} steps: distance {h.distance:.2f} m, falls {h.falls:.0%}, "
                 f"return {h.ret:.1f}" if h is not None else f"training episodes: distance {best.distance:.2f} m")
@@ -152,7 +156,10 @@ class FSPTrainer(ContextIteration, Trainer):
                            polish_steps=self.polish.steps)
 
     def save_policy(self) -> None:
-        self.best_policy().save(self.dir / "policy.json")
+        """policy.json is the best so far, except a best over ``--max-tokens`` (a search on a base law): a compact
+        run's policy.json never holds one, and is first written once its polish validates a pruned iterate."""
+        if self.config.within_limit(self.ctx.best.expressions):
+            self.best_policy().save(self.dir / "policy.json")
 
     def save_checkpoint(self) -> None:
         """Every phase's state; policy.json is refreshed so its meta counts every iteration."""
