@@ -3,6 +3,7 @@ the code's. A renamed flag or a changed default otherwise leaves a guide that li
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import shlex
 from pathlib import Path
@@ -74,3 +75,30 @@ def test_the_readme_gives_each_command_the_budget_its_comment_names() -> None:
     assert "8 legs: 50 search iterations, 108 polish steps" in README
     short = config_from_argv(["--legs", "2", "--iterations", "40"]).resolved()
     assert short.polish_steps == 70 and "the polish shrinks with it (70 steps)" in README
+
+
+WALL_CLOCK_ENTRY = "with an fspgen whose `--time-budget` set a run's size"
+UNRESOLVED = {"output", "workers", "time_budget", "base", "base_steps", "start_from"}
+"""Settings a zoo command may name differently: where it writes, on how many cores, and a base law it trains in the
+same command (``--base-steps``) where the entry was given one trained apart (``--base``)."""
+
+
+@pytest.mark.parametrize("entry", sorted(p.parent.name for p in (ROOT / "exports").glob("fsp-dimx-legs*/README.md")))
+def test_every_zoo_entry_names_the_command_that_gives_its_settings(entry: str) -> None:
+    """An entry's README gives the ``fspgen train`` command that, with today's defaults, resolves to every setting
+    its policy.json records (``meta.args``): the defaults change (recipes, budgets, the polish), and a command that
+    resolves to other settings trains another policy. Entries whose size a wall-clock budget set say so instead."""
+    import json
+
+    folder = ROOT / "exports" / entry
+    text = (folder / "README.md").read_text()
+    if WALL_CLOCK_ENTRY in text:
+        return
+    recorded = json.loads((folder / "policy.json").read_text())["meta"]["args"]
+    commands = re.findall(r"^    (fspgen train .*)$", text, re.M)
+    assert commands, f"{entry}: no indented fspgen train command"
+    argv = shlex.split(commands[0].split(" && ")[-1], comments=True)[2:]
+    given = dataclasses.asdict(config_from_argv(argv).resolved())
+    differ = {k: (v, given[k]) for k, v in recorded.items()
+              if k not in UNRESOLVED and v is not None and k in given and given[k] != v}
+    assert not differ, f"{entry}: recorded vs its README command: {differ}"
