@@ -94,7 +94,7 @@ def reproducing_command(command: str, policy: Policy, legs: int) -> str:
 
     from fspgen.train import config_from_argv
 
-    words = shlex.split(command)
+    words = shlex.split(command, comments=True)  # an adopted cell's command ends in a comment saying so
     for i, word in enumerate(words[:-1]):
         if word in ("-o", "--output") and Path(words[i + 1]).is_absolute():
             words[i + 1] = f"runs/fsp-dimx-legs{legs}"

@@ -99,6 +99,8 @@ def test_a_zoo_entry_s_command_runs_on_a_reader_s_machine():
     sixteen = Policy.load(ROOT / "exports/fsp-dimx-legs16/policy.json")  # a default 16-leg run: return30
     assert reproducing_command("fspgen train --legs 16 --seed 2 -o /home/x/runs/c --workers 1", sixteen, 16) == \
         "fspgen train --legs 16 --seed 2 -o runs/fsp-dimx-legs16 --workers 1"
+    adopted = "fspgen train --legs 16 --seed 2 -o /x/r --workers 1  # adopted: trained apart from this grid"
+    assert reproducing_command(adopted, sixteen, 16) == "fspgen train --legs 16 --seed 2 -o runs/fsp-dimx-legs16 --workers 1"
     eight = Policy.load(ROOT / "exports/fsp-dimx-legs8/policy.json")  # trained by walk, before return30
     assert reproducing_command("fspgen train --legs 8 -o runs/a", eight, 8) == \
         "fspgen train --legs 8 -o runs/a --objective walk"
