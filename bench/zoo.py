@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import shutil
 import subprocess
 import sys
@@ -27,6 +28,7 @@ from fspgen.paper import TABLE_I_FSP_DIMX
 from fspgen.policy import Policy
 from fspgen.shipped import export_files
 from fspgen.spec import check_legs
+from fspgen.train import config_from_argv, train_argv
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -90,17 +92,13 @@ def reproducing_command(command: str, policy: Policy, legs: int) -> str:
     """The cell's training command as a reader can run it: its output folder, where the cell named one on the
     machine that trained it, becomes ``runs/fsp-dimx-legs<N>``, and ``--objective`` is named only where today's
     default for the command differs from what the run used (cells run before the default changed)."""
-    import shlex
-
-    from fspgen.train import config_from_argv
-
-    words = shlex.split(command, comments=True)  # an adopted cell's command ends in a comment saying so
-    for i, word in enumerate(words[:-1]):
-        if word in ("-o", "--output") and Path(words[i + 1]).is_absolute():
-            words[i + 1] = f"runs/fsp-dimx-legs{legs}"
-    if "--objective" not in words and config_from_argv(words[2:]).resolved().objective != policy.meta["objective"]:
-        words += ["--objective", policy.meta["objective"]]
-    return shlex.join(words)
+    argv = train_argv(command)  # an adopted cell's command ends in a comment saying so
+    for i, word in enumerate(argv[:-1]):
+        if word in ("-o", "--output") and Path(argv[i + 1]).is_absolute():
+            argv[i + 1] = f"runs/fsp-dimx-legs{legs}"
+    if "--objective" not in argv and config_from_argv(argv).resolved().objective != policy.meta["objective"]:
+        argv += ["--objective", policy.meta["objective"]]
+    return shlex.join(["fspgen", "train", *argv])
 
 
 def readme(legs: int, cell: dict, report: dict, policy: Policy, machine: str, stock: str = "") -> str:

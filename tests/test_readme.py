@@ -5,12 +5,11 @@ from __future__ import annotations
 
 import dataclasses
 import re
-import shlex
 from pathlib import Path
 
 import pytest
 
-from fspgen.train import config_from_argv
+from fspgen.train import config_from_argv, train_argv
 from fspgen.train.fsp.config import FSP_BUDGETS
 from fspgen.train.linear.config import ARS_STEPS
 
@@ -39,7 +38,7 @@ def test_the_readme_shows_training_commands() -> None:
 def test_every_training_command_of_the_readme_parses_and_resolves(command: str) -> None:
     """Each parses; each that starts a run and reads no file an earlier README command writes (``runs/...``)
     also passes the checks a run makes before it starts (the policies it names exist and fit)."""
-    argv = shlex.split(command, comments=True)[2:]
+    argv = train_argv(command)
     config = config_from_argv(argv)
     if "--resume" in argv:  # a resumed run takes its settings from its folder
         return
@@ -97,7 +96,7 @@ def test_every_zoo_entry_names_the_command_that_gives_its_settings(entry: str) -
     recorded = json.loads((folder / "policy.json").read_text())["meta"]["args"]
     commands = re.findall(r"^    (fspgen train .*)$", text, re.M)
     assert commands, f"{entry}: no indented fspgen train command"
-    argv = shlex.split(commands[0].split(" && ")[-1], comments=True)[2:]
+    argv = train_argv(commands[0].split(" && ")[-1])
     given = dataclasses.asdict(config_from_argv(argv).resolved())
     differ = {k: (v, given[k]) for k, v in recorded.items()
               if k not in UNRESOLVED and v is not None and k in given and given[k] != v}

@@ -94,3 +94,14 @@ def parse_train_argv(argv: list[str]):
 def config_from_argv(argv: list[str]):
     """The typed config that ``fspgen train ARGV...`` would run (for scripts, benchmarks and tests)."""
     return parse_train_argv(argv)[0]
+
+
+def train_argv(command: str) -> list[str]:
+    """The arguments of a written ``fspgen train ...`` command line (a README's, an experiment cell's), shell
+    quoting undone and a trailing ``# comment`` dropped."""
+    import shlex
+
+    words = shlex.split(command, comments=True)
+    if words[:2] != ["fspgen", "train"]:
+        raise ValueError(f"not an fspgen train command: {command[:80]!r}")
+    return words[2:]
